@@ -1,0 +1,299 @@
+//! The validated, typed model: what `codegen` and `runtime` consume.
+//!
+//! Invariants (established by [`crate::load`], relied on everywhere else):
+//! - every reference (parent, body, point, parameter) resolves;
+//! - exactly one body hangs off `world`; every other body has exactly one
+//!   parent joint and the joints form a tree, listed parents-first in
+//!   [`Spec::tree_order`];
+//! - masses are positive, inertia tensors symmetric positive definite and
+//!   physically realisable, joint axes unit length;
+//! - all values are SI (rad for angles).
+
+use std::ops::Range;
+
+use crate::units::Dim;
+
+/// Byte range of an element in the spec source, kept so that late errors can
+/// still point at the text the user wrote.
+pub type Span = Range<usize>;
+
+/// A named parameter: every nonzero number of the model lives here, with its unit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    /// Name as written, e.g. `m_C`; used as the field name in generated code.
+    pub name: String,
+    /// Value in SI units.
+    pub value: f64,
+    /// The quantity as the user wrote it, e.g. `"-22 deg"`.
+    pub written: String,
+    /// Dimension of the value.
+    pub dim: Dim,
+    /// Where the parameter is defined.
+    pub span: Span,
+}
+
+/// A scalar entry of a body, point or joint.
+///
+/// A literal `0` is a *structural zero*: the generator folds it away and
+/// emits no code for it. Everything else is a named parameter, which stays a
+/// runtime value of the generated code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scalar {
+    /// Structurally zero.
+    Zero,
+    /// Index into [`Spec::params`].
+    Param(usize),
+}
+
+/// A rigid body with its mass properties, given about its CoG in its own axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Body {
+    /// Short identifier (the thesis's letter: C, S, G, L, H, V).
+    pub id: String,
+    /// Human-readable name.
+    pub name: String,
+    /// Mass, kg.
+    pub mass: Scalar,
+    /// CoG position from the body frame origin, body axes, m.
+    pub cog: [Scalar; 3],
+    /// Inertia tensor about the CoG, body axes, kg m^2 (symmetric).
+    pub inertia: [[Scalar; 3]; 3],
+    /// Where the parameters come from (free text).
+    pub source: String,
+    /// Where the body is defined.
+    pub span: Span,
+}
+
+/// Axis of an elementary rotation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// x axis.
+    X,
+    /// y axis.
+    Y,
+    /// z axis.
+    Z,
+}
+
+/// What a joint lets its child do relative to its parent.
+#[derive(Clone, Debug, PartialEq)]
+pub enum JointKind {
+    /// Six degrees of freedom relative to the world: position of the child
+    /// origin in inertial axes and a unit quaternion (scalar first).
+    /// Generalized velocities: origin velocity in inertial axes, angular
+    /// velocity in the child's own axes.
+    Floating {
+        /// Names of the 7 coordinates (3 position, 4 quaternion).
+        coordinates: [String; 7],
+        /// Names of the 6 velocities (3 linear, 3 angular).
+        rates: [String; 6],
+    },
+    /// Rotation by the coordinate about a unit axis (in the pre-rotated frame).
+    Revolute {
+        /// Unit axis.
+        axis: [f64; 3],
+    },
+    /// Translation by the coordinate along a unit axis (in the pre-rotated frame).
+    Prismatic {
+        /// Unit axis.
+        axis: [f64; 3],
+    },
+}
+
+/// A joint between a parent (or the world) and a child body.
+///
+/// The child frame is: origin at `origin` (a point of the parent, or the
+/// parent origin), axes = parent axes turned by the `pre_rotation`s in order,
+/// then the joint motion. For a prismatic joint the child origin moves along
+/// the axis by the coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Kind and axis.
+    pub kind: JointKind,
+    /// Parent body index, `None` for the world.
+    pub parent: Option<usize>,
+    /// Child body index.
+    pub child: usize,
+    /// Joint origin in parent axes, from the parent origin.
+    pub origin: [Scalar; 3],
+    /// Fixed rotations applied before the joint motion.
+    pub pre_rotation: Vec<(Axis, Scalar)>,
+    /// Name of the generalized coordinate (revolute/prismatic).
+    pub coordinate: String,
+    /// Name of its rate.
+    pub rate: String,
+    /// Value of the coordinate in the static pose.
+    pub static_value: Scalar,
+    /// Free-text description.
+    pub doc: String,
+    /// Where the joint is defined.
+    pub span: Span,
+}
+
+/// A named material point fixed to a body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Point name, e.g. `C2`, `H1`.
+    pub name: String,
+    /// Body index.
+    pub body: usize,
+    /// Position in body axes from the body origin, m.
+    pub at: [Scalar; 3],
+    /// Free-text description.
+    pub doc: String,
+    /// Where the point is defined.
+    pub span: Span,
+}
+
+/// Toroidal contact geometry of a tyre on a wheel body whose frame origin is
+/// the wheel centre and whose spin axis is the joint axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tyre {
+    /// Contact point name, e.g. `H4`.
+    pub name: String,
+    /// Wheel body index.
+    pub wheel: usize,
+    /// Radius of the crown circle (wheel centre to tread centre of curvature), m.
+    pub crown_circle_radius: Scalar,
+    /// Crown (cross-section) radius of the tread, m.
+    pub crown_radius: Scalar,
+    /// Free-text description.
+    pub doc: String,
+    /// Where the tyre is defined.
+    pub span: Span,
+}
+
+/// A validated model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spec {
+    /// Model name, used for generated module names.
+    pub name: String,
+    /// Free text from the spec.
+    pub description: String,
+    /// Gravity magnitude parameter (acts along -z of the inertial frame).
+    pub gravity: Scalar,
+    /// Parameters in file order.
+    pub params: Vec<Param>,
+    /// Bodies in file order.
+    pub bodies: Vec<Body>,
+    /// Joints in file order: this is the order of the generalized coordinates.
+    pub joints: Vec<Joint>,
+    /// Named points.
+    pub points: Vec<Point>,
+    /// Tyres.
+    pub tyres: Vec<Tyre>,
+    /// Joint indices ordered so that every parent comes before its children.
+    pub tree_order: Vec<usize>,
+}
+
+impl Spec {
+    /// SI value of a scalar.
+    pub fn value(&self, s: Scalar) -> f64 {
+        match s {
+            Scalar::Zero => 0.0,
+            Scalar::Param(i) => self.params[i].value,
+        }
+    }
+
+    /// SI values of a vector.
+    pub fn vec3(&self, v: &[Scalar; 3]) -> [f64; 3] {
+        [self.value(v[0]), self.value(v[1]), self.value(v[2])]
+    }
+
+    /// Index of the parameter called `name`.
+    pub fn param_index(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Index of the body with identifier `id`.
+    pub fn body_index(&self, id: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.id == id)
+    }
+
+    /// The joint whose child is body `b`.
+    pub fn joint_of(&self, b: usize) -> &Joint {
+        self.joints.iter().find(|j| j.child == b).expect("validated: every body has a joint")
+    }
+
+    /// The floating joint, if the model has a free-flying root.
+    pub fn floating_joint(&self) -> Option<&Joint> {
+        self.joints.iter().find(|j| matches!(j.kind, JointKind::Floating { .. }))
+    }
+
+    /// Names of the generalized coordinates y, in order.
+    pub fn coordinate_names(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for j in &self.joints {
+            match &j.kind {
+                JointKind::Floating { coordinates, .. } => out.extend(coordinates.iter().cloned()),
+                _ => out.push(j.coordinate.clone()),
+            }
+        }
+        out
+    }
+
+    /// Names of the generalized velocities z, in order.
+    pub fn rate_names(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for j in &self.joints {
+            match &j.kind {
+                JointKind::Floating { rates, .. } => out.extend(rates.iter().cloned()),
+                _ => out.push(j.rate.clone()),
+            }
+        }
+        out
+    }
+
+    /// Number of generalized coordinates (length of y).
+    pub fn n_y(&self) -> usize {
+        self.coordinate_names().len()
+    }
+
+    /// Number of generalized velocities (length of z).
+    pub fn n_z(&self) -> usize {
+        self.rate_names().len()
+    }
+
+    /// Offsets of joint `j`'s first coordinate in y and first rate in z.
+    pub fn offsets(&self, j: usize) -> (usize, usize) {
+        let (mut oy, mut oz) = (0, 0);
+        for jt in &self.joints[..j] {
+            match jt.kind {
+                JointKind::Floating { .. } => {
+                    oy += 7;
+                    oz += 6;
+                }
+                _ => {
+                    oy += 1;
+                    oz += 1;
+                }
+            }
+        }
+        (oy, oz)
+    }
+
+    /// The static pose y0: floating root at the origin, level, identity
+    /// quaternion; other coordinates at their `static` values.
+    pub fn static_pose(&self) -> Vec<f64> {
+        let mut y = Vec::new();
+        for j in &self.joints {
+            match j.kind {
+                JointKind::Floating { .. } => y.extend([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+                _ => y.push(self.value(j.static_value)),
+            }
+        }
+        y
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.bodies.iter().map(|b| self.value(b.mass)).sum()
+    }
+
+    /// Index of the point called `name`.
+    pub fn point_index(&self, name: &str) -> Option<usize> {
+        self.points.iter().position(|p| p.name == name)
+    }
+}
