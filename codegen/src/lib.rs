@@ -1,1 +1,192 @@
+//! # codegen
+//!
+//! The symbolic engine of bike-aim. [`generate`] takes a validated
+//! [`model_spec::Spec`] and returns a [`Generated`] model: the expression
+//! DAG ([`expr::Graph`]), one lowered [`program::Program`] per function and
+//! the shared table of parameter-only constants, from which
+//! [`Generated::rust`] emits a standalone Rust file and
+//! [`Generated::listing`] the reviewable instruction listing.
+//!
+//! Pipeline: spec -> [`kinematics`] (recursive, symbolic) -> [`model`]
+//! (Jourdain terms as function definitions) -> [`program`] (lowering,
+//! hoisting, op counts) -> [`emit`] (quote + prettyplease).
+//!
+//! What it does not do: parse specs (`model-spec`), evaluate numerically
+//! beyond the [`program::Program::eval`] interpreter, or write files.
+//!
+//! ```
+//! let spec = model_spec::parse(include_str!("../../model-spec/racebike.toml"), "racebike.toml").unwrap();
+//! let model = codegen::generate(&spec, "model-spec/racebike.toml");
+//! let m = model.program("mass_matrix").unwrap();
+//! assert!(m.counts.total() < 1200);
+//! ```
+#![warn(missing_docs)]
 
+pub mod diff;
+pub mod emit;
+pub mod expr;
+pub mod kinematics;
+pub mod linalg;
+pub mod model;
+pub mod program;
+
+use std::fmt::Write as _;
+
+use model_spec::Spec;
+
+use crate::expr::Graph;
+use crate::program::{lower, Hoist, Program};
+
+/// A parameter as the generated code sees it.
+#[derive(Clone, Debug)]
+pub struct ParamInfo {
+    /// Field name.
+    pub name: String,
+    /// Default value (SI).
+    pub value: f64,
+    /// As written in the spec.
+    pub written: String,
+    /// SI unit.
+    pub si_unit: String,
+}
+
+/// `params[a] == params[b]` must hold for the generated code to be valid.
+#[derive(Clone, Debug)]
+pub struct Check {
+    /// First parameter.
+    pub a: String,
+    /// Second parameter.
+    pub b: String,
+    /// Message when violated.
+    pub message: String,
+}
+
+/// A generated model.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    /// The expression DAG all programs read from.
+    pub graph: Graph,
+    /// One program per generated function.
+    pub programs: Vec<Program>,
+    /// The precompute program of the parameter-only constants.
+    pub derive: Program,
+    /// Parameters, in spec order.
+    pub params: Vec<ParamInfo>,
+    /// Parameter equalities the derivation assumes.
+    pub checks: Vec<Check>,
+    /// Parameters that must be positive (masses), with messages.
+    pub positive: Vec<(String, String)>,
+    /// Names of y.
+    pub y_names: Vec<String>,
+    /// Names of z.
+    pub z_names: Vec<String>,
+    /// Body ids.
+    pub body_ids: Vec<String>,
+    /// Named points (not tyre contacts), in spec order.
+    pub point_names: Vec<String>,
+    /// Model name.
+    pub model_name: String,
+    /// How the spec was named when generating (goes into the header).
+    pub source: String,
+    /// Model description.
+    pub description: String,
+}
+
+/// Generates every function of the model described by `spec`; `source`
+/// names the spec in the generated header.
+pub fn generate(spec: &Spec, source: &str) -> Generated {
+    let mut graph = Graph::new(spec.params.iter().map(|p| p.name.clone()).collect());
+    let builder = model::ModelBuilder::new(&mut graph, spec);
+    let defs = builder.definitions(&mut graph);
+    let mut hoist = Hoist::default();
+    let programs: Vec<Program> = defs.into_iter().map(|d| lower(&graph, d, Some(&mut hoist))).collect();
+    let derive = hoist.program(&graph);
+    let params = spec
+        .params
+        .iter()
+        .map(|p| ParamInfo {
+            name: p.name.clone(),
+            value: p.value,
+            written: p.written.clone(),
+            si_unit: p.dim.to_string(),
+        })
+        .collect();
+    let checks = builder
+        .kin
+        .equalities
+        .iter()
+        .map(|(a, b, msg)| Check { a: spec.params[*a].name.clone(), b: spec.params[*b].name.clone(), message: msg.clone() })
+        .collect();
+    let positive = spec
+        .bodies
+        .iter()
+        .filter_map(|b| match b.mass {
+            model_spec::Scalar::Param(i) => {
+                let n = &spec.params[i].name;
+                Some((n.clone(), format!("{n} (mass of body {}) must be positive", b.id)))
+            }
+            model_spec::Scalar::Zero => None,
+        })
+        .collect();
+    Generated {
+        graph,
+        programs,
+        derive,
+        params,
+        checks,
+        positive,
+        y_names: spec.coordinate_names(),
+        z_names: spec.rate_names(),
+        body_ids: spec.bodies.iter().map(|b| b.id.clone()).collect(),
+        point_names: spec.points.iter().map(|p| p.name.clone()).collect(),
+        model_name: spec.name.clone(),
+        source: source.to_string(),
+        description: spec.description.clone(),
+    }
+}
+
+impl Generated {
+    /// The program called `name`.
+    pub fn program(&self, name: &str) -> Option<&Program> {
+        self.programs.iter().find(|p| p.def.name == name)
+    }
+
+    /// The "generated, do not edit" header of the Rust file.
+    pub fn header(&self) -> String {
+        let mut s = String::new();
+        writeln!(s, "// Generated by bike-aim codegen from `{}` (model `{}`). Do not edit.", self.source, self.model_name).unwrap();
+        writeln!(s, "// Regenerate: edit the spec and run `cargo build` (generated/build.rs), or").unwrap();
+        writeln!(s, "//   cargo run --release -p runtime --bin bike-aim -- codegen --spec {} --out DIR", self.source).unwrap();
+        writeln!(s, "// {}", self.description).unwrap();
+        writeln!(s, "// Straight-line code: no branches, loops or allocation in the model functions;").unwrap();
+        writeln!(s, "// structural zeros emit nothing; parameter-only terms live in `Model` (computed once).").unwrap();
+        writeln!(s, "// Depends on nothing but `std` (f64::sin, cos, sqrt).").unwrap();
+        s.push('\n');
+        s
+    }
+
+    /// The Rust source of the whole model.
+    pub fn rust(&self) -> String {
+        emit::rust_source(self)
+    }
+
+    /// Instruction listing of every program (the snapshot-friendly form).
+    pub fn listing(&self) -> String {
+        let mut s = String::new();
+        writeln!(s, "# model `{}` from `{}`", self.model_name, self.source).unwrap();
+        for p in std::iter::once(&self.derive).chain(&self.programs) {
+            s.push('\n');
+            s.push_str(&p.listing(&self.graph));
+        }
+        s
+    }
+
+    /// One line per function: name and operation count.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        for p in std::iter::once(&self.derive).chain(&self.programs) {
+            writeln!(s, "{:<16} {}", p.def.name, p.counts).unwrap();
+        }
+        s
+    }
+}

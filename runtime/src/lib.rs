@@ -1,1 +1,23 @@
+//! # runtime
+//!
+//! Uses the generated equations of motion: evaluation of every model
+//! quantity at a state ([`evaluator`], compiled or interpreted), the
+//! `bike-aim eval` seam ([`eval`]), forward integration ([`integrate`]),
+//! and an independent nalgebra route to the same quantities
+//! ([`reference`]) that the tests and benchmarks compare against.
+//!
+//! ```
+//! use runtime::evaluator::{Compiled, Evaluator};
+//! let bike = Compiled::default();
+//! let mut y = vec![0.0; 12];
+//! y[3] = 1.0;
+//! let e = bike.evaluate(&y, &[0.0; 11]);
+//! assert_eq!(e.m[0][0], 224.0);
+//! ```
+#![warn(missing_docs)]
 
+pub mod cli;
+pub mod eval;
+pub mod evaluator;
+pub mod integrate;
+pub mod reference;

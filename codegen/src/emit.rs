@@ -1,0 +1,423 @@
+//! Rust emission: programs -> `quote!` tokens -> prettyplease text.
+//!
+//! Pure: [`rust_source`] returns a `String`; writing files is the caller's
+//! business. The output is one self-contained, dependency-free Rust file:
+//! a `Params` struct with the spec's defaults, a `Model` holding the
+//! parameter-only constants, and one straight-line function per program.
+//! Temporaries read exactly once are inlined into their reader inside
+//! explicit parentheses; every literal is a typed `f64`.
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::expr::Graph;
+use crate::program::{Op, Operand, Program, Shape};
+use crate::Generated;
+
+/// Largest number of operations folded into one inlined expression.
+const INLINE_LIMIT: usize = 4;
+
+fn lit(v: f64) -> TokenStream {
+    let l = Literal::f64_suffixed(v.abs());
+    if v.is_sign_negative() && v != 0.0 {
+        quote!((-#l))
+    } else {
+        quote!(#l)
+    }
+}
+
+struct FnEmitter<'a> {
+    g: &'a Graph,
+    p: &'a Program,
+    inline: Vec<bool>,
+}
+
+impl FnEmitter<'_> {
+    fn operand(&self, o: &Operand) -> TokenStream {
+        match *o {
+            Operand::Const(c) => lit(c),
+            Operand::Input(a, i) => {
+                let n = format_ident!("{}", self.p.def.inputs[a].name);
+                let i = Literal::usize_unsuffixed(i);
+                quote!(#n[#i])
+            }
+            Operand::Param(p) => {
+                let n = format_ident!("{}", self.g.param_name(p));
+                quote!(p.#n)
+            }
+            Operand::Hoisted(h) => {
+                let i = Literal::usize_unsuffixed(h);
+                quote!(k[#i])
+            }
+            Operand::Temp(t) if self.inline[t] => {
+                let e = self.expr(t);
+                quote!((#e))
+            }
+            Operand::Temp(t) => {
+                let n = format_ident!("t{}", t);
+                quote!(#n)
+            }
+        }
+    }
+
+    fn expr(&self, t: usize) -> TokenStream {
+        let ins = &self.p.instrs[t];
+        let a = self.operand(&ins.args[0]);
+        let b = || self.operand(&ins.args[1]);
+        match ins.op {
+            Op::Add => {
+                let b = b();
+                quote!(#a + #b)
+            }
+            Op::Sub => {
+                let b = b();
+                quote!(#a - #b)
+            }
+            Op::Mul => {
+                let b = b();
+                quote!(#a * #b)
+            }
+            Op::Div => {
+                let b = b();
+                quote!(#a / #b)
+            }
+            Op::Neg => quote!(-#a),
+            Op::Sin => quote!(#a.sin()),
+            Op::Cos => quote!(#a.cos()),
+            Op::Sqrt => quote!(#a.sqrt()),
+        }
+    }
+}
+
+fn inline_plan(p: &Program) -> Vec<bool> {
+    let uses = p.use_counts();
+    let mut size = vec![1usize; p.n_temps];
+    let mut inline = vec![false; p.n_temps];
+    for ins in &p.instrs {
+        let mut s = 1;
+        for a in &ins.args {
+            if let Operand::Temp(t) = a {
+                if inline[*t] {
+                    s += size[*t];
+                }
+            }
+        }
+        size[ins.dst] = s;
+        inline[ins.dst] = uses[ins.dst] == 1 && s <= INLINE_LIMIT;
+    }
+    inline
+}
+
+fn array_type(shape: Shape) -> TokenStream {
+    match shape {
+        Shape::Vector(n) => {
+            let n = Literal::usize_unsuffixed(n);
+            quote!([f64; #n])
+        }
+        Shape::Matrix(r, c) => {
+            let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
+            quote!([[f64; #c]; #r])
+        }
+    }
+}
+
+fn index(shape: Shape, i: usize) -> TokenStream {
+    match shape {
+        Shape::Vector(_) => {
+            let i = Literal::usize_unsuffixed(i);
+            quote!([#i])
+        }
+        Shape::Matrix(_, c) => {
+            let (r, c) = (Literal::usize_unsuffixed(i / c), Literal::usize_unsuffixed(i % c));
+            quote!([#r][#c])
+        }
+    }
+}
+
+/// The statements computing a program's outputs (shared by functions and `derive`).
+fn body(g: &Graph, p: &Program) -> TokenStream {
+    let em = FnEmitter { g, p, inline: inline_plan(p) };
+    let mut stmts = Vec::new();
+    for ins in &p.instrs {
+        if em.inline[ins.dst] {
+            continue;
+        }
+        let n = format_ident!("t{}", ins.dst);
+        let e = em.expr(ins.dst);
+        stmts.push(quote!(let #n: f64 = #e;));
+    }
+    for (o, out) in p.def.outputs.iter().enumerate() {
+        let name = format_ident!("{}", out.name);
+        let stored: Vec<_> = p.stores.iter().filter(|s| s.output == o).collect();
+        let mirrored = match (out.symmetric, out.shape) {
+            (true, Shape::Matrix(_, c)) => stored.iter().filter(|s| s.index / c != s.index % c).count(),
+            _ => 0,
+        };
+        if stored.len() + mirrored < out.shape.len() {
+            let t = array_type(out.shape);
+            let zero = match out.shape {
+                Shape::Vector(n) => {
+                    let n = Literal::usize_unsuffixed(n);
+                    quote!([0.0f64; #n])
+                }
+                Shape::Matrix(r, c) => {
+                    let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
+                    quote!([[0.0f64; #c]; #r])
+                }
+            };
+            let _ = t;
+            stmts.push(quote!(*#name = #zero;));
+        }
+        for s in &stored {
+            let ix = index(out.shape, s.index);
+            // The stored value itself needs no parentheses.
+            let v = match s.src {
+                Operand::Temp(t) if em.inline[t] => em.expr(t),
+                ref o => em.operand(o),
+            };
+            stmts.push(quote!(#name #ix = #v;));
+        }
+        if let (true, Shape::Matrix(_, c)) = (out.symmetric, out.shape) {
+            for s in &stored {
+                let (i, j) = (s.index / c, s.index % c);
+                if i != j {
+                    let to = index(out.shape, j * c + i);
+                    let from = index(out.shape, s.index);
+                    stmts.push(quote!(#name #to = #name #from;));
+                }
+            }
+        }
+    }
+    quote!(#(#stmts)*)
+}
+
+fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
+    p.instrs.iter().flat_map(|i| i.args.iter()).chain(p.stores.iter().map(|s| &s.src)).any(f)
+}
+
+fn function(g: &Graph, p: &Program) -> TokenStream {
+    let name = format_ident!("{}", p.def.name);
+    let mut doc = vec![format!(" {}", p.def.summary), String::new(), format!(" Thesis: {}.", p.def.equation), String::new()];
+    doc.push(" Inputs:".into());
+    for i in &p.def.inputs {
+        doc.push(format!(" - `{}` [{}]: {}", i.name, i.vars.len(), i.doc));
+    }
+    doc.push(" Outputs:".into());
+    for o in &p.def.outputs {
+        let dims = match o.shape {
+            Shape::Vector(n) => format!("{n}"),
+            Shape::Matrix(r, c) => format!("{r}x{c}"),
+        };
+        let sym = if o.symmetric { " (symmetric: upper triangle computed, lower copied)" } else { "" };
+        doc.push(format!(" - `{}` [{dims}]: {}{sym}", o.name, o.doc));
+    }
+    doc.push(String::new());
+    doc.push(format!(" Cost: {}.", p.counts));
+    let args = p.def.inputs.iter().map(|i| {
+        let n = format_ident!("{}", i.name);
+        let len = Literal::usize_unsuffixed(i.vars.len());
+        quote!(#n: &[f64; #len])
+    });
+    let outs = p.def.outputs.iter().map(|o| {
+        let n = format_ident!("{}", o.name);
+        let t = array_type(o.shape);
+        quote!(#n: &mut #t)
+    });
+    let mut pre = Vec::new();
+    if uses(p, |o| matches!(o, Operand::Param(_))) {
+        pre.push(quote!(let p = &m.params;));
+    }
+    if uses(p, |o| matches!(o, Operand::Hoisted(_))) {
+        pre.push(quote!(let k = &m.k;));
+    }
+    if pre.is_empty() {
+        pre.push(quote!(let _ = m;));
+    }
+    let b = body(g, p);
+    quote! {
+        #(#[doc = #doc])*
+        #[allow(non_snake_case, unused_variables, clippy::all)]
+        #[inline]
+        pub fn #name(m: &Model, #(#args,)* #(#outs,)*) {
+            #(#pre)*
+            #b
+        }
+    }
+}
+
+/// Tables of function pointers, one per group (e.g. all CoG positions in body order).
+fn groups(model: &Generated) -> TokenStream {
+    let mut names: Vec<&str> = Vec::new();
+    for p in &model.programs {
+        if let Some(gname) = &p.def.group {
+            if !names.contains(&gname.as_str()) {
+                names.push(gname);
+            }
+        }
+    }
+    let tables = names.into_iter().map(|gname| {
+        let members: Vec<&Program> = model.programs.iter().filter(|p| p.def.group.as_deref() == Some(gname)).collect();
+        let first = members[0];
+        let args = first.def.inputs.iter().map(|i| {
+            let len = Literal::usize_unsuffixed(i.vars.len());
+            quote!(&[f64; #len])
+        });
+        let outs = first.def.outputs.iter().map(|o| {
+            let t = array_type(o.shape);
+            quote!(&mut #t)
+        });
+        let n = Literal::usize_unsuffixed(members.len());
+        let fns = members.iter().map(|p| format_ident!("{}", p.def.name));
+        let ident = format_ident!("{}", gname);
+        let doc = format!(" The functions {}, in order.", members.iter().map(|p| format!("[`{}`]", p.def.name)).collect::<Vec<_>>().join(", "));
+        quote! {
+            #[doc = #doc]
+            pub const #ident: [fn(&Model, #(#args,)* #(#outs,)*); #n] = [#(#fns),*];
+        }
+    });
+    quote!(#(#tables)*)
+}
+
+/// The whole generated file.
+pub fn rust_source(model: &Generated) -> String {
+    let g = &model.graph;
+    let names: Vec<_> = model.params.iter().map(|p| format_ident!("{}", p.name)).collect();
+    let values: Vec<_> = model.params.iter().map(|p| lit(p.value)).collect();
+    let docs: Vec<String> = model.params.iter().map(|p| format!(" `{}` in the spec ({} in SI).", p.written, p.si_unit)).collect();
+    let name_strs: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    let np = Literal::usize_unsuffixed(model.params.len());
+    let idx = (0..model.params.len()).map(Literal::usize_unsuffixed);
+    let nk = Literal::usize_unsuffixed(model.derive.def.outputs[0].shape.len());
+    let derive_body = body(g, &model.derive);
+    let derive_p = if uses(&model.derive, |o| matches!(o, Operand::Param(_))) { quote!(p) } else { quote!(_p) };
+    let checks = model.checks.iter().map(|c| {
+        let (a, b, msg) = (format_ident!("{}", c.a), format_ident!("{}", c.b), &c.message);
+        quote! {
+            if p.#a != p.#b { return Err(ParamError { message: #msg }); }
+        }
+    });
+    let positive = model.positive.iter().map(|(n, msg)| {
+        let n = format_ident!("{}", n);
+        quote! {
+            if !(p.#n > 0.0f64) { return Err(ParamError { message: #msg }); }
+        }
+    });
+    let finite = quote! {
+        if !p.to_array().iter().all(|v| v.is_finite()) {
+            return Err(ParamError { message: "every parameter must be finite" });
+        }
+    };
+    let (ny, nz) = (Literal::usize_unsuffixed(model.y_names.len()), Literal::usize_unsuffixed(model.z_names.len()));
+    let (yn, zn) = (&model.y_names, &model.z_names);
+    let nb = Literal::usize_unsuffixed(model.body_ids.len());
+    let bodies = &model.body_ids;
+    let functions = model.programs.iter().map(|p| function(g, p));
+    let tables = groups(model);
+    let point_names: Vec<&str> = model.point_names.iter().map(|s| s.as_str()).collect();
+    let npn = Literal::usize_unsuffixed(point_names.len());
+    let file = quote! {
+        /// Number of generalized coordinates (length of y).
+        pub const N_Y: usize = #ny;
+        /// Number of generalized velocities (length of z).
+        pub const N_Z: usize = #nz;
+        /// Names of the generalized coordinates y, in order.
+        pub const Y_NAMES: [&str; #ny] = [#(#yn),*];
+        /// Names of the generalized velocities z, in order.
+        pub const Z_NAMES: [&str; #nz] = [#(#zn),*];
+        /// Body identifiers, in spec order.
+        pub const BODIES: [&str; #nb] = [#(#bodies),*];
+
+        /// Model parameters in SI units; `Default` holds the spec's values.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct Params {
+            #(#[doc = #docs] pub #names: f64,)*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Params { #(#names: #values,)* }
+            }
+        }
+
+        impl Params {
+            /// Parameter names, in field order.
+            pub const NAMES: [&'static str; #np] = [#(#name_strs),*];
+
+            /// The parameters as an array, in field order.
+            pub fn to_array(&self) -> [f64; #np] {
+                [#(self.#names),*]
+            }
+
+            /// Parameters from an array in field order.
+            pub fn from_array(a: &[f64; #np]) -> Self {
+                Params { #(#names: a[#idx],)* }
+            }
+        }
+
+        /// Parameters rejected by [`Model::new`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct ParamError {
+            /// Which assumption of the generated code the parameters break.
+            pub message: &'static str,
+        }
+
+        impl core::fmt::Display for ParamError {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str(self.message)
+            }
+        }
+
+        impl std::error::Error for ParamError {}
+
+        /// Parameters plus everything that depends on them alone, computed once
+        /// (Pinocchio's `Model`); every generated function takes it first.
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct Model {
+            params: Params,
+            k: [f64; #nk],
+        }
+
+        impl Model {
+            /// Checks the parameters against the assumptions the generated code
+            /// was derived under and precomputes the parameter-only terms.
+            pub fn new(params: Params) -> Result<Model, ParamError> {
+                let p = &params;
+                #finite
+                #(#positive)*
+                #(#checks)*
+                Ok(Model { k: derive(&params), params })
+            }
+
+            /// The parameters this model was built with.
+            pub fn params(&self) -> &Params {
+                &self.params
+            }
+        }
+
+        impl Default for Model {
+            fn default() -> Self {
+                Model::new(Params::default()).expect("the spec's own parameters satisfy its assumptions")
+            }
+        }
+
+        #[allow(non_snake_case, clippy::all)]
+        fn derive(#derive_p: &Params) -> [f64; #nk] {
+            let k = &mut [0.0f64; #nk];
+            #derive_body
+            *k
+        }
+
+        /// Named points, in the order of `POINT_POSITIONS` and `POINT_VELOCITIES`.
+        pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
+
+        #(#functions)*
+
+        #tables
+    };
+    let parsed: syn::File = syn::parse2(file).expect("generated tokens form a valid Rust file");
+    let mut out = String::new();
+    out.push_str(&model.header());
+    out.push_str(&prettyplease::unparse(&parsed));
+    out
+}

@@ -1,0 +1,381 @@
+//! The expression DAG: a hash-consed arena of scalar nodes.
+//!
+//! Invariant (as in egg's `RecExpr`): a node's children always have smaller
+//! ids than the node, so the arena is already in topological order and a
+//! lowering pass is one linear sweep. Every node is stored once (hash-consing),
+//! so equal subexpressions are shared by construction; that is the common
+//! subexpression elimination of this crate.
+//!
+//! The builders ([`Graph::add`], [`Graph::mul`], ...) apply only local
+//! rewrites that are always cheap and exact in IEEE arithmetic up to the
+//! sign of zero: constant folding, identities with 0 and 1, moving negations
+//! outwards and cancelling `x - x`. There is no global `simplify`.
+
+use std::collections::HashMap;
+
+/// Index of a node in a [`Graph`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+pub struct Id(pub u32);
+
+impl Id {
+    /// Position in the arena.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// One scalar operation.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Node {
+    /// A literal, stored as the bits of a finite f64 (`-0.0` is stored as `0.0`).
+    Const(u64),
+    /// An input variable of a generated function (an entry of y, z, ...).
+    Var(u32),
+    /// A model parameter (index into the spec's parameter list).
+    Param(u32),
+    /// a + b
+    Add(Id, Id),
+    /// a - b
+    Sub(Id, Id),
+    /// a * b
+    Mul(Id, Id),
+    /// a / b
+    Div(Id, Id),
+    /// -a
+    Neg(Id),
+    /// sin a
+    Sin(Id),
+    /// cos a
+    Cos(Id),
+    /// sqrt a
+    Sqrt(Id),
+}
+
+impl Node {
+    /// Children of the node.
+    pub fn children(&self) -> impl Iterator<Item = Id> {
+        let (a, b) = match *self {
+            Node::Const(_) | Node::Var(_) | Node::Param(_) => (None, None),
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => (Some(a), Some(b)),
+            Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) => (Some(a), None),
+        };
+        a.into_iter().chain(b)
+    }
+
+    /// True for constants, variables and parameters.
+    pub fn is_atom(&self) -> bool {
+        matches!(self, Node::Const(_) | Node::Var(_) | Node::Param(_))
+    }
+}
+
+/// The arena of nodes plus the names of variables and parameters.
+#[derive(Clone, Debug, Default)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    lookup: HashMap<Node, Id>,
+    /// Per node: depends on parameters and constants only.
+    param_only: Vec<bool>,
+    var_names: Vec<String>,
+    param_names: Vec<String>,
+}
+
+impl Graph {
+    /// An empty graph whose parameters are called `param_names`.
+    pub fn new(param_names: Vec<String>) -> Self {
+        Graph { param_names, ..Default::default() }
+    }
+
+    /// The node behind an id.
+    pub fn node(&self, id: Id) -> Node {
+        self.nodes[id.index()]
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// True when the graph has no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// True when the node depends on parameters and constants only.
+    pub fn is_param_only(&self, id: Id) -> bool {
+        self.param_only[id.index()]
+    }
+
+    /// Name of variable `v`.
+    pub fn var_name(&self, v: u32) -> &str {
+        &self.var_names[v as usize]
+    }
+
+    /// Name of parameter `p`.
+    pub fn param_name(&self, p: u32) -> &str {
+        &self.param_names[p as usize]
+    }
+
+    fn intern(&mut self, n: Node) -> Id {
+        if let Some(&id) = self.lookup.get(&n) {
+            return id;
+        }
+        let id = Id(self.nodes.len() as u32);
+        let po = match n {
+            Node::Const(_) | Node::Param(_) => true,
+            Node::Var(_) => false,
+            _ => n.children().all(|c| self.param_only[c.index()]),
+        };
+        self.nodes.push(n);
+        self.param_only.push(po);
+        self.lookup.insert(n, id);
+        id
+    }
+
+    /// A new input variable; returns its id.
+    pub fn new_var(&mut self, name: impl Into<String>) -> Id {
+        let v = self.var_names.len() as u32;
+        self.var_names.push(name.into());
+        self.intern(Node::Var(v))
+    }
+
+    /// Variable index of a `Var` node.
+    pub fn var_index(&self, id: Id) -> Option<u32> {
+        match self.node(id) {
+            Node::Var(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// The parameter node for parameter index `p`.
+    pub fn param(&mut self, p: usize) -> Id {
+        self.intern(Node::Param(p as u32))
+    }
+
+    /// A literal.
+    pub fn constant(&mut self, v: f64) -> Id {
+        assert!(v.is_finite(), "non-finite literal {v} in a symbolic expression");
+        let v = if v == 0.0 { 0.0 } else { v };
+        self.intern(Node::Const(v.to_bits()))
+    }
+
+    /// The literal value of a node, if it is one.
+    pub fn as_const(&self, id: Id) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(b) => Some(f64::from_bits(b)),
+            _ => None,
+        }
+    }
+
+    /// True when the node is the literal 0.
+    pub fn is_zero(&self, id: Id) -> bool {
+        self.as_const(id) == Some(0.0)
+    }
+
+    /// Literal 0.
+    pub fn zero(&mut self) -> Id {
+        self.constant(0.0)
+    }
+
+    /// Literal 1.
+    pub fn one(&mut self) -> Id {
+        self.constant(1.0)
+    }
+
+    /// a + b
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        match (self.as_const(a), self.as_const(b)) {
+            (Some(x), Some(y)) => return self.constant(x + y),
+            (Some(x), _) if x == 0.0 => return b,
+            (_, Some(y)) if y == 0.0 => return a,
+            _ => {}
+        }
+        if let Node::Neg(x) = self.node(b) {
+            return self.sub(a, x);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            return self.sub(b, x);
+        }
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        self.intern(Node::Add(a, b))
+    }
+
+    /// a - b
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        if a == b {
+            return self.zero();
+        }
+        match (self.as_const(a), self.as_const(b)) {
+            (Some(x), Some(y)) => return self.constant(x - y),
+            (Some(x), _) if x == 0.0 => return self.neg(b),
+            (_, Some(y)) if y == 0.0 => return a,
+            _ => {}
+        }
+        if let Node::Neg(x) = self.node(b) {
+            return self.add(a, x);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let s = self.add(x, b);
+            return self.neg(s);
+        }
+        self.intern(Node::Sub(a, b))
+    }
+
+    /// a * b
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        match (self.as_const(a), self.as_const(b)) {
+            (Some(x), Some(y)) => return self.constant(x * y),
+            (Some(x), _) | (_, Some(x)) if x == 0.0 => return self.zero(),
+            (Some(x), _) if x == 1.0 => return b,
+            (_, Some(y)) if y == 1.0 => return a,
+            (Some(x), _) if x == -1.0 => return self.neg(b),
+            (_, Some(y)) if y == -1.0 => return self.neg(a),
+            _ => {}
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let m = self.mul(x, b);
+            return self.neg(m);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            let m = self.mul(a, y);
+            return self.neg(m);
+        }
+        // Keep literals in front so `2 * (3 * x)` folds to `6 * x`.
+        let (a, b) = match (self.as_const(a), self.as_const(b)) {
+            (None, Some(_)) => (b, a),
+            (Some(_), None) => (a, b),
+            _ if a <= b => (a, b),
+            _ => (b, a),
+        };
+        if let (Some(x), Node::Mul(c, y)) = (self.as_const(a), self.node(b)) {
+            if let Some(cv) = self.as_const(c) {
+                let k = self.constant(x * cv);
+                return self.mul(k, y);
+            }
+        }
+        self.intern(Node::Mul(a, b))
+    }
+
+    /// a / b
+    pub fn div(&mut self, a: Id, b: Id) -> Id {
+        match (self.as_const(a), self.as_const(b)) {
+            (Some(x), Some(y)) if y != 0.0 => return self.constant(x / y),
+            (Some(x), _) if x == 0.0 => return self.zero(),
+            (_, Some(y)) if y == 1.0 => return a,
+            // Division by a power of two is an exact multiplication.
+            (_, Some(y)) if y != 0.0 && (1.0 / y).is_finite() && y.abs().log2().fract() == 0.0 => {
+                let r = self.constant(1.0 / y);
+                return self.mul(r, a);
+            }
+            _ => {}
+        }
+        if a == b {
+            return self.one();
+        }
+        self.intern(Node::Div(a, b))
+    }
+
+    /// -a
+    pub fn neg(&mut self, a: Id) -> Id {
+        if let Some(x) = self.as_const(a) {
+            return self.constant(-x);
+        }
+        match self.node(a) {
+            Node::Neg(x) => x,
+            Node::Sub(x, y) => self.sub(y, x),
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    /// sin a
+    pub fn sin(&mut self, a: Id) -> Id {
+        if let Some(x) = self.as_const(a) {
+            return self.constant(x.sin());
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let s = self.sin(x);
+            return self.neg(s);
+        }
+        self.intern(Node::Sin(a))
+    }
+
+    /// cos a
+    pub fn cos(&mut self, a: Id) -> Id {
+        if let Some(x) = self.as_const(a) {
+            return self.constant(x.cos());
+        }
+        if let Node::Neg(x) = self.node(a) {
+            return self.cos(x);
+        }
+        self.intern(Node::Cos(a))
+    }
+
+    /// sqrt a
+    pub fn sqrt(&mut self, a: Id) -> Id {
+        if let Some(x) = self.as_const(a) {
+            if x >= 0.0 {
+                return self.constant(x.sqrt());
+            }
+        }
+        self.intern(Node::Sqrt(a))
+    }
+
+    /// Sum of many terms (left fold, zeros dropped).
+    pub fn sum(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
+        let mut acc = self.zero();
+        for t in terms {
+            acc = self.add(acc, t);
+        }
+        acc
+    }
+
+    /// Evaluates a node numerically (slow, recursive-free; for tests and folding checks).
+    pub fn eval(&self, id: Id, vars: &dyn Fn(u32) -> f64, params: &dyn Fn(u32) -> f64) -> f64 {
+        let mut val = vec![0.0; id.index() + 1];
+        for i in 0..=id.index() {
+            let v = |c: Id| val[c.index()];
+            val[i] = match self.nodes[i] {
+                Node::Const(b) => f64::from_bits(b),
+                Node::Var(k) => vars(k),
+                Node::Param(k) => params(k),
+                Node::Add(a, b) => v(a) + v(b),
+                Node::Sub(a, b) => v(a) - v(b),
+                Node::Mul(a, b) => v(a) * v(b),
+                Node::Div(a, b) => v(a) / v(b),
+                Node::Neg(a) => -v(a),
+                Node::Sin(a) => v(a).sin(),
+                Node::Cos(a) => v(a).cos(),
+                Node::Sqrt(a) => v(a).sqrt(),
+            };
+        }
+        val[id.index()]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hash_consing_shares_and_folds() {
+        let mut g = Graph::new(vec!["m".into()]);
+        let x = g.new_var("x");
+        let y = g.new_var("y");
+        let a = g.mul(x, y);
+        let b = g.mul(y, x);
+        assert_eq!(a, b, "commutative operands are ordered");
+        let zero = g.zero();
+        let one = g.one();
+        assert_eq!(g.mul(a, zero), zero);
+        assert_eq!(g.mul(a, one), a);
+        assert_eq!(g.sub(a, a), zero);
+        let na = g.neg(a);
+        assert_eq!(g.neg(na), a);
+        let s = g.add(x, na);
+        assert_eq!(g.node(s), Node::Sub(x, a));
+        let two = g.constant(2.0);
+        let three = g.constant(3.0);
+        let t = g.mul(three, x);
+        let six_x = g.mul(two, t);
+        assert_eq!(g.node(six_x), Node::Mul(g.constant(6.0), x));
+    }
+}

@@ -1,0 +1,370 @@
+//! Symbolic kinematics of a spec's joint tree, by recursion from the root
+//! (thesis Eqs. 3.1-3.13, 4.5-4.9): for every body its orientation and
+//! origin in root axes and the columns of its velocity Jacobians with respect
+//! to z. Recursion gives velocities linear in z directly, far smaller than
+//! differentiating positions; the runtime tests check them against an
+//! independent numeric composition.
+//!
+//! "Root axes" R are the axes of the floating root body (the chassis C),
+//! or the inertial axes when the root is fixed to the world. Quantities are
+//! kept in R because the quaternion then enters only through `A_IR`.
+
+use model_spec::{Axis, JointKind, Scalar, Spec};
+
+use crate::expr::{Graph, Id};
+use crate::linalg::{transpose, M3, V3};
+
+/// A body whose inertia is invariant under its own joint rotation (a wheel):
+/// its rotational terms are formed in the carrier frame W, before the spin.
+#[derive(Clone, Debug)]
+pub struct Spin {
+    /// z column of the spin rate.
+    pub col: usize,
+    /// Spin axis in W.
+    pub axis: [f64; 3],
+}
+
+/// Symbolic kinematics of one body.
+#[derive(Clone, Debug)]
+pub struct BodyKin {
+    /// Body axes to root axes.
+    pub a_rb: M3,
+    /// Origin from the root origin, root axes.
+    pub r: V3,
+    /// Angular-velocity Jacobian columns in root axes (one per z).
+    pub jw_r: Vec<V3>,
+    /// Angular-velocity Jacobian columns in body axes.
+    pub jw_b: Vec<V3>,
+    /// Origin-velocity Jacobian columns in root axes, without the floating
+    /// root's own translation (which is z[0..3] in inertial axes).
+    pub jv: Vec<V3>,
+    /// CoG offset from the origin, root axes.
+    pub cog_r: V3,
+    /// CoG-velocity Jacobian columns in root axes.
+    pub jc: Vec<V3>,
+    /// Angular-velocity columns in the working frame W of the rotational
+    /// terms: the body axes, or for a [`Spin`] body its carrier frame.
+    pub jw_w: Vec<V3>,
+    /// Set when W is the carrier frame.
+    pub spin: Option<Spin>,
+    /// Mass.
+    pub mass: Id,
+    /// Inertia tensor about the CoG in W (equal to the body-axes tensor).
+    pub inertia: M3,
+}
+
+/// Symbolic kinematics of the whole tree.
+#[derive(Clone, Debug)]
+pub struct Kinematics {
+    /// Generalized coordinate variables.
+    pub y: Vec<Id>,
+    /// Generalized velocity variables.
+    pub z: Vec<Id>,
+    /// True when the root is a floating joint.
+    pub floating: bool,
+    /// Root axes to inertial axes (`A_IC(p)` for the racebike).
+    pub a_ir: M3,
+    /// Root origin in inertial axes.
+    pub r0: V3,
+    /// Root origin velocity, inertial axes.
+    pub v0: V3,
+    /// Root angular velocity, root axes.
+    pub omega_r: V3,
+    /// Per body, spec order.
+    pub bodies: Vec<BodyKin>,
+    /// (coordinate, rate) variable pairs of the non-floating joints.
+    pub joint_rates: Vec<(Id, Id)>,
+    /// Assumptions on parameter values the derivation relies on
+    /// (pairs of parameters that must be equal, with the reason).
+    pub equalities: Vec<(usize, usize, String)>,
+}
+
+fn scalar(g: &mut Graph, s: Scalar) -> Id {
+    match s {
+        Scalar::Zero => g.zero(),
+        Scalar::Param(i) => g.param(i),
+    }
+}
+
+fn vec3(g: &mut Graph, v: &[Scalar; 3]) -> V3 {
+    [scalar(g, v[0]), scalar(g, v[1]), scalar(g, v[2])]
+}
+
+fn axis_index(a: Axis) -> usize {
+    match a {
+        Axis::X => 0,
+        Axis::Y => 1,
+        Axis::Z => 2,
+    }
+}
+
+/// Linear combination `sum_j cols[j] z_j`.
+pub fn combine(g: &mut Graph, cols: &[V3], z: &[Id]) -> V3 {
+    let mut acc = g.v_zero();
+    for (c, &zj) in cols.iter().zip(z) {
+        if !g.v_is_zero(c) {
+            let t = g.v_scale(zj, c);
+            acc = g.v_add(&acc, &t);
+        }
+    }
+    acc
+}
+
+/// Whether a body can use the carrier-frame form: a leaf on a revolute
+/// joint about a coordinate axis, CoG on the axis, and an inertia tensor
+/// that commutes with rotations about it. Returns the parameter pair that
+/// must stay equal.
+fn spin_invariant(spec: &Spec, b: usize) -> Option<(usize, Option<(usize, usize)>)> {
+    let j = spec.joint_of(b);
+    let JointKind::Revolute { axis } = j.kind else { return None };
+    let k = (0..3).find(|&k| axis[k] == 1.0)?;
+    if spec.joints.iter().any(|jj| jj.parent == Some(b)) || spec.points.iter().any(|p| p.body == b) {
+        return None;
+    }
+    let body = &spec.bodies[b];
+    if body.cog.iter().any(|c| *c != Scalar::Zero) {
+        return None;
+    }
+    let (u, v) = match k {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    let t = &body.inertia;
+    let zero = |s: Scalar| s == Scalar::Zero;
+    if !(zero(t[k][u]) && zero(t[k][v]) && zero(t[u][v]) && zero(t[u][k]) && zero(t[v][k]) && zero(t[v][u])) {
+        return None;
+    }
+    match (t[u][u], t[v][v]) {
+        (a, c) if a == c => Some((k, None)),
+        (Scalar::Param(a), Scalar::Param(c)) if spec.params[a].value == spec.params[c].value => Some((k, Some((a, c)))),
+        _ => None,
+    }
+}
+
+/// Builds the symbolic kinematics of `spec`, creating the y and z variables.
+pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
+    let y: Vec<Id> = spec.coordinate_names().into_iter().map(|n| g.new_var(n)).collect();
+    let z: Vec<Id> = spec.rate_names().into_iter().map(|n| g.new_var(n)).collect();
+    let nz = z.len();
+    let floating = spec.floating_joint().is_some();
+    let zero3 = g.v_zero();
+    let (a_ir, r0, v0, omega_r) = if floating {
+        (g.quaternion_matrix([y[3], y[4], y[5], y[6]]), [y[0], y[1], y[2]], [z[0], z[1], z[2]], [z[3], z[4], z[5]])
+    } else {
+        (g.m_identity(), zero3, zero3, zero3)
+    };
+    let mut bodies: Vec<Option<BodyKin>> = vec![None; spec.bodies.len()];
+    let mut joint_rates = Vec::new();
+    let mut equalities = Vec::new();
+    for &ji in &spec.tree_order {
+        let joint = &spec.joints[ji];
+        let (oy, oz) = spec.offsets(ji);
+        let c = joint.child;
+        let body = &spec.bodies[c];
+        let mass = scalar(g, body.mass);
+        let inertia = [vec3(g, &body.inertia[0]), vec3(g, &body.inertia[1]), vec3(g, &body.inertia[2])];
+        let cog_b = vec3(g, &body.cog);
+        let mut bk = match &joint.kind {
+            JointKind::Floating { .. } => {
+                let mut jw = vec![zero3; nz];
+                for i in 0..3 {
+                    let mut e = [0.0; 3];
+                    e[i] = 1.0;
+                    jw[oz + 3 + i] = g.v_const(e);
+                }
+                let ident = g.m_identity();
+                BodyKin {
+                    a_rb: ident,
+                    r: zero3,
+                    jw_r: jw.clone(),
+                    jw_b: jw.clone(),
+                    jv: vec![zero3; nz],
+                    cog_r: zero3,
+                    jc: vec![],
+                    jw_w: jw,
+                    spin: None,
+                    mass,
+                    inertia,
+                }
+            }
+            kind => {
+                let q = y[oy];
+                let qd = z[oz];
+                joint_rates.push((q, qd));
+                let parent = match joint.parent {
+                    Some(p) => bodies[p].clone().expect("tree order: parent first"),
+                    None => {
+                        let ident = g.m_identity();
+                        BodyKin {
+                            a_rb: ident,
+                            r: zero3,
+                            jw_r: vec![zero3; nz],
+                            jw_b: vec![zero3; nz],
+                            jv: vec![zero3; nz],
+                            cog_r: zero3,
+                            jc: vec![],
+                            jw_w: vec![],
+                            spin: None,
+                            mass,
+                            inertia,
+                        }
+                    }
+                };
+                // Fixed pre-rotation P (parent axes -> pre-rotated axes).
+                let mut pre = g.m_identity();
+                for (ax, ang) in &joint.pre_rotation {
+                    let a = scalar(g, *ang);
+                    let (ca, sa) = (g.cos(a), g.sin(a));
+                    let r = g.elementary_rotation(axis_index(*ax), ca, sa);
+                    pre = g.mat_mul(&pre, &r);
+                }
+                let origin = vec3(g, &joint.origin);
+                let o_r = g.mat_vec(&parent.a_rb, &origin);
+                let a_rw = g.mat_mul(&parent.a_rb, &pre);
+                let pre_t = transpose(&pre);
+                let jw_w_inherited: Vec<V3> = parent.jw_b.iter().map(|c| g.mat_vec(&pre_t, c)).collect();
+                match kind {
+                    JointKind::Revolute { axis } => {
+                        let (cq, sq) = (g.cos(q), g.sin(q));
+                        let rot = g.axis_rotation(*axis, cq, sq);
+                        let rot_t = transpose(&rot);
+                        let a_rb = g.mat_mul(&a_rw, &rot);
+                        let r = g.v_add(&parent.r, &o_r);
+                        let av = g.v_const(*axis);
+                        let axis_r = g.mat_vec(&a_rw, &av);
+                        let mut jw_r = parent.jw_r.clone();
+                        jw_r[oz] = axis_r;
+                        let mut jw_w = jw_w_inherited;
+                        jw_w[oz] = av;
+                        let jw_b: Vec<V3> = jw_w.iter().map(|c| g.mat_vec(&rot_t, c)).collect();
+                        let jv: Vec<V3> = (0..nz)
+                            .map(|j| {
+                                let x = g.cross(&parent.jw_r[j], &o_r);
+                                g.v_add(&parent.jv[j], &x)
+                            })
+                            .collect();
+                        let spin = spin_invariant(spec, c).map(|(_, eq)| {
+                            if let Some((a, b)) = eq {
+                                equalities.push((
+                                    a,
+                                    b,
+                                    format!(
+                                        "{} and {} must be equal: body {} is derived as axisymmetric about its spin axis",
+                                        spec.params[a].name, spec.params[b].name, body.id
+                                    ),
+                                ));
+                            }
+                            Spin { col: oz, axis: *axis }
+                        });
+                        let jw_w = if spin.is_some() { jw_w } else { jw_b.clone() };
+                        BodyKin { a_rb, r, jw_r, jw_b, jv, cog_r: zero3, jc: vec![], jw_w, spin, mass, inertia }
+                    }
+                    JointKind::Prismatic { axis } => {
+                        let av = g.v_const(*axis);
+                        let dir_p = g.mat_vec(&pre, &av);
+                        let s_dir = g.v_scale(q, &dir_p);
+                        let lever_p = g.v_add(&origin, &s_dir);
+                        let lever = g.mat_vec(&parent.a_rb, &lever_p);
+                        let r = g.v_add(&parent.r, &lever);
+                        let mut jv: Vec<V3> = (0..nz)
+                            .map(|j| {
+                                let x = g.cross(&parent.jw_r[j], &lever);
+                                g.v_add(&parent.jv[j], &x)
+                            })
+                            .collect();
+                        jv[oz] = g.mat_vec(&parent.a_rb, &dir_p);
+                        BodyKin {
+                            a_rb: a_rw,
+                            r,
+                            jw_r: parent.jw_r.clone(),
+                            jw_b: jw_w_inherited.clone(),
+                            jv,
+                            cog_r: zero3,
+                            jc: vec![],
+                            jw_w: jw_w_inherited,
+                            spin: None,
+                            mass,
+                            inertia,
+                        }
+                    }
+                    JointKind::Floating { .. } => unreachable!(),
+                }
+            }
+        };
+        // CoG lever and CoG velocity columns.
+        bk.cog_r = g.mat_vec(&bk.a_rb, &cog_b);
+        bk.jc = (0..nz)
+            .map(|j| {
+                let x = g.cross(&bk.jw_r[j], &bk.cog_r);
+                g.v_add(&bk.jv[j], &x)
+            })
+            .collect();
+        bodies[c] = Some(bk);
+    }
+    Kinematics {
+        y,
+        z,
+        floating,
+        a_ir,
+        r0,
+        v0,
+        omega_r,
+        bodies: bodies.into_iter().map(|b| b.expect("every body is in the tree")).collect(),
+        joint_rates,
+        equalities,
+    }
+}
+
+impl Kinematics {
+    /// Inertial position of a point given in body `b` axes from its origin.
+    pub fn point_position(&self, g: &mut Graph, b: usize, at: &V3) -> V3 {
+        let bk = &self.bodies[b];
+        let lever = g.mat_vec(&bk.a_rb, at);
+        let rr = g.v_add(&bk.r, &lever);
+        let ri = g.mat_vec(&self.a_ir, &rr);
+        g.v_add(&self.r0, &ri)
+    }
+
+    /// Velocity, in root axes and without the root translation, of a point of body `b`.
+    pub fn point_velocity_r(&self, g: &mut Graph, b: usize, at: &V3) -> V3 {
+        let bk = &self.bodies[b];
+        let lever = g.mat_vec(&bk.a_rb, at);
+        let cols: Vec<V3> = (0..self.z.len())
+            .map(|j| {
+                let x = g.cross(&bk.jw_r[j], &lever);
+                g.v_add(&bk.jv[j], &x)
+            })
+            .collect();
+        combine(g, &cols, &self.z)
+    }
+
+    /// Inertial velocity of a point of body `b` (Eq. 4.9 along the chain).
+    pub fn point_velocity(&self, g: &mut Graph, b: usize, at: &V3) -> V3 {
+        let w = self.point_velocity_r(g, b, at);
+        self.to_inertial_velocity(g, &w)
+    }
+
+    /// `v0 + A_IR w`.
+    pub fn to_inertial_velocity(&self, g: &mut Graph, w: &V3) -> V3 {
+        let wi = g.mat_vec(&self.a_ir, w);
+        g.v_add(&self.v0, &wi)
+    }
+
+    /// Angular velocity of body `b` in its own axes.
+    pub fn omega_body(&self, g: &mut Graph, b: usize) -> V3 {
+        combine(g, &self.bodies[b].jw_b, &self.z)
+    }
+
+    /// Angular velocity of body `b` in inertial axes.
+    pub fn omega_inertial(&self, g: &mut Graph, b: usize) -> V3 {
+        let w = combine(g, &self.bodies[b].jw_r, &self.z);
+        g.mat_vec(&self.a_ir, &w)
+    }
+
+    /// Seeds of the directional derivative along the joint coordinates:
+    /// each coordinate's tangent is its rate (z held fixed).
+    pub fn joint_seeds(&self, g: &Graph) -> std::collections::HashMap<u32, Id> {
+        self.joint_rates.iter().map(|&(q, qd)| (g.var_index(q).unwrap(), qd)).collect()
+    }
+}

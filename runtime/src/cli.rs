@@ -1,0 +1,151 @@
+//! The `bike-aim` command line: the default job (generate the built-in
+//! racebike and report what was generated), `codegen` and `eval`.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use miette::{IntoDiagnostic, Result, WrapErr};
+
+use crate::evaluator::{Compiled, Evaluator, Interpreted};
+
+/// bike-aim: model a racebike as a multibody system, derive its equations of
+/// motion symbolically and evaluate them.
+#[derive(Debug, Parser)]
+#[command(name = "bike-aim", version, about)]
+pub struct Cli {
+    /// What to do; without a command, generates the built-in racebike model
+    /// and prints its functions, operation counts and M at the static pose.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Generate the model and print what was generated (the default).
+    Summary {
+        /// Spec to generate (default: the built-in racebike).
+        #[arg(long)]
+        spec: Option<PathBuf>,
+    },
+    /// Write the generated equations as one standalone, dependency-free Rust file.
+    Codegen {
+        /// The model spec (TOML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// Output directory; the file is `<model name>.rs` inside it.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the instruction listing `<model name>.listing.txt`.
+        #[arg(long)]
+        listing: bool,
+    },
+    /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
+    Eval {
+        /// JSON file with the states; standard input when absent or `-`.
+        file: Option<PathBuf>,
+        /// Evaluate this spec (interpreted) instead of the compiled racebike.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+    },
+}
+
+fn load_spec(path: &Path) -> Result<model_spec::Spec> {
+    model_spec::load(path).map_err(miette::Report::new)
+}
+
+/// Runs the CLI.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command.unwrap_or(Command::Summary { spec: None }) {
+        Command::Summary { spec } => summary(spec.as_deref()),
+        Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
+        Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
+    }
+}
+
+fn summary(spec_path: Option<&Path>) -> Result<()> {
+    let (spec, label) = match spec_path {
+        Some(p) => (load_spec(p)?, p.display().to_string()),
+        None => (
+            model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").map_err(|e| miette::Report::new(*e))?,
+            "model-spec/racebike.toml (built in)".to_string(),
+        ),
+    };
+    let t0 = Instant::now();
+    let model = codegen::generate(&spec, &label);
+    let t_gen = t0.elapsed();
+    let src = model.rust();
+    let t_all = t0.elapsed();
+    println!("bike-aim: model `{}` from {}", model.model_name, label);
+    println!("  {} bodies, y: {} coordinates, z: {} velocities, {} parameters", model.body_ids.len(), model.y_names.len(), model.z_names.len(), model.params.len());
+    println!(
+        "  derived in {:.1} ms, emitted {} lines of Rust in {:.1} ms more ({} DAG nodes)",
+        t_gen.as_secs_f64() * 1e3,
+        src.lines().count(),
+        (t_all - t_gen).as_secs_f64() * 1e3,
+        model.graph.len()
+    );
+    println!("\nGenerated functions and their cost after CSE:");
+    print!("{}", model.summary());
+    let ev = Interpreted::new(&spec);
+    let y = spec.static_pose();
+    let z = vec![0.0; spec.n_z()];
+    let e = ev.evaluate(&y, &z);
+    println!("\nStatic pose y0 = {:?}", y);
+    println!("Mass matrix M(y0) (SI):");
+    let names = &model.z_names;
+    print!("{:>11}", "");
+    for n in names {
+        print!("{n:>11}");
+    }
+    println!();
+    for (i, row) in e.m.iter().enumerate() {
+        print!("{:>11}", names[i]);
+        for v in row {
+            print!("{v:>11.4}");
+        }
+        println!();
+    }
+    println!("q_grav(y0) = {:.3?}", e.q_grav);
+    for (name, r, _) in &e.points {
+        println!("r_{name}(y0) = [{:.4}, {:.4}, {:.4}] m", r[0], r[1], r[2]);
+    }
+    Ok(())
+}
+
+fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
+    let spec = load_spec(spec_path)?;
+    let model = codegen::generate(&spec, &spec_path.display().to_string());
+    std::fs::create_dir_all(out).into_diagnostic().wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    let file = out.join(format!("{}.rs", model.model_name));
+    std::fs::write(&file, model.rust()).into_diagnostic().wrap_err_with(|| format!("cannot write {}", file.display()))?;
+    eprintln!("wrote {}", file.display());
+    if listing {
+        let l = out.join(format!("{}.listing.txt", model.model_name));
+        std::fs::write(&l, model.listing()).into_diagnostic().wrap_err_with(|| format!("cannot write {}", l.display()))?;
+        eprintln!("wrote {}", l.display());
+    }
+    Ok(())
+}
+
+fn eval(file: Option<&Path>, spec_path: Option<&Path>) -> Result<()> {
+    let text = match file {
+        Some(p) if p != Path::new("-") => {
+            std::fs::read_to_string(p).into_diagnostic().wrap_err_with(|| format!("cannot read {}", p.display()))?
+        }
+        _ => {
+            let mut s = String::new();
+            std::io::stdin().read_to_string(&mut s).into_diagnostic().wrap_err("cannot read standard input")?;
+            s
+        }
+    };
+    let ev: Box<dyn Evaluator> = match spec_path {
+        Some(p) => Box::new(Interpreted::new(&load_spec(p)?)),
+        None => Box::new(Compiled::default()),
+    };
+    let out = crate::eval::run(&text, ev.as_ref()).into_diagnostic()?;
+    println!("{}", serde_json::to_string_pretty(&out).into_diagnostic()?);
+    Ok(())
+}

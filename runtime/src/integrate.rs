@@ -1,0 +1,110 @@
+//! Forward integration of the equations of motion `M(y) zdot = q(y, z)`,
+//! `ydot = f(y, z)` with classical fixed-step RK4, the mass matrix solved by
+//! Cholesky and the quaternion renormalised after each step.
+
+use generated::racebike::{self, Model, N_Y, N_Z};
+use nalgebra::{SMatrix, SVector};
+
+/// A state of the racebike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    /// Generalized coordinates.
+    pub y: [f64; N_Y],
+    /// Generalized velocities.
+    pub z: [f64; N_Z],
+}
+
+/// Why a step could not be taken.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// M(y) was not positive definite (never for a valid model; reported, not panicked).
+    #[error("mass matrix not positive definite at t = {t} s")]
+    NotPositiveDefinite {
+        /// Time.
+        t: f64,
+    },
+    /// The state became NaN or infinite.
+    #[error("non-finite state at t = {t} s")]
+    NonFinite {
+        /// Time.
+        t: f64,
+    },
+}
+
+/// Generalized accelerations with the given extra generalized force
+/// (`q_app + q_gyro + q_extra`).
+pub fn zdot(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<[f64; N_Z], StepError> {
+    let mut mm = [[0.0; N_Z]; N_Z];
+    let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
+    racebike::dynamics(m, &s.y, &s.z, &mut mm, &mut qa, &mut qg, &mut qw);
+    let mat = SMatrix::<f64, N_Z, N_Z>::from_fn(|i, j| mm[i][j]);
+    let q = SVector::<f64, N_Z>::from_fn(|i, _| qa[i] + qg[i] + q_extra[i]);
+    let chol = mat.cholesky().ok_or(StepError::NotPositiveDefinite { t })?;
+    let a = chol.solve(&q);
+    Ok(a.into())
+}
+
+fn derivative(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<State, StepError> {
+    let mut yd = [0.0; N_Y];
+    racebike::ydot(m, &s.y, &s.z, &mut yd);
+    Ok(State { y: yd, z: zdot(m, s, q_extra, t)? })
+}
+
+fn axpy(s: &State, h: f64, d: &State) -> State {
+    let mut o = *s;
+    for i in 0..N_Y {
+        o.y[i] += h * d.y[i];
+    }
+    for i in 0..N_Z {
+        o.z[i] += h * d.z[i];
+    }
+    o
+}
+
+/// One RK4 step of size `h` without external forces (free flight).
+pub fn rk4_step(m: &Model, s: &State, h: f64, t: f64) -> Result<State, StepError> {
+    let q0 = [0.0; N_Z];
+    let k1 = derivative(m, s, &q0, t)?;
+    let k2 = derivative(m, &axpy(s, h / 2.0, &k1), &q0, t + h / 2.0)?;
+    let k3 = derivative(m, &axpy(s, h / 2.0, &k2), &q0, t + h / 2.0)?;
+    let k4 = derivative(m, &axpy(s, h, &k3), &q0, t + h)?;
+    let mut o = *s;
+    for i in 0..N_Y {
+        o.y[i] += h / 6.0 * (k1.y[i] + 2.0 * k2.y[i] + 2.0 * k3.y[i] + k4.y[i]);
+    }
+    for i in 0..N_Z {
+        o.z[i] += h / 6.0 * (k1.z[i] + 2.0 * k2.z[i] + 2.0 * k3.z[i] + k4.z[i]);
+    }
+    let n = o.y[3..7].iter().map(|e| e * e).sum::<f64>().sqrt();
+    for e in &mut o.y[3..7] {
+        *e /= n;
+    }
+    if o.y.iter().chain(o.z.iter()).any(|v| !v.is_finite()) {
+        return Err(StepError::NonFinite { t: t + h });
+    }
+    Ok(o)
+}
+
+/// Kinetic energy `1/2 z^T M z`.
+pub fn kinetic_energy(m: &Model, s: &State) -> f64 {
+    let mut mm = [[0.0; N_Z]; N_Z];
+    racebike::mass_matrix(m, &s.y, &mut mm);
+    let mut t = 0.0;
+    for i in 0..N_Z {
+        for j in 0..N_Z {
+            t += s.z[i] * mm[i][j] * s.z[j];
+        }
+    }
+    0.5 * t
+}
+
+/// Linear momentum in inertial axes, `sum_b m_b v_b` = rows 0..3 of `M z`.
+pub fn linear_momentum(m: &Model, s: &State) -> [f64; 3] {
+    let mut mm = [[0.0; N_Z]; N_Z];
+    racebike::mass_matrix(m, &s.y, &mut mm);
+    let mut p = [0.0; 3];
+    for (i, pi) in p.iter_mut().enumerate() {
+        *pi = (0..N_Z).map(|j| mm[i][j] * s.z[j]).sum();
+    }
+    p
+}
