@@ -87,12 +87,17 @@ impl Graph {
                 t.insert(id, tan);
             }
         }
-        roots.iter().map(|r| t.get(r).copied().unwrap_or(zero)).collect()
+        roots
+            .iter()
+            .map(|r| t.get(r).copied().unwrap_or(zero))
+            .collect()
     }
 
     /// Partial derivatives of `roots` with respect to the variable node `var`.
     pub fn partial(&mut self, roots: &[Id], var: Id) -> Vec<Id> {
-        let v = self.var_index(var).expect("partial derivative with respect to a non-variable");
+        let v = self
+            .var_index(var)
+            .expect("partial derivative with respect to a non-variable");
         let one = self.one();
         self.tangents(roots, &HashMap::from([(v, one)]))
     }
@@ -100,7 +105,9 @@ impl Graph {
     /// Jacobian d roots / d vars, row per root.
     pub fn jacobian(&mut self, roots: &[Id], vars: &[Id]) -> Vec<Vec<Id>> {
         let cols: Vec<Vec<Id>> = vars.iter().map(|&v| self.partial(roots, v)).collect();
-        (0..roots.len()).map(|i| cols.iter().map(|c| c[i]).collect()).collect()
+        (0..roots.len())
+            .map(|i| cols.iter().map(|c| c[i]).collect())
+            .collect()
     }
 }
 

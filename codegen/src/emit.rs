@@ -10,9 +10,9 @@
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
+use crate::Generated;
 use crate::expr::Graph;
 use crate::program::{Op, Operand, Program, Shape};
-use crate::Generated;
 
 /// Largest number of operations folded into one inlined expression.
 const INLINE_LIMIT: usize = 4;
@@ -128,7 +128,10 @@ fn index(shape: Shape, i: usize) -> TokenStream {
             quote!([#i])
         }
         Shape::Matrix(_, c) => {
-            let (r, c) = (Literal::usize_unsuffixed(i / c), Literal::usize_unsuffixed(i % c));
+            let (r, c) = (
+                Literal::usize_unsuffixed(i / c),
+                Literal::usize_unsuffixed(i % c),
+            );
             quote!([#r][#c])
         }
     }
@@ -136,7 +139,11 @@ fn index(shape: Shape, i: usize) -> TokenStream {
 
 /// The statements computing a program's outputs (shared by functions and `derive`).
 fn body(g: &Graph, p: &Program) -> TokenStream {
-    let em = FnEmitter { g, p, inline: inline_plan(p) };
+    let em = FnEmitter {
+        g,
+        p,
+        inline: inline_plan(p),
+    };
     let mut stmts = Vec::new();
     for ins in &p.instrs {
         if em.inline[ins.dst] {
@@ -150,7 +157,9 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
         let name = format_ident!("{}", out.name);
         let stored: Vec<_> = p.stores.iter().filter(|s| s.output == o).collect();
         let mirrored = match (out.symmetric, out.shape) {
-            (true, Shape::Matrix(_, c)) => stored.iter().filter(|s| s.index / c != s.index % c).count(),
+            (true, Shape::Matrix(_, c)) => {
+                stored.iter().filter(|s| s.index / c != s.index % c).count()
+            }
             _ => 0,
         };
         if stored.len() + mirrored < out.shape.len() {
@@ -192,12 +201,21 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
 }
 
 fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
-    p.instrs.iter().flat_map(|i| i.args.iter()).chain(p.stores.iter().map(|s| &s.src)).any(f)
+    p.instrs
+        .iter()
+        .flat_map(|i| i.args.iter())
+        .chain(p.stores.iter().map(|s| &s.src))
+        .any(f)
 }
 
 fn function(g: &Graph, p: &Program) -> TokenStream {
     let name = format_ident!("{}", p.def.name);
-    let mut doc = vec![format!(" {}", p.def.summary), String::new(), format!(" Thesis: {}.", p.def.equation), String::new()];
+    let mut doc = vec![
+        format!(" {}", p.def.summary),
+        String::new(),
+        format!(" Thesis: {}.", p.def.equation),
+        String::new(),
+    ];
     doc.push(" Inputs:".into());
     for i in &p.def.inputs {
         doc.push(format!(" - `{}` [{}]: {}", i.name, i.vars.len(), i.doc));
@@ -208,7 +226,11 @@ fn function(g: &Graph, p: &Program) -> TokenStream {
             Shape::Vector(n) => format!("{n}"),
             Shape::Matrix(r, c) => format!("{r}x{c}"),
         };
-        let sym = if o.symmetric { " (symmetric: upper triangle computed, lower copied)" } else { "" };
+        let sym = if o.symmetric {
+            " (symmetric: upper triangle computed, lower copied)"
+        } else {
+            ""
+        };
         doc.push(format!(" - `{}` [{dims}]: {}{sym}", o.name, o.doc));
     }
     doc.push(String::new());
@@ -256,7 +278,11 @@ fn groups(model: &Generated) -> TokenStream {
         }
     }
     let tables = names.into_iter().map(|gname| {
-        let members: Vec<&Program> = model.programs.iter().filter(|p| p.def.group.as_deref() == Some(gname)).collect();
+        let members: Vec<&Program> = model
+            .programs
+            .iter()
+            .filter(|p| p.def.group.as_deref() == Some(gname))
+            .collect();
         let first = members[0];
         let args = first.def.inputs.iter().map(|i| {
             let len = Literal::usize_unsuffixed(i.vars.len());
@@ -269,7 +295,14 @@ fn groups(model: &Generated) -> TokenStream {
         let n = Literal::usize_unsuffixed(members.len());
         let fns = members.iter().map(|p| format_ident!("{}", p.def.name));
         let ident = format_ident!("{}", gname);
-        let doc = format!(" The functions {}, in order.", members.iter().map(|p| format!("[`{}`]", p.def.name)).collect::<Vec<_>>().join(", "));
+        let doc = format!(
+            " The functions {}, in order.",
+            members
+                .iter()
+                .map(|p| format!("[`{}`]", p.def.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         quote! {
             #[doc = #doc]
             pub const #ident: [fn(&Model, #(#args,)* #(#outs,)*); #n] = [#(#fns),*];
@@ -281,17 +314,33 @@ fn groups(model: &Generated) -> TokenStream {
 /// The whole generated file.
 pub fn rust_source(model: &Generated) -> String {
     let g = &model.graph;
-    let names: Vec<_> = model.params.iter().map(|p| format_ident!("{}", p.name)).collect();
+    let names: Vec<_> = model
+        .params
+        .iter()
+        .map(|p| format_ident!("{}", p.name))
+        .collect();
     let values: Vec<_> = model.params.iter().map(|p| lit(p.value)).collect();
-    let docs: Vec<String> = model.params.iter().map(|p| format!(" `{}` in the spec ({} in SI).", p.written, p.si_unit)).collect();
+    let docs: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!(" `{}` in the spec ({} in SI).", p.written, p.si_unit))
+        .collect();
     let name_strs: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
     let np = Literal::usize_unsuffixed(model.params.len());
     let idx = (0..model.params.len()).map(Literal::usize_unsuffixed);
     let nk = Literal::usize_unsuffixed(model.derive.def.outputs[0].shape.len());
     let derive_body = body(g, &model.derive);
-    let derive_p = if uses(&model.derive, |o| matches!(o, Operand::Param(_))) { quote!(p) } else { quote!(_p) };
+    let derive_p = if uses(&model.derive, |o| matches!(o, Operand::Param(_))) {
+        quote!(p)
+    } else {
+        quote!(_p)
+    };
     let checks = model.checks.iter().map(|c| {
-        let (a, b, msg) = (format_ident!("{}", c.a), format_ident!("{}", c.b), &c.message);
+        let (a, b, msg) = (
+            format_ident!("{}", c.a),
+            format_ident!("{}", c.b),
+            &c.message,
+        );
         quote! {
             if p.#a != p.#b { return Err(ParamError { message: #msg }); }
         }
@@ -307,7 +356,10 @@ pub fn rust_source(model: &Generated) -> String {
             return Err(ParamError { message: "every parameter must be finite" });
         }
     };
-    let (ny, nz) = (Literal::usize_unsuffixed(model.y_names.len()), Literal::usize_unsuffixed(model.z_names.len()));
+    let (ny, nz) = (
+        Literal::usize_unsuffixed(model.y_names.len()),
+        Literal::usize_unsuffixed(model.z_names.len()),
+    );
     let (yn, zn) = (&model.y_names, &model.z_names);
     let nb = Literal::usize_unsuffixed(model.body_ids.len());
     let bodies = &model.body_ids;

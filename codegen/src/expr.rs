@@ -56,7 +56,9 @@ impl Node {
     pub fn children(&self) -> impl Iterator<Item = Id> {
         let (a, b) = match *self {
             Node::Const(_) | Node::Var(_) | Node::Param(_) => (None, None),
-            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => (Some(a), Some(b)),
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => {
+                (Some(a), Some(b))
+            }
             Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) => (Some(a), None),
         };
         a.into_iter().chain(b)
@@ -82,7 +84,10 @@ pub struct Graph {
 impl Graph {
     /// An empty graph whose parameters are called `param_names`.
     pub fn new(param_names: Vec<String>) -> Self {
-        Graph { param_names, ..Default::default() }
+        Graph {
+            param_names,
+            ..Default::default()
+        }
     }
 
     /// The node behind an id.
@@ -153,7 +158,10 @@ impl Graph {
 
     /// A literal.
     pub fn constant(&mut self, v: f64) -> Id {
-        assert!(v.is_finite(), "non-finite literal {v} in a symbolic expression");
+        assert!(
+            v.is_finite(),
+            "non-finite literal {v} in a symbolic expression"
+        );
         let v = if v == 0.0 { 0.0 } else { v };
         self.intern(Node::Const(v.to_bits()))
     }

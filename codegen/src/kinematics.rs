@@ -12,7 +12,7 @@
 use model_spec::{Axis, JointKind, Scalar, Spec};
 
 use crate::expr::{Graph, Id};
-use crate::linalg::{transpose, M3, V3};
+use crate::linalg::{M3, V3, transpose};
 
 /// A body whose inertia is invariant under its own joint rotation (a wheel):
 /// its rotational terms are formed in the carrier frame W, before the spin.
@@ -116,9 +116,12 @@ pub fn combine(g: &mut Graph, cols: &[V3], z: &[Id]) -> V3 {
 /// must stay equal.
 fn spin_invariant(spec: &Spec, b: usize) -> Option<(usize, Option<(usize, usize)>)> {
     let j = spec.joint_of(b);
-    let JointKind::Revolute { axis } = j.kind else { return None };
+    let JointKind::Revolute { axis } = j.kind else {
+        return None;
+    };
     let k = (0..3).find(|&k| axis[k] == 1.0)?;
-    if spec.joints.iter().any(|jj| jj.parent == Some(b)) || spec.points.iter().any(|p| p.body == b) {
+    if spec.joints.iter().any(|jj| jj.parent == Some(b)) || spec.points.iter().any(|p| p.body == b)
+    {
         return None;
     }
     let body = &spec.bodies[b];
@@ -132,25 +135,46 @@ fn spin_invariant(spec: &Spec, b: usize) -> Option<(usize, Option<(usize, usize)
     };
     let t = &body.inertia;
     let zero = |s: Scalar| s == Scalar::Zero;
-    if !(zero(t[k][u]) && zero(t[k][v]) && zero(t[u][v]) && zero(t[u][k]) && zero(t[v][k]) && zero(t[v][u])) {
+    if !(zero(t[k][u])
+        && zero(t[k][v])
+        && zero(t[u][v])
+        && zero(t[u][k])
+        && zero(t[v][k])
+        && zero(t[v][u]))
+    {
         return None;
     }
     match (t[u][u], t[v][v]) {
         (a, c) if a == c => Some((k, None)),
-        (Scalar::Param(a), Scalar::Param(c)) if spec.params[a].value == spec.params[c].value => Some((k, Some((a, c)))),
+        (Scalar::Param(a), Scalar::Param(c)) if spec.params[a].value == spec.params[c].value => {
+            Some((k, Some((a, c))))
+        }
         _ => None,
     }
 }
 
 /// Builds the symbolic kinematics of `spec`, creating the y and z variables.
 pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
-    let y: Vec<Id> = spec.coordinate_names().into_iter().map(|n| g.new_var(n)).collect();
-    let z: Vec<Id> = spec.rate_names().into_iter().map(|n| g.new_var(n)).collect();
+    let y: Vec<Id> = spec
+        .coordinate_names()
+        .into_iter()
+        .map(|n| g.new_var(n))
+        .collect();
+    let z: Vec<Id> = spec
+        .rate_names()
+        .into_iter()
+        .map(|n| g.new_var(n))
+        .collect();
     let nz = z.len();
     let floating = spec.floating_joint().is_some();
     let zero3 = g.v_zero();
     let (a_ir, r0, v0, omega_r) = if floating {
-        (g.quaternion_matrix([y[3], y[4], y[5], y[6]]), [y[0], y[1], y[2]], [z[0], z[1], z[2]], [z[3], z[4], z[5]])
+        (
+            g.quaternion_matrix([y[3], y[4], y[5], y[6]]),
+            [y[0], y[1], y[2]],
+            [z[0], z[1], z[2]],
+            [z[3], z[4], z[5]],
+        )
     } else {
         (g.m_identity(), zero3, zero3, zero3)
     };
@@ -163,7 +187,11 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
         let c = joint.child;
         let body = &spec.bodies[c];
         let mass = scalar(g, body.mass);
-        let inertia = [vec3(g, &body.inertia[0]), vec3(g, &body.inertia[1]), vec3(g, &body.inertia[2])];
+        let inertia = [
+            vec3(g, &body.inertia[0]),
+            vec3(g, &body.inertia[1]),
+            vec3(g, &body.inertia[2]),
+        ];
         let cog_b = vec3(g, &body.cog);
         let mut bk = match &joint.kind {
             JointKind::Floating { .. } => {
@@ -223,7 +251,8 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                 let o_r = g.mat_vec(&parent.a_rb, &origin);
                 let a_rw = g.mat_mul(&parent.a_rb, &pre);
                 let pre_t = transpose(&pre);
-                let jw_w_inherited: Vec<V3> = parent.jw_b.iter().map(|c| g.mat_vec(&pre_t, c)).collect();
+                let jw_w_inherited: Vec<V3> =
+                    parent.jw_b.iter().map(|c| g.mat_vec(&pre_t, c)).collect();
                 match kind {
                     JointKind::Revolute { axis } => {
                         let (cq, sq) = (g.cos(q), g.sin(q));
@@ -258,7 +287,19 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                             Spin { col: oz, axis: *axis }
                         });
                         let jw_w = if spin.is_some() { jw_w } else { jw_b.clone() };
-                        BodyKin { a_rb, r, jw_r, jw_b, jv, cog_r: zero3, jc: vec![], jw_w, spin, mass, inertia }
+                        BodyKin {
+                            a_rb,
+                            r,
+                            jw_r,
+                            jw_b,
+                            jv,
+                            cog_r: zero3,
+                            jc: vec![],
+                            jw_w,
+                            spin,
+                            mass,
+                            inertia,
+                        }
                     }
                     JointKind::Prismatic { axis } => {
                         let av = g.v_const(*axis);
@@ -310,7 +351,10 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
         r0,
         v0,
         omega_r,
-        bodies: bodies.into_iter().map(|b| b.expect("every body is in the tree")).collect(),
+        bodies: bodies
+            .into_iter()
+            .map(|b| b.expect("every body is in the tree"))
+            .collect(),
         joint_rates,
         equalities,
     }
@@ -365,6 +409,9 @@ impl Kinematics {
     /// Seeds of the directional derivative along the joint coordinates:
     /// each coordinate's tangent is its rate (z held fixed).
     pub fn joint_seeds(&self, g: &Graph) -> std::collections::HashMap<u32, Id> {
-        self.joint_rates.iter().map(|&(q, qd)| (g.var_index(q).unwrap(), qd)).collect()
+        self.joint_rates
+            .iter()
+            .map(|&(q, qd)| (g.var_index(q).unwrap(), qd))
+            .collect()
     }
 }

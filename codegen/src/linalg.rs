@@ -11,7 +11,11 @@ pub type M3 = [[Id; 3]; 3];
 impl Graph {
     /// Literal vector.
     pub fn v_const(&mut self, v: [f64; 3]) -> V3 {
-        [self.constant(v[0]), self.constant(v[1]), self.constant(v[2])]
+        [
+            self.constant(v[0]),
+            self.constant(v[1]),
+            self.constant(v[2]),
+        ]
     }
 
     /// Zero vector.
@@ -26,12 +30,20 @@ impl Graph {
 
     /// a + b
     pub fn v_add(&mut self, a: &V3, b: &V3) -> V3 {
-        [self.add(a[0], b[0]), self.add(a[1], b[1]), self.add(a[2], b[2])]
+        [
+            self.add(a[0], b[0]),
+            self.add(a[1], b[1]),
+            self.add(a[2], b[2]),
+        ]
     }
 
     /// a - b
     pub fn v_sub(&mut self, a: &V3, b: &V3) -> V3 {
-        [self.sub(a[0], b[0]), self.sub(a[1], b[1]), self.sub(a[2], b[2])]
+        [
+            self.sub(a[0], b[0]),
+            self.sub(a[1], b[1]),
+            self.sub(a[2], b[2]),
+        ]
     }
 
     /// s * a
@@ -143,10 +155,18 @@ impl Graph {
             let m = g.mul(a, b);
             g.mul(two, m)
         };
-        let (e1e2, e0e3, e0e2, e1e3, e2e3, e0e1) =
-            (prod(self, e1, e2), prod(self, e0, e3), prod(self, e0, e2), prod(self, e1, e3), prod(self, e2, e3), prod(self, e0, e1));
+        let (e1e2, e0e3, e0e2, e1e3, e2e3, e0e1) = (
+            prod(self, e1, e2),
+            prod(self, e0, e3),
+            prod(self, e0, e2),
+            prod(self, e1, e3),
+            prod(self, e2, e3),
+            prod(self, e0, e1),
+        );
         let diag = |g: &mut Graph, s: [f64; 4]| {
-            let t: Vec<Id> = (0..4).map(|i| if s[i] > 0.0 { sq[i] } else { g.neg(sq[i]) }).collect();
+            let t: Vec<Id> = (0..4)
+                .map(|i| if s[i] > 0.0 { sq[i] } else { g.neg(sq[i]) })
+                .collect();
             let a = g.add(t[0], t[1]);
             let b = g.add(t[2], t[3]);
             g.add(a, b)
@@ -164,5 +184,9 @@ impl Graph {
 
 /// Transpose.
 pub fn transpose(a: &M3) -> M3 {
-    [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
+    [
+        [a[0][0], a[1][0], a[2][0]],
+        [a[0][1], a[1][1], a[2][1]],
+        [a[0][2], a[1][2], a[2][2]],
+    ]
 }

@@ -24,7 +24,7 @@
 use model_spec::{JointKind, Spec};
 
 use crate::expr::{Graph, Id};
-use crate::kinematics::{combine, Kinematics};
+use crate::kinematics::{Kinematics, combine};
 use crate::linalg::V3;
 use crate::program::{FnDef, Input, Output, Shape};
 
@@ -45,7 +45,9 @@ fn z_units(spec: &Spec) -> Vec<&'static str> {
     let mut u = Vec::new();
     for j in &spec.joints {
         match j.kind {
-            JointKind::Floating { .. } => u.extend(["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"]),
+            JointKind::Floating { .. } => {
+                u.extend(["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"])
+            }
             JointKind::Revolute { .. } => u.push("rad/s"),
             JointKind::Prismatic { .. } => u.push("m/s"),
         }
@@ -54,16 +56,33 @@ fn z_units(spec: &Spec) -> Vec<&'static str> {
 }
 
 fn describe(names: &[String], units: &[&str]) -> String {
-    names.iter().zip(units).map(|(n, u)| format!("{n} [{u}]")).collect::<Vec<_>>().join(", ")
+    names
+        .iter()
+        .zip(units)
+        .map(|(n, u)| format!("{n} [{u}]"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn vector(name: &str, doc: &str, e: Vec<Id>) -> Output {
-    Output { name: name.into(), doc: doc.into(), shape: Shape::Vector(e.len()), entries: e, symmetric: false }
+    Output {
+        name: name.into(),
+        doc: doc.into(),
+        shape: Shape::Vector(e.len()),
+        entries: e,
+        symmetric: false,
+    }
 }
 
 fn matrix(name: &str, doc: &str, rows: Vec<Vec<Id>>) -> Output {
     let (r, c) = (rows.len(), rows.first().map_or(0, |x| x.len()));
-    Output { name: name.into(), doc: doc.into(), shape: Shape::Matrix(r, c), entries: rows.concat(), symmetric: false }
+    Output {
+        name: name.into(),
+        doc: doc.into(),
+        shape: Shape::Matrix(r, c),
+        entries: rows.concat(),
+        symmetric: false,
+    }
 }
 
 /// Everything needed to build the definitions.
@@ -82,7 +101,10 @@ impl<'a> ModelBuilder<'a> {
         let kin = crate::kinematics::build(g, spec);
         let y_in = Input {
             name: "y".into(),
-            doc: format!("generalized coordinates (Eq. 4.10): {}", describe(&spec.coordinate_names(), &y_units(spec))),
+            doc: format!(
+                "generalized coordinates (Eq. 4.10): {}",
+                describe(&spec.coordinate_names(), &y_units(spec))
+            ),
             vars: kin.y.clone(),
         };
         let z_in = Input {
@@ -93,11 +115,30 @@ impl<'a> ModelBuilder<'a> {
             ),
             vars: kin.z.clone(),
         };
-        ModelBuilder { spec, kin, y_in, z_in }
+        ModelBuilder {
+            spec,
+            kin,
+            y_in,
+            z_in,
+        }
     }
 
-    fn def(&self, name: String, summary: String, equation: &str, inputs: Vec<Input>, outputs: Vec<Output>) -> FnDef {
-        FnDef { name, summary, equation: equation.into(), inputs, outputs, group: None }
+    fn def(
+        &self,
+        name: String,
+        summary: String,
+        equation: &str,
+        inputs: Vec<Input>,
+        outputs: Vec<Output>,
+    ) -> FnDef {
+        FnDef {
+            name,
+            summary,
+            equation: equation.into(),
+            inputs,
+            outputs,
+            group: None,
+        }
     }
 
     /// Inertial CoG velocity of body b.
@@ -125,7 +166,10 @@ impl<'a> ModelBuilder<'a> {
             let r = self.cog_position(g, b);
             defs.push(self.def(
                 format!("f_r{id}0I"),
-                format!("CoG position of body {id} ({}) in inertial axes.", body.name),
+                format!(
+                    "CoG position of body {id} ({}) in inertial axes.",
+                    body.name
+                ),
                 "Sec. 4.5.1, Eqs. 4.5, 4.14-4.21",
                 vec![y.clone()],
                 vec![vector("r", "CoG position, inertial axes, m", r.to_vec())],
@@ -137,7 +181,10 @@ impl<'a> ModelBuilder<'a> {
             let v = self.cog_velocity(g, b);
             defs.push(self.def(
                 format!("f_v{id}0I"),
-                format!("CoG velocity of body {id} ({}) in inertial axes.", body.name),
+                format!(
+                    "CoG velocity of body {id} ({}) in inertial axes.",
+                    body.name
+                ),
                 "Sec. 4.5.2, Eqs. 4.9, 4.22",
                 vec![y.clone(), z.clone()],
                 vec![vector("v", "CoG velocity, inertial axes, m/s", v.to_vec())],
@@ -149,10 +196,17 @@ impl<'a> ModelBuilder<'a> {
             let w = self.kin.omega_body(g, b);
             defs.push(self.def(
                 format!("f_omI{id}{id}"),
-                format!("Angular velocity of body {id} ({}) in its own axes.", body.name),
+                format!(
+                    "Angular velocity of body {id} ({}) in its own axes.",
+                    body.name
+                ),
                 "Sec. 4.5.3, Eq. 4.23",
                 vec![y.clone(), z.clone()],
-                vec![vector("omega", "angular velocity, body axes, rad/s", w.to_vec())],
+                vec![vector(
+                    "omega",
+                    "angular velocity, body axes, rad/s",
+                    w.to_vec(),
+                )],
             ));
             defs.last_mut().unwrap().group = Some("BODY_OMEGAS".into());
         }
@@ -161,15 +215,43 @@ impl<'a> ModelBuilder<'a> {
             let v = self.cog_velocity(g, b);
             let w = self.kin.omega_body(g, b);
             let jobs: [(&str, &V3, &Vec<Id>, &str, &str); 4] = [
-                ("J_vy", &v, &self.kin.y, "dv/dy, CoG velocity (inertial axes) by y", "Eq. 4.25"),
-                ("J_vz", &v, &self.kin.z, "dv/dz, CoG velocity (inertial axes) by z", "Eq. 4.26"),
-                ("J_wy", &w, &self.kin.y, "domega/dy, body angular velocity (body axes) by y", "Eq. 4.27"),
-                ("J_wz", &w, &self.kin.z, "domega/dz, body angular velocity (body axes) by z", "Eq. 4.28"),
+                (
+                    "J_vy",
+                    &v,
+                    &self.kin.y,
+                    "dv/dy, CoG velocity (inertial axes) by y",
+                    "Eq. 4.25",
+                ),
+                (
+                    "J_vz",
+                    &v,
+                    &self.kin.z,
+                    "dv/dz, CoG velocity (inertial axes) by z",
+                    "Eq. 4.26",
+                ),
+                (
+                    "J_wy",
+                    &w,
+                    &self.kin.y,
+                    "domega/dy, body angular velocity (body axes) by y",
+                    "Eq. 4.27",
+                ),
+                (
+                    "J_wz",
+                    &w,
+                    &self.kin.z,
+                    "domega/dz, body angular velocity (body axes) by z",
+                    "Eq. 4.28",
+                ),
             ];
             for (name, f, vars, doc, eq) in jobs {
                 let jac = g.jacobian(f, vars);
                 // Velocities are linear in z: J_*z depend on y only.
-                let inputs = if name.ends_with('z') { vec![y.clone()] } else { vec![y.clone(), z.clone()] };
+                let inputs = if name.ends_with('z') {
+                    vec![y.clone()]
+                } else {
+                    vec![y.clone(), z.clone()]
+                };
                 defs.push(self.def(
                     format!("{name}_{id}"),
                     format!("Jacobian {name} of body {id} ({}).", body.name),
@@ -191,20 +273,34 @@ impl<'a> ModelBuilder<'a> {
             entries: m.concat(),
             symmetric: true,
         };
-        defs.push(self.def("mass_matrix".into(), "Generalized mass matrix M(y).".into(), "Sec. 4.5.6, Eqs. 3.20, 4.30", vec![y.clone()], vec![m_out()]));
+        defs.push(self.def(
+            "mass_matrix".into(),
+            "Generalized mass matrix M(y).".into(),
+            "Sec. 4.5.6, Eqs. 3.20, 4.30",
+            vec![y.clone()],
+            vec![m_out()],
+        ));
         defs.push(self.def(
             "q_app".into(),
             "Generalized apparent (centrifugal and Coriolis) forces.".into(),
             "Sec. 4.5.7, Eqs. 3.22, 4.29, 4.34",
             vec![y.clone(), z.clone()],
-            vec![vector("q", "generalized forces, SI (N, N m)", q_app.clone())],
+            vec![vector(
+                "q",
+                "generalized forces, SI (N, N m)",
+                q_app.clone(),
+            )],
         ));
         defs.push(self.def(
             "q_gyro".into(),
             "Generalized gyroscopic forces.".into(),
             "Sec. 4.5.7, Eq. 4.35",
             vec![y.clone(), z.clone()],
-            vec![vector("q", "generalized forces, SI (N, N m)", q_gyro.clone())],
+            vec![vector(
+                "q",
+                "generalized forces, SI (N, N m)",
+                q_gyro.clone(),
+            )],
         ));
         defs.push(self.def(
             "q_grav".into(),
@@ -226,13 +322,16 @@ impl<'a> ModelBuilder<'a> {
             ],
         ));
         let ydot = self.ydot(g);
-        defs.push(self.def(
-            "ydot".into(),
-            "Kinematics ydot(y, z): rdot = v, pdot = 1/2 L(p)^T omega, joint rates one to one.".into(),
-            "Eqs. 3.9-3.10, 4.12",
-            vec![y.clone(), z.clone()],
-            vec![vector("ydot", "time derivative of y", ydot)],
-        ));
+        defs.push(
+            self.def(
+                "ydot".into(),
+                "Kinematics ydot(y, z): rdot = v, pdot = 1/2 L(p)^T omega, joint rates one to one."
+                    .into(),
+                "Eqs. 3.9-3.10, 4.12",
+                vec![y.clone(), z.clone()],
+                vec![vector("ydot", "time derivative of y", ydot)],
+            ),
+        );
         let t = self.kinetic_energy(g);
         defs.push(self.def(
             "kinetic_energy".into(),
@@ -246,10 +345,17 @@ impl<'a> ModelBuilder<'a> {
             let r = self.kin.point_position(g, p.body, &at);
             let v = self.kin.point_velocity(g, p.body, &at);
             let bid = &spec.bodies[p.body].id;
-            let what = if p.doc.is_empty() { String::new() } else { format!(" ({})", p.doc) };
+            let what = if p.doc.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", p.doc)
+            };
             defs.push(self.def(
                 format!("f_r{}I", p.name),
-                format!("Position of point {}{what}, fixed to body {bid}, in inertial axes.", p.name),
+                format!(
+                    "Position of point {}{what}, fixed to body {bid}, in inertial axes.",
+                    p.name
+                ),
                 "Eq. 4.5",
                 vec![y.clone()],
                 vec![vector("r", "position, inertial axes, m", r.to_vec())],
@@ -257,7 +363,10 @@ impl<'a> ModelBuilder<'a> {
             defs.last_mut().unwrap().group = Some("POINT_POSITIONS".into());
             defs.push(self.def(
                 format!("f_v{}I", p.name),
-                format!("Velocity of point {}{what}, fixed to body {bid}, in inertial axes.", p.name),
+                format!(
+                    "Velocity of point {}{what}, fixed to body {bid}, in inertial axes.",
+                    p.name
+                ),
                 "Eq. 4.9",
                 vec![y.clone(), z.clone()],
                 vec![vector("v", "velocity, inertial axes, m/s", v.to_vec())],
@@ -356,7 +465,13 @@ impl<'a> ModelBuilder<'a> {
         }
         (0..nz)
             .map(|j| {
-                let terms: Vec<Id> = self.kin.bodies.iter().zip(&h).map(|(bk, hb)| g.dot(&bk.jw_w[j], hb)).collect();
+                let terms: Vec<Id> = self
+                    .kin
+                    .bodies
+                    .iter()
+                    .zip(&h)
+                    .map(|(bk, hb)| g.dot(&bk.jw_w[j], hb))
+                    .collect();
                 let s = g.sum(terms);
                 g.neg(s)
             })
@@ -442,7 +557,11 @@ impl<'a> ModelBuilder<'a> {
             // pdot = 1/2 L(p)^T omega, L as thesis Eq. 3.9.
             let [e0, e1, e2, e3] = [y[3], y[4], y[5], y[6]];
             let n = |g: &mut Graph, x: Id| g.neg(x);
-            let l = [[n(g, e1), e0, e3, n(g, e2)], [n(g, e2), n(g, e3), e0, e1], [n(g, e3), e2, n(g, e1), e0]];
+            let l = [
+                [n(g, e1), e0, e3, n(g, e2)],
+                [n(g, e2), n(g, e3), e0, e1],
+                [n(g, e3), e2, n(g, e1), e0],
+            ];
             let half = g.constant(0.5);
             for c in 0..4 {
                 let col = [l[0][c], l[1][c], l[2][c]];
@@ -476,8 +595,13 @@ impl<'a> ModelBuilder<'a> {
         let spec = self.spec;
         let b = t.wheel;
         let bk = &self.kin.bodies[b];
-        let JointKind::Revolute { axis } = spec.joint_of(b).kind else { unreachable!("validated") };
-        let n: Vec<Id> = ["x", "y", "z"].iter().map(|c| g.new_var(format!("{}_n{c}", t.name))).collect();
+        let JointKind::Revolute { axis } = spec.joint_of(b).kind else {
+            unreachable!("validated")
+        };
+        let n: Vec<Id> = ["x", "y", "z"]
+            .iter()
+            .map(|c| g.new_var(format!("{}_n{c}", t.name)))
+            .collect();
         let defl = g.new_var(format!("{}_s", t.name));
         let n3 = [n[0], n[1], n[2]];
         let av = g.v_const(axis);
@@ -508,8 +632,16 @@ impl<'a> ModelBuilder<'a> {
         let v = g.v_add(&vw, &x);
         let jac = g.jacobian(&v, &self.kin.z);
         let (y, z) = (&self.y_in, &self.z_in);
-        let n_in = Input { name: "n".into(), doc: "unit road normal at the contact, inertial axes".into(), vars: n };
-        let s_in = Input { name: "s".into(), doc: "radial tyre deflection (0 = undeformed), m".into(), vars: vec![defl] };
+        let n_in = Input {
+            name: "n".into(),
+            doc: "unit road normal at the contact, inertial axes".into(),
+            vars: n,
+        };
+        let s_in = Input {
+            name: "s".into(),
+            doc: "radial tyre deflection (0 = undeformed), m".into(),
+            vars: vec![defl],
+        };
         let name = &t.name;
         let wid = &spec.bodies[b].id;
         vec![
@@ -518,18 +650,26 @@ impl<'a> ModelBuilder<'a> {
                 format!("Contact point {name} of the toroidal tyre on wheel {wid}, inertial axes."),
                 "Sec. 3.4.1, 4.4, 5.3 (MODEL.md tyre contact geometry)",
                 vec![y.clone(), n_in.clone(), s_in.clone()],
-                vec![vector("r", "contact point, inertial axes, m", contact.to_vec())],
+                vec![vector(
+                    "r",
+                    "contact point, inertial axes, m",
+                    contact.to_vec(),
+                )],
             ),
             self.def(
                 format!("f_v{name}I"),
-                format!("Velocity of the wheel-{wid} material point at contact {name}, inertial axes."),
+                format!(
+                    "Velocity of the wheel-{wid} material point at contact {name}, inertial axes."
+                ),
                 "Eq. 3.11 on the wheel body",
                 vec![y.clone(), z.clone(), n_in.clone(), s_in.clone()],
                 vec![vector("v", "velocity, inertial axes, m/s", v.to_vec())],
             ),
             self.def(
                 format!("J_vz_{name}"),
-                format!("Velocity Jacobian dv/dz of the wheel-{wid} material point at contact {name}."),
+                format!(
+                    "Velocity Jacobian dv/dz of the wheel-{wid} material point at contact {name}."
+                ),
                 "Eq. 4.26 for the contact point, used by Eq. 4.33 for tyre forces",
                 vec![y.clone(), n_in, s_in],
                 vec![matrix("J", "dv/dz, inertial axes", jac)],
@@ -540,7 +680,9 @@ impl<'a> ModelBuilder<'a> {
     fn aim(&self, g: &mut Graph) -> FnDef {
         let nz = self.kin.z.len();
         let q: Vec<Id> = (0..nz).map(|i| g.new_var(format!("q_aim{i}"))).collect();
-        let a_ip: Vec<Id> = (0..9).map(|i| g.new_var(format!("A_Ip{}{}", i / 3, i % 3))).collect();
+        let a_ip: Vec<Id> = (0..9)
+            .map(|i| g.new_var(format!("A_Ip{}{}", i / 3, i % 3)))
+            .collect();
         let f_i = [q[0], q[1], q[2]];
         let m_c = [q[3], q[4], q[5]];
         // Moment about the chassis CoG, Eq. 4.46: M_C0 = M_C1 + r_C0C1 x F_C.
@@ -553,7 +695,11 @@ impl<'a> ModelBuilder<'a> {
         let f_c = g.mat_t_vec(&self.kin.a_ir, &f_i);
         let x = g.cross(&r_c0c1, &f_c);
         let m_c0 = g.v_add(&m_c, &x);
-        let a_ip_m = [[a_ip[0], a_ip[1], a_ip[2]], [a_ip[3], a_ip[4], a_ip[5]], [a_ip[6], a_ip[7], a_ip[8]]];
+        let a_ip_m = [
+            [a_ip[0], a_ip[1], a_ip[2]],
+            [a_ip[3], a_ip[4], a_ip[5]],
+            [a_ip[6], a_ip[7], a_ip[8]],
+        ];
         let f_p = g.mat_t_vec(&a_ip_m, &f_i);
         let m_i = g.mat_vec(&self.kin.a_ir, &m_c);
         let m_p = g.mat_t_vec(&a_ip_m, &m_i);

@@ -275,7 +275,9 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
     for r in &roots {
         need[r.2.index()] = true;
     }
-    let is_hoisted = |id: Id, hoist: &Option<&mut Hoist>| hoist.is_some() && g.is_param_only(id) && !g.node(id).is_atom();
+    let is_hoisted = |id: Id, hoist: &Option<&mut Hoist>| {
+        hoist.is_some() && g.is_param_only(id) && !g.node(id).is_atom()
+    };
     for i in (0..max).rev() {
         let id = Id(i as u32);
         if need[i] && !is_hoisted(id, &hoist) {
@@ -297,7 +299,11 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
             Node::Const(b) => Operand::Const(f64::from_bits(b)),
             Node::Var(v) => {
                 let (a, k) = *var_slot.get(&v).unwrap_or_else(|| {
-                    panic!("function `{}` uses variable `{}` that is not among its inputs", def.name, g.var_name(v))
+                    panic!(
+                        "function `{}` uses variable `{}` that is not among its inputs",
+                        def.name,
+                        g.var_name(v)
+                    )
                 });
                 Operand::Input(a, k)
             }
@@ -324,21 +330,42 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
                     Op::Sin | Op::Cos | Op::Sqrt => counts.calls += 1,
                 }
                 let dst = instrs.len();
-                instrs.push(Instr { op, args: args.iter().map(|a| slot[a]).collect(), dst });
+                instrs.push(Instr {
+                    op,
+                    args: args.iter().map(|a| slot[a]).collect(),
+                    dst,
+                });
                 Operand::Temp(dst)
             }
         };
         slot.insert(id, operand);
     }
-    let stores = roots.iter().map(|&(o, i, e)| Store { output: o, index: i, src: slot[&e] }).collect();
-    Program { n_temps: instrs.len(), def, instrs, stores, counts }
+    let stores = roots
+        .iter()
+        .map(|&(o, i, e)| Store {
+            output: o,
+            index: i,
+            src: slot[&e],
+        })
+        .collect();
+    Program {
+        n_temps: instrs.len(),
+        def,
+        instrs,
+        stores,
+        counts,
+    }
 }
 
 impl Program {
     /// How often each temporary is read (by instructions and stores).
     pub fn use_counts(&self) -> Vec<usize> {
         let mut uses = vec![0; self.n_temps];
-        let reads = self.instrs.iter().flat_map(|i| i.args.iter()).chain(self.stores.iter().map(|s| &s.src));
+        let reads = self
+            .instrs
+            .iter()
+            .flat_map(|i| i.args.iter())
+            .chain(self.stores.iter().map(|s| &s.src));
         for op in reads {
             if let Operand::Temp(t) = op {
                 uses[*t] += 1;
@@ -396,17 +423,34 @@ impl Program {
     /// that the snapshot tests keep.
     pub fn listing(&self, g: &Graph) -> String {
         let mut s = String::new();
-        let ins: Vec<String> = self.def.inputs.iter().map(|i| format!("{}[{}]", i.name, i.vars.len())).collect();
+        let ins: Vec<String> = self
+            .def
+            .inputs
+            .iter()
+            .map(|i| format!("{}[{}]", i.name, i.vars.len()))
+            .collect();
         let outs: Vec<String> = self
             .def
             .outputs
             .iter()
             .map(|o| match o.shape {
                 Shape::Vector(n) => format!("{}[{n}]", o.name),
-                Shape::Matrix(r, c) => format!("{}[{r}x{c}]{}", o.name, if o.symmetric { " sym" } else { "" }),
+                Shape::Matrix(r, c) => format!(
+                    "{}[{r}x{c}]{}",
+                    o.name,
+                    if o.symmetric { " sym" } else { "" }
+                ),
             })
             .collect();
-        writeln!(s, "fn {}({}) -> {}  // {}", self.def.name, ins.join(", "), outs.join(", "), self.counts).unwrap();
+        writeln!(
+            s,
+            "fn {}({}) -> {}  // {}",
+            self.def.name,
+            ins.join(", "),
+            outs.join(", "),
+            self.counts
+        )
+        .unwrap();
         let name = |o: &Operand| self.operand_text(g, o);
         for i in &self.instrs {
             let rhs = match i.op {
@@ -423,7 +467,13 @@ impl Program {
         }
         for st in &self.stores {
             let out = &self.def.outputs[st.output];
-            writeln!(s, "  {} = {}", out.shape.entry(&out.name, st.index), name(&st.src)).unwrap();
+            writeln!(
+                s,
+                "  {} = {}",
+                out.shape.entry(&out.name, st.index),
+                name(&st.src)
+            )
+            .unwrap();
         }
         s
     }

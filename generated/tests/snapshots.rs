@@ -4,7 +4,8 @@
 //! with `cargo insta review` (or `INSTA_UPDATE=always cargo test`).
 
 fn regenerate() -> codegen::Generated {
-    let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").expect("spec is valid");
+    let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
+        .expect("spec is valid");
     codegen::generate(&spec, "model-spec/racebike.toml")
 }
 
@@ -21,6 +22,10 @@ fn rust_snapshot_is_fresh() {
 #[test]
 fn compiled_code_matches_spec_on_disk() {
     // The compiled-in spec is the one on disk: build.rs reran after the last edit.
-    let on_disk = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../model-spec/racebike.toml")).unwrap();
+    let on_disk = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../model-spec/racebike.toml"
+    ))
+    .unwrap();
     assert_eq!(on_disk, generated::RACEBIKE_SPEC);
 }

@@ -2,9 +2,9 @@
 //! offending text; [`SpecError`] carries all problems of one file at once and
 //! renders them with file, line and column (miette).
 
-use miette::{Diagnostic, NamedSource, SourceSpan};
 #[allow(unused_imports)]
 use miette::Diagnostic as _;
+use miette::{Diagnostic, NamedSource, SourceSpan};
 use thiserror::Error;
 
 /// One problem found in a spec.
@@ -51,7 +51,10 @@ pub enum Problem {
     },
     /// More than one body hangs off the world.
     #[error("more than one root: bodies `{first_body}` and `{body}` are both attached to `world`")]
-    #[diagnostic(code(spec::roots), help("a model has exactly one root joint whose parent is `world`"))]
+    #[diagnostic(
+        code(spec::roots),
+        help("a model has exactly one root joint whose parent is `world`")
+    )]
     MultipleRoots {
         /// The first root body.
         first_body: String,
@@ -84,7 +87,10 @@ pub enum Problem {
     },
     /// A body with two parent joints, or a chain of parents that closes on itself.
     #[error("kinematic loop: {detail}")]
-    #[diagnostic(code(spec::kinematic_loop), help("the joints must form a tree: each body has exactly one parent joint"))]
+    #[diagnostic(
+        code(spec::kinematic_loop),
+        help("the joints must form a tree: each body has exactly one parent joint")
+    )]
     Loop {
         /// What closes the loop.
         detail: String,
@@ -105,7 +111,9 @@ pub enum Problem {
         at: SourceSpan,
     },
     /// Inertia tensor not symmetric.
-    #[error("inertia tensor of body `{body}` is not symmetric: entry ({i},{j}) differs from ({j},{i})")]
+    #[error(
+        "inertia tensor of body `{body}` is not symmetric: entry ({i},{j}) differs from ({j},{i})"
+    )]
     #[diagnostic(code(spec::inertia))]
     InertiaNotSymmetric {
         /// Body id.
@@ -119,7 +127,9 @@ pub enum Problem {
         at: SourceSpan,
     },
     /// Inertia tensor not positive definite.
-    #[error("inertia tensor of body `{body}` is not positive definite (principal moments {moments})")]
+    #[error(
+        "inertia tensor of body `{body}` is not positive definite (principal moments {moments})"
+    )]
     #[diagnostic(code(spec::inertia))]
     InertiaNotPositiveDefinite {
         /// Body id.
@@ -131,8 +141,15 @@ pub enum Problem {
         at: SourceSpan,
     },
     /// Principal moments violate A + B >= C.
-    #[error("inertia tensor of body `{body}` violates the triangle inequality: principal moments {moments}")]
-    #[diagnostic(code(spec::inertia), help("no rigid body has one principal moment larger than the sum of the other two; to keep such data on purpose, set waive_triangle_inequality = \"<reason>\" on the body"))]
+    #[error(
+        "inertia tensor of body `{body}` violates the triangle inequality: principal moments {moments}"
+    )]
+    #[diagnostic(
+        code(spec::inertia),
+        help(
+            "no rigid body has one principal moment larger than the sum of the other two; to keep such data on purpose, set waive_triangle_inequality = \"<reason>\" on the body"
+        )
+    )]
     InertiaTriangle {
         /// Body id.
         body: String,
@@ -236,9 +253,12 @@ impl SpecError {
     /// and by the snapshot tests.
     pub fn render_plain(&self) -> String {
         let mut out = String::new();
-        let handler = miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100);
-        handler.render_report(&mut out, self).expect("writing to a String cannot fail");
+        let handler =
+            miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+                .with_width(100);
+        handler
+            .render_report(&mut out, self)
+            .expect("writing to a String cannot fail");
         out
     }
 }

@@ -32,7 +32,11 @@ use miette::NamedSource;
 /// Parses and validates spec text; `path` is only used in messages.
 pub fn parse(src: &str, path: &str) -> Result<Spec, Box<SpecError>> {
     let fail = |problems: Vec<Problem>| {
-        Box::new(SpecError { path: path.to_string(), src: NamedSource::new(path, src.to_string()), problems })
+        Box::new(SpecError {
+            path: path.to_string(),
+            src: NamedSource::new(path, src.to_string()),
+            problems,
+        })
     };
     let raw: raw::RawSpec = toml::from_str(src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
@@ -48,6 +52,9 @@ pub fn parse(src: &str, path: &str) -> Result<Spec, Box<SpecError>> {
 pub fn load(path: impl AsRef<std::path::Path>) -> Result<Spec, LoadError> {
     let p = path.as_ref();
     let shown = p.display().to_string();
-    let src = std::fs::read_to_string(p).map_err(|source| LoadError::Io { path: shown.clone(), source })?;
+    let src = std::fs::read_to_string(p).map_err(|source| LoadError::Io {
+        path: shown.clone(),
+        source,
+    })?;
     Ok(parse(&src, &shown)?)
 }

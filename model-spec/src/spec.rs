@@ -214,12 +214,17 @@ impl Spec {
 
     /// The joint whose child is body `b`.
     pub fn joint_of(&self, b: usize) -> &Joint {
-        self.joints.iter().find(|j| j.child == b).expect("validated: every body has a joint")
+        self.joints
+            .iter()
+            .find(|j| j.child == b)
+            .expect("validated: every body has a joint")
     }
 
     /// The floating joint, if the model has a free-flying root.
     pub fn floating_joint(&self) -> Option<&Joint> {
-        self.joints.iter().find(|j| matches!(j.kind, JointKind::Floating { .. }))
+        self.joints
+            .iter()
+            .find(|j| matches!(j.kind, JointKind::Floating { .. }))
     }
 
     /// Names of the generalized coordinates y, in order.

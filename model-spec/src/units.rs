@@ -23,31 +23,76 @@ pub struct Dim {
 
 impl Dim {
     /// Dimensionless.
-    pub const ONE: Dim = Dim { kg: 0, m: 0, s: 0, rad: 0 };
+    pub const ONE: Dim = Dim {
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 0,
+    };
     /// Mass, kg.
-    pub const MASS: Dim = Dim { kg: 1, m: 0, s: 0, rad: 0 };
+    pub const MASS: Dim = Dim {
+        kg: 1,
+        m: 0,
+        s: 0,
+        rad: 0,
+    };
     /// Length, m.
-    pub const LENGTH: Dim = Dim { kg: 0, m: 1, s: 0, rad: 0 };
+    pub const LENGTH: Dim = Dim {
+        kg: 0,
+        m: 1,
+        s: 0,
+        rad: 0,
+    };
     /// Plane angle, rad.
-    pub const ANGLE: Dim = Dim { kg: 0, m: 0, s: 0, rad: 1 };
+    pub const ANGLE: Dim = Dim {
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 1,
+    };
     /// Moment of inertia, kg m^2.
-    pub const INERTIA: Dim = Dim { kg: 1, m: 2, s: 0, rad: 0 };
+    pub const INERTIA: Dim = Dim {
+        kg: 1,
+        m: 2,
+        s: 0,
+        rad: 0,
+    };
     /// Acceleration, m/s^2.
-    pub const ACCELERATION: Dim = Dim { kg: 0, m: 1, s: -2, rad: 0 };
+    pub const ACCELERATION: Dim = Dim {
+        kg: 0,
+        m: 1,
+        s: -2,
+        rad: 0,
+    };
 
     fn pow(self, n: i8) -> Dim {
-        Dim { kg: self.kg * n, m: self.m * n, s: self.s * n, rad: self.rad * n }
+        Dim {
+            kg: self.kg * n,
+            m: self.m * n,
+            s: self.s * n,
+            rad: self.rad * n,
+        }
     }
 
     fn mul(self, o: Dim) -> Dim {
-        Dim { kg: self.kg + o.kg, m: self.m + o.m, s: self.s + o.s, rad: self.rad + o.rad }
+        Dim {
+            kg: self.kg + o.kg,
+            m: self.m + o.m,
+            s: self.s + o.s,
+            rad: self.rad + o.rad,
+        }
     }
 }
 
 impl fmt::Display for Dim {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut parts = Vec::new();
-        for (sym, e) in [("kg", self.kg), ("m", self.m), ("s", self.s), ("rad", self.rad)] {
+        for (sym, e) in [
+            ("kg", self.kg),
+            ("m", self.m),
+            ("s", self.s),
+            ("rad", self.rad),
+        ] {
             match e {
                 0 => {}
                 1 => parts.push(sym.to_string()),
@@ -85,7 +130,9 @@ pub enum UnitError {
 impl fmt::Display for UnitError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            UnitError::NoNumber => write!(f, "expected a number followed by a unit, e.g. \"180 kg\""),
+            UnitError::NoNumber => {
+                write!(f, "expected a number followed by a unit, e.g. \"180 kg\"")
+            }
             UnitError::UnknownUnit(u) => write!(
                 f,
                 "unknown unit `{u}` (known: kg g m cm mm km s ms min h deg rad N, with ^n and /)"
@@ -111,7 +158,15 @@ fn unit_symbol(sym: &str) -> Option<(f64, Dim)> {
         "h" => (3600.0, Dim { s: 1, ..Dim::ONE }),
         "rad" => (1.0, Dim::ANGLE),
         "deg" => (std::f64::consts::PI / 180.0, Dim::ANGLE),
-        "N" => (1.0, Dim { kg: 1, m: 1, s: -2, rad: 0 }),
+        "N" => (
+            1.0,
+            Dim {
+                kg: 1,
+                m: 1,
+                s: -2,
+                rad: 0,
+            },
+        ),
         "1" => (1.0, Dim::ONE),
         _ => return None,
     })
@@ -129,10 +184,15 @@ pub fn parse_unit(text: &str) -> Result<(f64, Dim), UnitError> {
         None => (text, None),
     };
     for (part, sign) in [(num, 1i8), (den.unwrap_or(""), -1i8)] {
-        for factor in part.split(|c: char| c.is_whitespace() || c == '*').filter(|f| !f.is_empty()) {
+        for factor in part
+            .split(|c: char| c.is_whitespace() || c == '*')
+            .filter(|f| !f.is_empty())
+        {
             let (sym, exp) = match factor.split_once('^') {
                 Some((s, e)) => {
-                    let e: i8 = e.parse().map_err(|_| UnitError::BadExponent(e.to_string()))?;
+                    let e: i8 = e
+                        .parse()
+                        .map_err(|_| UnitError::BadExponent(e.to_string()))?;
                     (s, e)
                 }
                 None => (factor, 1),
@@ -149,16 +209,17 @@ pub fn parse_unit(text: &str) -> Result<(f64, Dim), UnitError> {
 /// Parses `"<number> <unit>"` into SI.
 pub fn parse_quantity(text: &str) -> Result<Quantity, UnitError> {
     let t = text.trim();
-    let split = t
-        .find(|c: char| c.is_whitespace())
-        .unwrap_or(t.len());
+    let split = t.find(|c: char| c.is_whitespace()).unwrap_or(t.len());
     let (num, unit) = t.split_at(split);
     let value: f64 = num.parse().map_err(|_| UnitError::NoNumber)?;
     if !value.is_finite() {
         return Err(UnitError::NoNumber);
     }
     let (scale, dim) = parse_unit(unit.trim())?;
-    Ok(Quantity { si: value * scale, dim })
+    Ok(Quantity {
+        si: value * scale,
+        dim,
+    })
 }
 
 #[cfg(test)]
@@ -177,7 +238,10 @@ mod tests {
         assert_eq!(q.dim, Dim::INERTIA);
         let q = parse_quantity("9.81 m/s^2").unwrap();
         assert_eq!(q.dim, Dim::ACCELERATION);
-        assert_eq!(parse_quantity("12 furlong"), Err(UnitError::UnknownUnit("furlong".into())));
+        assert_eq!(
+            parse_quantity("12 furlong"),
+            Err(UnitError::UnknownUnit("furlong".into()))
+        );
         assert_eq!(parse_quantity("kg"), Err(UnitError::NoNumber));
     }
 }

@@ -9,7 +9,7 @@ use toml::Spanned;
 use crate::error::Problem;
 use crate::raw::{RawScalar, RawSpec, RawVec};
 use crate::spec::{Axis, Body, Joint, JointKind, Param, Point, Scalar, Span, Spec, Tyre};
-use crate::units::{parse_quantity, Dim};
+use crate::units::{Dim, parse_quantity};
 
 fn sp(s: &Span) -> miette::SourceSpan {
     (s.start, s.end.saturating_sub(s.start)).into()
@@ -19,11 +19,19 @@ struct Ctx {
     problems: Vec<Problem>,
     params: Vec<Param>,
     param_ix: HashMap<String, usize>,
+    /// Parameters whose quantity could not be read: reported once, never again per use.
+    unreadable: std::collections::HashSet<usize>,
+    /// (parameter, role) pairs already reported as inconsistent.
+    reported_units: std::collections::HashSet<(usize, String)>,
 }
 
 impl Ctx {
     fn invalid(&mut self, message: impl Into<String>, at: &Span, label: impl Into<String>) {
-        self.problems.push(Problem::Invalid { message: message.into(), at: sp(at), label: label.into() });
+        self.problems.push(Problem::Invalid {
+            message: message.into(),
+            at: sp(at),
+            label: label.into(),
+        });
     }
 
     /// Resolves a scalar to a parameter of dimension `dim` (or a structural zero).
@@ -42,7 +50,9 @@ impl Ctx {
             RawScalar::Name(name) => match self.param_ix.get(name) {
                 Some(&i) => {
                     let p = &self.params[i];
-                    if p.dim != dim {
+                    let fresh = !self.unreadable.contains(&i)
+                        && self.reported_units.insert((i, role.to_string()));
+                    if p.dim != dim && fresh {
                         self.problems.push(Problem::InconsistentUnit {
                             name: name.clone(),
                             found: p.dim.to_string(),
@@ -55,8 +65,17 @@ impl Ctx {
                     Scalar::Param(i)
                 }
                 None => {
-                    let help = closest(name, self.params.iter().map(|p| p.name.as_str()), "parameter");
-                    self.problems.push(Problem::Unknown { kind: "parameter", name: name.clone(), at: sp(&span), help });
+                    let help = closest(
+                        name,
+                        self.params.iter().map(|p| p.name.as_str()),
+                        "parameter",
+                    );
+                    self.problems.push(Problem::Unknown {
+                        kind: "parameter",
+                        name: name.clone(),
+                        at: sp(&span),
+                        help,
+                    });
                     Scalar::Zero
                 }
             },
@@ -73,7 +92,11 @@ impl Ctx {
             );
             return [Scalar::Zero; 3];
         }
-        [self.scalar(&items[0], dim, role), self.scalar(&items[1], dim, role), self.scalar(&items[2], dim, role)]
+        [
+            self.scalar(&items[0], dim, role),
+            self.scalar(&items[1], dim, role),
+            self.scalar(&items[2], dim, role),
+        ]
     }
 
     fn value(&self, s: Scalar) -> f64 {
@@ -86,6 +109,11 @@ impl Ctx {
 
 /// A help line naming the closest existing name, or listing what exists.
 fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>, kind: &str) -> String {
+    let plural = if kind.ends_with('y') {
+        format!("{}ies", &kind[..kind.len() - 1])
+    } else {
+        format!("{kind}s")
+    };
     let all: Vec<&str> = candidates.collect();
     let best = all
         .iter()
@@ -95,7 +123,7 @@ fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>, kind: &str
     match best {
         Some((_, c)) => format!("did you mean `{c}`?"),
         None if all.is_empty() => format!("no {kind} is defined"),
-        None => format!("defined {kind}s: {}", all.join(", ")),
+        None => format!("defined {plural}: {}", all.join(", ")),
     }
 }
 
@@ -125,7 +153,8 @@ fn sym_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
     let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
     let p = (p2 / 6.0).sqrt();
     let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
-    let det_b = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1)) - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+    let det_b = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
+        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
         + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
     let r = (det_b / 2.0).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
@@ -137,11 +166,20 @@ fn sym_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
     e
 }
 
-fn check_names<'a>(ctx: &mut Ctx, kind: &'static str, names: impl Iterator<Item = (&'a str, Span)>) {
+fn check_names<'a>(
+    ctx: &mut Ctx,
+    kind: &'static str,
+    names: impl Iterator<Item = (&'a str, Span)>,
+) {
     let mut seen: HashMap<&str, Span> = HashMap::new();
     for (n, s) in names {
         if let Some(first) = seen.get(n) {
-            ctx.problems.push(Problem::Duplicate { kind, name: n.to_string(), at: sp(&s), first: sp(first) });
+            ctx.problems.push(Problem::Duplicate {
+                kind,
+                name: n.to_string(),
+                at: sp(&s),
+                first: sp(first),
+            });
         } else {
             seen.insert(n, s);
         }
@@ -150,7 +188,13 @@ fn check_names<'a>(ctx: &mut Ctx, kind: &'static str, names: impl Iterator<Item 
 
 /// Validates a parsed spec. Returns the typed model or every problem found.
 pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
-    let mut ctx = Ctx { problems: Vec::new(), params: Vec::new(), param_ix: HashMap::new() };
+    let mut ctx = Ctx {
+        problems: Vec::new(),
+        params: Vec::new(),
+        param_ix: HashMap::new(),
+        unreadable: Default::default(),
+        reported_units: Default::default(),
+    };
 
     // Parameters, in file order.
     let mut entries: Vec<_> = raw.parameters.iter().collect();
@@ -164,7 +208,8 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                     reason: e.to_string(),
                     at: sp(&v.span()),
                 });
-                (0.0, Dim::ONE)
+                ctx.unreadable.insert(ctx.params.len());
+                (f64::NAN, Dim::ONE)
             }
         };
         let name = k.get_ref().clone();
@@ -176,69 +221,148 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
             );
         }
         ctx.param_ix.insert(name.clone(), ctx.params.len());
-        ctx.params.push(Param { name, value, written: v.get_ref().clone(), dim, span: k.span() });
+        ctx.params.push(Param {
+            name,
+            value,
+            written: v.get_ref().clone(),
+            dim,
+            span: k.span(),
+        });
     }
 
     let gravity = ctx.scalar(&raw.model.gravity, Dim::ACCELERATION, "gravity");
     let model_name = raw.model.name.get_ref().clone();
     if !is_ident(&model_name) {
-        ctx.invalid("model name must be an identifier", &raw.model.name.span(), "used as a module name");
+        ctx.invalid(
+            "model name must be an identifier",
+            &raw.model.name.span(),
+            "used as a module name",
+        );
     }
 
     // Bodies.
-    check_names(&mut ctx, "body", raw.bodies.iter().map(|b| (b.get_ref().id.get_ref().as_str(), b.get_ref().id.span())));
-    let body_ix: HashMap<&str, usize> =
-        raw.bodies.iter().enumerate().map(|(i, b)| (b.get_ref().id.get_ref().as_str(), i)).rev().collect();
+    check_names(
+        &mut ctx,
+        "body",
+        raw.bodies
+            .iter()
+            .map(|b| (b.get_ref().id.get_ref().as_str(), b.get_ref().id.span())),
+    );
+    let body_ix: HashMap<&str, usize> = raw
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (b.get_ref().id.get_ref().as_str(), i))
+        .rev()
+        .collect();
     let mut bodies = Vec::new();
     for b in &raw.bodies {
         let rb = b.get_ref();
         let id = rb.id.get_ref().clone();
         if !is_ident(&id) || id == "world" {
-            ctx.invalid(format!("body id `{id}` must be an identifier other than `world`"), &rb.id.span(), "body id");
+            ctx.invalid(
+                format!("body id `{id}` must be an identifier other than `world`"),
+                &rb.id.span(),
+                "body id",
+            );
         }
         let mass = ctx.scalar(&rb.mass, Dim::MASS, "a mass");
         if matches!(mass, Scalar::Zero) || ctx.value(mass) <= 0.0 {
             let value = ctx.value(mass);
-            // A zero that is really an unknown parameter is reported already.
-            let unresolved = matches!(rb.mass.get_ref(), RawScalar::Name(n) if !ctx.param_ix.contains_key(n));
+            // An unknown or unreadable parameter is reported already.
+            let unresolved =
+                matches!(rb.mass.get_ref(), RawScalar::Name(n) if !ctx.param_ix.contains_key(n));
             if !unresolved {
-                ctx.problems.push(Problem::NonPositiveMass { body: id.clone(), value, at: sp(&rb.mass.span()) });
+                ctx.problems.push(Problem::NonPositiveMass {
+                    body: id.clone(),
+                    value,
+                    at: sp(&rb.mass.span()),
+                });
             }
         }
         let cog = ctx.vec3(&rb.cog, Dim::LENGTH, "a CoG position");
         let mut inertia = [[Scalar::Zero; 3]; 3];
         let rows = rb.inertia.get_ref();
         if rows.len() != 3 || rows.iter().any(|r| r.get_ref().len() != 3) {
-            ctx.invalid("inertia needs a 3x3 matrix [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]", &rb.inertia.span(), "expected 3x3");
+            ctx.invalid(
+                "inertia needs a 3x3 matrix [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]]",
+                &rb.inertia.span(),
+                "expected 3x3",
+            );
         } else {
             for i in 0..3 {
                 inertia[i] = ctx.vec3(&rows[i], Dim::INERTIA, "an inertia tensor");
             }
-            check_inertia(&mut ctx, &id, &inertia, &rb.inertia.span(), rb.waive_triangle_inequality.is_some());
+            let unresolved = rows.iter().flat_map(|r| r.get_ref().iter()).any(
+                |e| matches!(e.get_ref(), RawScalar::Name(n) if !ctx.param_ix.contains_key(n)),
+            );
+            if !unresolved {
+                check_inertia(
+                    &mut ctx,
+                    &id,
+                    &inertia,
+                    &rb.inertia.span(),
+                    rb.waive_triangle_inequality.is_some(),
+                );
+            }
         }
-        bodies.push(Body { id, name: rb.name.clone(), mass, cog, inertia, source: rb.source.clone(), span: b.span() });
+        bodies.push(Body {
+            id,
+            name: rb.name.clone(),
+            mass,
+            cog,
+            inertia,
+            source: rb.source.clone(),
+            span: b.span(),
+        });
     }
 
     // Points (needed by joint origins).
-    check_names(&mut ctx, "point", raw.points.iter().map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span())));
+    check_names(
+        &mut ctx,
+        "point",
+        raw.points
+            .iter()
+            .map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span())),
+    );
     let mut points = Vec::new();
     for p in &raw.points {
         let rp = p.get_ref();
         let body = lookup_body(&mut ctx, &body_ix, &rp.body, false);
         let at = ctx.vec3(&rp.at, Dim::LENGTH, "a point position");
         if !is_ident(rp.name.get_ref()) {
-            ctx.invalid("point name must be an identifier", &rp.name.span(), "point name");
+            ctx.invalid(
+                "point name must be an identifier",
+                &rp.name.span(),
+                "point name",
+            );
         }
-        points.push(Point { name: rp.name.get_ref().clone(), body: body.unwrap_or(0), at, doc: rp.doc.clone(), span: p.span() });
+        points.push(Point {
+            name: rp.name.get_ref().clone(),
+            body: body.unwrap_or(0),
+            at,
+            doc: rp.doc.clone(),
+            span: p.span(),
+        });
     }
 
     // Joints.
-    check_names(&mut ctx, "joint", raw.joints.iter().map(|j| (j.get_ref().name.get_ref().as_str(), j.get_ref().name.span())));
+    check_names(
+        &mut ctx,
+        "joint",
+        raw.joints
+            .iter()
+            .map(|j| (j.get_ref().name.get_ref().as_str(), j.get_ref().name.span())),
+    );
     let mut joints = Vec::new();
     let mut coord_names: Vec<(String, Span)> = Vec::new();
     for j in &raw.joints {
         let rj = j.get_ref();
-        let parent = if rj.parent.get_ref() == "world" { None } else { lookup_body(&mut ctx, &body_ix, &rj.parent, true) };
+        let parent = if rj.parent.get_ref() == "world" {
+            None
+        } else {
+            lookup_body(&mut ctx, &body_ix, &rj.parent, true)
+        };
         let child = lookup_body(&mut ctx, &body_ix, &rj.child, false).unwrap_or(usize::MAX);
         let axis = rj.axis.as_ref().map(|a| {
             let v = a.get_ref();
@@ -248,22 +372,37 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
             }
             let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             if !(n > 1e-12) {
-                ctx.problems.push(Problem::ZeroAxis { joint: rj.name.get_ref().clone(), at: sp(&a.span()) });
+                ctx.problems.push(Problem::ZeroAxis {
+                    joint: rj.name.get_ref().clone(),
+                    at: sp(&a.span()),
+                });
                 return [0.0, 0.0, 1.0];
             }
             [v[0] / n, v[1] / n, v[2] / n]
         });
         let kind_text = rj.kind.get_ref().as_str();
         let need = |ctx: &mut Ctx, what: &str| {
-            ctx.invalid(format!("a {kind_text} joint needs `{what}`"), &j.span(), format!("`{what}` missing"));
+            ctx.invalid(
+                format!("a {kind_text} joint needs `{what}`"),
+                &j.span(),
+                format!("`{what}` missing"),
+            );
         };
         let (kind, coordinate, rate) = match kind_text {
             "floating" => {
-                let names = |ctx: &mut Ctx, v: &Option<Spanned<Vec<String>>>, n: usize, what: &str| -> Vec<String> {
+                let names = |ctx: &mut Ctx,
+                             v: &Option<Spanned<Vec<String>>>,
+                             n: usize,
+                             what: &str|
+                 -> Vec<String> {
                     match v {
                         Some(v) if v.get_ref().len() == n => v.get_ref().clone(),
                         Some(v) => {
-                            ctx.invalid(format!("`{what}` of a floating joint needs {n} names"), &v.span(), format!("expected {n} names"));
+                            ctx.invalid(
+                                format!("`{what}` of a floating joint needs {n} names"),
+                                &v.span(),
+                                format!("expected {n} names"),
+                            );
                             (0..n).map(|i| format!("{what}{i}")).collect()
                         }
                         None => {
@@ -275,13 +414,20 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                 let c = names(&mut ctx, &rj.coordinates, 7, "coordinates");
                 let r = names(&mut ctx, &rj.rates, 6, "rates");
                 if parent.is_some() {
-                    ctx.invalid("a floating joint must have parent `world`", &rj.parent.span(), "not `world`");
+                    ctx.invalid(
+                        "a floating joint must have parent `world`",
+                        &rj.parent.span(),
+                        "not `world`",
+                    );
                 }
                 if let Some(cs) = &rj.coordinates {
                     coord_names.extend(c.iter().map(|n| (n.clone(), cs.span())));
                 }
                 (
-                    JointKind::Floating { coordinates: c.try_into().unwrap(), rates: r.try_into().unwrap() },
+                    JointKind::Floating {
+                        coordinates: c.try_into().unwrap(),
+                        rates: r.try_into().unwrap(),
+                    },
                     String::new(),
                     String::new(),
                 )
@@ -291,18 +437,30 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                     need(&mut ctx, "axis");
                     [0.0, 0.0, 1.0]
                 });
-                let c = rj.coordinate.as_ref().map(|c| c.get_ref().clone()).unwrap_or_else(|| {
-                    need(&mut ctx, "coordinate");
-                    String::new()
-                });
-                let r = rj.rate.as_ref().map(|c| c.get_ref().clone()).unwrap_or_else(|| {
-                    need(&mut ctx, "rate");
-                    String::new()
-                });
+                let c = rj
+                    .coordinate
+                    .as_ref()
+                    .map(|c| c.get_ref().clone())
+                    .unwrap_or_else(|| {
+                        need(&mut ctx, "coordinate");
+                        String::new()
+                    });
+                let r = rj
+                    .rate
+                    .as_ref()
+                    .map(|c| c.get_ref().clone())
+                    .unwrap_or_else(|| {
+                        need(&mut ctx, "rate");
+                        String::new()
+                    });
                 if let Some(cs) = &rj.coordinate {
                     coord_names.push((c.clone(), cs.span()));
                 }
-                let k = if kind_text == "revolute" { JointKind::Revolute { axis } } else { JointKind::Prismatic { axis } };
+                let k = if kind_text == "revolute" {
+                    JointKind::Revolute { axis }
+                } else {
+                    JointKind::Prismatic { axis }
+                };
                 (k, c, r)
             }
             other => {
@@ -311,7 +469,13 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                     &rj.kind.span(),
                     "expected floating, revolute or prismatic",
                 );
-                (JointKind::Revolute { axis: [0.0, 0.0, 1.0] }, String::new(), String::new())
+                (
+                    JointKind::Revolute {
+                        axis: [0.0, 0.0, 1.0],
+                    },
+                    String::new(),
+                    String::new(),
+                )
             }
         };
         let origin = match &rj.origin {
@@ -320,7 +484,10 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                 Some(p) => {
                     if parent.is_some_and(|pb| pb != p.body) || (parent.is_none()) {
                         ctx.invalid(
-                            format!("joint origin `{}` is not a point of the parent body", o.get_ref()),
+                            format!(
+                                "joint origin `{}` is not a point of the parent body",
+                                o.get_ref()
+                            ),
                             &o.span(),
                             "origin must be a point of the parent",
                         );
@@ -328,8 +495,14 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                     p.at
                 }
                 None => {
-                    let help = closest(o.get_ref(), points.iter().map(|p| p.name.as_str()), "point");
-                    ctx.problems.push(Problem::Unknown { kind: "point", name: o.get_ref().clone(), at: sp(&o.span()), help });
+                    let help =
+                        closest(o.get_ref(), points.iter().map(|p| p.name.as_str()), "point");
+                    ctx.problems.push(Problem::Unknown {
+                        kind: "point",
+                        name: o.get_ref().clone(),
+                        at: sp(&o.span()),
+                        help,
+                    });
                     [Scalar::Zero; 3]
                 }
             },
@@ -342,14 +515,22 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                 "y" => Axis::Y,
                 "z" => Axis::Z,
                 _ => {
-                    ctx.invalid("rotation axis must be \"x\", \"y\" or \"z\"", &rr.axis.span(), "unknown axis");
+                    ctx.invalid(
+                        "rotation axis must be \"x\", \"y\" or \"z\"",
+                        &rr.axis.span(),
+                        "unknown axis",
+                    );
                     Axis::X
                 }
             };
             let angle = ctx.scalar(&rr.angle, Dim::ANGLE, "a rotation angle");
             pre_rotation.push((axis, angle));
         }
-        let static_dim = if matches!(kind, JointKind::Prismatic { .. }) { Dim::LENGTH } else { Dim::ANGLE };
+        let static_dim = if matches!(kind, JointKind::Prismatic { .. }) {
+            Dim::LENGTH
+        } else {
+            Dim::ANGLE
+        };
         let static_value = match &rj.static_value {
             Some(s) => ctx.scalar(s, static_dim, "a static joint value"),
             None => Scalar::Zero,
@@ -368,7 +549,11 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
             span: j.span(),
         });
     }
-    check_names(&mut ctx, "coordinate", coord_names.iter().map(|(n, s)| (n.as_str(), s.clone())));
+    check_names(
+        &mut ctx,
+        "coordinate",
+        coord_names.iter().map(|(n, s)| (n.as_str(), s.clone())),
+    );
 
     // Tree structure.
     let tree_order = check_tree(&mut ctx, raw, &bodies, &joints);
@@ -381,7 +566,11 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         raw.points
             .iter()
             .map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span()))
-            .chain(raw.tyres.iter().map(|t| (t.get_ref().name.get_ref().as_str(), t.get_ref().name.span())))
+            .chain(
+                raw.tyres
+                    .iter()
+                    .map(|t| (t.get_ref().name.get_ref().as_str(), t.get_ref().name.span())),
+            )
             .skip_while(|_| raw.tyres.is_empty()),
     );
     let mut tyres = Vec::new();
@@ -391,13 +580,24 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         if let Some(w) = wheel {
             if let Some(jt) = joints.iter().find(|j| j.child == w) {
                 if !matches!(jt.kind, JointKind::Revolute { .. }) {
-                    ctx.invalid("a tyre's wheel must be attached by a revolute joint (its spin axis)", &rt.wheel.span(), "not a revolute wheel");
+                    ctx.invalid(
+                        "a tyre's wheel must be attached by a revolute joint (its spin axis)",
+                        &rt.wheel.span(),
+                        "not a revolute wheel",
+                    );
                 }
             }
         }
         let crown_circle_radius = ctx.scalar(&rt.crown_circle_radius, Dim::LENGTH, "a tyre radius");
         let crown_radius = ctx.scalar(&rt.crown_radius, Dim::LENGTH, "a tyre radius");
-        tyres.push(Tyre { name: rt.name.get_ref().clone(), wheel: wheel.unwrap_or(0), crown_circle_radius, crown_radius, doc: rt.doc.clone(), span: t.span() });
+        tyres.push(Tyre {
+            name: rt.name.get_ref().clone(),
+            wheel: wheel.unwrap_or(0),
+            crown_circle_radius,
+            crown_radius,
+            doc: rt.doc.clone(),
+            span: t.span(),
+        });
     }
 
     if !ctx.problems.is_empty() {
@@ -421,10 +621,16 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
 
 fn is_ident(s: &str) -> bool {
     let mut c = s.chars();
-    matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_') && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+    matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')
+        && c.all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
 }
 
-fn lookup_body(ctx: &mut Ctx, ix: &HashMap<&str, usize>, name: &Spanned<String>, as_parent: bool) -> Option<usize> {
+fn lookup_body(
+    ctx: &mut Ctx,
+    ix: &HashMap<&str, usize>,
+    name: &Spanned<String>,
+    as_parent: bool,
+) -> Option<usize> {
     match ix.get(name.get_ref().as_str()) {
         Some(&i) => Some(i),
         None => {
@@ -443,21 +649,43 @@ fn lookup_body(ctx: &mut Ctx, ix: &HashMap<&str, usize>, name: &Spanned<String>,
     }
 }
 
-fn check_inertia(ctx: &mut Ctx, body: &str, t: &[[Scalar; 3]; 3], span: &Span, waive_triangle: bool) {
+fn check_inertia(
+    ctx: &mut Ctx,
+    body: &str,
+    t: &[[Scalar; 3]; 3],
+    span: &Span,
+    waive_triangle: bool,
+) {
     let v = |s: Scalar| ctx.value(s);
     let m: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| v(t[i][j])));
+    if m.iter().flatten().any(|x| !x.is_finite()) {
+        return; // an unreadable parameter, reported where it is defined
+    }
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         if t[i][j] != t[j][i] && m[i][j] != m[j][i] {
-            ctx.problems.push(Problem::InertiaNotSymmetric { body: body.to_string(), i: i + 1, j: j + 1, at: sp(span) });
+            ctx.problems.push(Problem::InertiaNotSymmetric {
+                body: body.to_string(),
+                i: i + 1,
+                j: j + 1,
+                at: sp(span),
+            });
             return;
         }
     }
     let e = sym_eigenvalues(m);
     let moments = format!("{:.4}, {:.4}, {:.4} kg m^2", e[0], e[1], e[2]);
     if e[0] <= 0.0 {
-        ctx.problems.push(Problem::InertiaNotPositiveDefinite { body: body.to_string(), moments, at: sp(span) });
+        ctx.problems.push(Problem::InertiaNotPositiveDefinite {
+            body: body.to_string(),
+            moments,
+            at: sp(span),
+        });
     } else if !waive_triangle && e[0] + e[1] < e[2] * (1.0 - 1e-12) {
-        ctx.problems.push(Problem::InertiaTriangle { body: body.to_string(), moments, at: sp(span) });
+        ctx.problems.push(Problem::InertiaTriangle {
+            body: body.to_string(),
+            moments,
+            at: sp(span),
+        });
     }
 }
 
@@ -472,12 +700,21 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
             continue;
         }
         if j.parent == Some(j.child) {
-            ctx.problems.push(Problem::Loop { detail: format!("joint `{}` attaches body `{}` to itself", j.name, bodies[j.child].id), at: sp(&j.span) });
+            ctx.problems.push(Problem::Loop {
+                detail: format!(
+                    "joint `{}` attaches body `{}` to itself",
+                    j.name, bodies[j.child].id
+                ),
+                at: sp(&j.span),
+            });
             continue;
         }
         if let Some(prev) = parent_joint[j.child] {
             ctx.problems.push(Problem::Loop {
-                detail: format!("body `{}` is the child of both `{}` and `{}`", bodies[j.child].id, joints[prev].name, j.name),
+                detail: format!(
+                    "body `{}` is the child of both `{}` and `{}`",
+                    bodies[j.child].id, joints[prev].name, j.name
+                ),
                 at: sp(&j.span),
             });
             continue;
@@ -498,11 +735,18 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
     if root.is_none() && !joints.is_empty() {
         let start = raw.joints.first().map(|j| j.span().start).unwrap_or(0);
         let end = raw.joints.last().map(|j| j.span().end).unwrap_or(0);
-        ctx.problems.push(Problem::NoRoot { at: sp(&(start..end)) });
+        ctx.problems.push(Problem::NoRoot {
+            at: sp(&(start..end)),
+        });
     }
     for (b, pj) in parent_joint.iter().enumerate() {
-        if pj.is_none() {
-            ctx.problems.push(Problem::Unattached { body: bodies[b].id.clone(), at: sp(&bodies[b].span) });
+        // A duplicate id is reported as such; its second body cannot be referenced.
+        let duplicate = bodies[..b].iter().any(|o| o.id == bodies[b].id);
+        if pj.is_none() && !duplicate {
+            ctx.problems.push(Problem::Unattached {
+                body: bodies[b].id.clone(),
+                at: sp(&bodies[b].span),
+            });
         }
     }
     // Walk up from every body; a walk that revisits a body without reaching
@@ -525,7 +769,10 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
                         }
                     }
                     ctx.problems.push(Problem::Loop {
-                        detail: format!("bodies {} form a cycle that never reaches `world`", cyc.join(" -> ")),
+                        detail: format!(
+                            "bodies {} form a cycle that never reaches `world`",
+                            cyc.join(" -> ")
+                        ),
                         at: sp(&joints[k].span),
                     });
                 }
@@ -552,10 +799,18 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
             }
         }
     }
-    let floating: Vec<_> = joints.iter().enumerate().filter(|(_, j)| matches!(j.kind, JointKind::Floating { .. })).collect();
+    let floating: Vec<_> = joints
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| matches!(j.kind, JointKind::Floating { .. }))
+        .collect();
     if let Some((k, j)) = floating.first() {
         if *k != 0 {
-            ctx.invalid("the floating joint must be the first joint (its coordinates come first in y)", &j.span, "move this joint first");
+            ctx.invalid(
+                "the floating joint must be the first joint (its coordinates come first in y)",
+                &j.span,
+                "move this joint first",
+            );
         }
     }
     order
@@ -577,6 +832,9 @@ mod tests {
 
     #[test]
     fn suggests_close_names() {
-        assert_eq!(closest("m_c", ["m_C", "m_S"].into_iter(), "parameter"), "did you mean `m_C`?");
+        assert_eq!(
+            closest("m_c", ["m_C", "m_S"].into_iter(), "parameter"),
+            "did you mean `m_C`?"
+        );
     }
 }

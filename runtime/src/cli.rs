@@ -69,7 +69,8 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
     let (spec, label) = match spec_path {
         Some(p) => (load_spec(p)?, p.display().to_string()),
         None => (
-            model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").map_err(|e| miette::Report::new(*e))?,
+            model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
+                .map_err(|e| miette::Report::new(*e))?,
             "model-spec/racebike.toml (built in)".to_string(),
         ),
     };
@@ -79,7 +80,13 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
     let src = model.rust();
     let t_all = t0.elapsed();
     println!("bike-aim: model `{}` from {}", model.model_name, label);
-    println!("  {} bodies, y: {} coordinates, z: {} velocities, {} parameters", model.body_ids.len(), model.y_names.len(), model.z_names.len(), model.params.len());
+    println!(
+        "  {} bodies, y: {} coordinates, z: {} velocities, {} parameters",
+        model.body_ids.len(),
+        model.y_names.len(),
+        model.z_names.len(),
+        model.params.len()
+    );
     println!(
         "  derived in {:.1} ms, emitted {} lines of Rust in {:.1} ms more ({} DAG nodes)",
         t_gen.as_secs_f64() * 1e3,
@@ -118,13 +125,19 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
 fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
     let spec = load_spec(spec_path)?;
     let model = codegen::generate(&spec, &spec_path.display().to_string());
-    std::fs::create_dir_all(out).into_diagnostic().wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    std::fs::create_dir_all(out)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
     let file = out.join(format!("{}.rs", model.model_name));
-    std::fs::write(&file, model.rust()).into_diagnostic().wrap_err_with(|| format!("cannot write {}", file.display()))?;
+    std::fs::write(&file, model.rust())
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot write {}", file.display()))?;
     eprintln!("wrote {}", file.display());
     if listing {
         let l = out.join(format!("{}.listing.txt", model.model_name));
-        std::fs::write(&l, model.listing()).into_diagnostic().wrap_err_with(|| format!("cannot write {}", l.display()))?;
+        std::fs::write(&l, model.listing())
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot write {}", l.display()))?;
         eprintln!("wrote {}", l.display());
     }
     Ok(())
@@ -132,12 +145,15 @@ fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
 
 fn eval(file: Option<&Path>, spec_path: Option<&Path>) -> Result<()> {
     let text = match file {
-        Some(p) if p != Path::new("-") => {
-            std::fs::read_to_string(p).into_diagnostic().wrap_err_with(|| format!("cannot read {}", p.display()))?
-        }
+        Some(p) if p != Path::new("-") => std::fs::read_to_string(p)
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot read {}", p.display()))?,
         _ => {
             let mut s = String::new();
-            std::io::stdin().read_to_string(&mut s).into_diagnostic().wrap_err("cannot read standard input")?;
+            std::io::stdin()
+                .read_to_string(&mut s)
+                .into_diagnostic()
+                .wrap_err("cannot read standard input")?;
             s
         }
     };

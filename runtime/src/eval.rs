@@ -54,7 +54,12 @@ pub fn parse_states(text: &str, ev: &dyn Evaluator) -> Result<Vec<State>, EvalEr
     for (i, s) in states.iter().enumerate() {
         for (field, v, n) in [("y", &s.y, ev.n_y()), ("z", &s.z, ev.n_z())] {
             if v.len() != n {
-                return Err(EvalError::Length { state: i, field, expected: n, found: v.len() });
+                return Err(EvalError::Length {
+                    state: i,
+                    field,
+                    expected: n,
+                    found: v.len(),
+                });
             }
         }
         if let Some(at) = ev.quaternion_at() {
@@ -70,5 +75,10 @@ pub fn parse_states(text: &str, ev: &dyn Evaluator) -> Result<Vec<State>, EvalEr
 /// Evaluates every state; returns the JSON array to print.
 pub fn run(text: &str, ev: &dyn Evaluator) -> Result<Value, EvalError> {
     let states = parse_states(text, ev)?;
-    Ok(Value::Array(states.iter().map(|s| ev.evaluate(&s.y, &s.z).to_json()).collect()))
+    Ok(Value::Array(
+        states
+            .iter()
+            .map(|s| ev.evaluate(&s.y, &s.z).to_json())
+            .collect(),
+    ))
 }

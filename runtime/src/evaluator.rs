@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 
 use generated::racebike;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 
 /// Every quantity of one state.
 #[derive(Clone, Debug, PartialEq)]
@@ -111,20 +111,43 @@ impl Evaluator for Compiled {
         let y: [f64; racebike::N_Y] = y.try_into().expect("caller checks the length of y");
         let z: [f64; racebike::N_Z] = z.try_into().expect("caller checks the length of z");
         let mut mm = [[0.0; racebike::N_Z]; racebike::N_Z];
-        let (mut qa, mut qg, mut qw) = ([0.0; racebike::N_Z], [0.0; racebike::N_Z], [0.0; racebike::N_Z]);
+        let (mut qa, mut qg, mut qw) = (
+            [0.0; racebike::N_Z],
+            [0.0; racebike::N_Z],
+            [0.0; racebike::N_Z],
+        );
         racebike::dynamics(m, &y, &z, &mut mm, &mut qa, &mut qg, &mut qw);
         let three = |f: &dyn Fn(&mut [f64; 3])| {
             let mut o = [0.0; 3];
             f(&mut o);
             o
         };
-        let r_cog = racebike::COG_POSITIONS.iter().map(|f| three(&|o| f(m, &y, o))).collect();
-        let v_cog = racebike::COG_VELOCITIES.iter().map(|f| three(&|o| f(m, &y, &z, o))).collect();
-        let omega = racebike::BODY_OMEGAS.iter().map(|f| three(&|o| f(m, &y, &z, o))).collect();
+        let r_cog = racebike::COG_POSITIONS
+            .iter()
+            .map(|f| three(&|o| f(m, &y, o)))
+            .collect();
+        let v_cog = racebike::COG_VELOCITIES
+            .iter()
+            .map(|f| three(&|o| f(m, &y, &z, o)))
+            .collect();
+        let omega = racebike::BODY_OMEGAS
+            .iter()
+            .map(|f| three(&|o| f(m, &y, &z, o)))
+            .collect();
         let points = racebike::POINT_NAMES
             .iter()
-            .zip(racebike::POINT_POSITIONS.iter().zip(racebike::POINT_VELOCITIES.iter()))
-            .map(|(n, (fr, fv))| (n.to_string(), three(&|o| fr(m, &y, o)), three(&|o| fv(m, &y, &z, o))))
+            .zip(
+                racebike::POINT_POSITIONS
+                    .iter()
+                    .zip(racebike::POINT_VELOCITIES.iter()),
+            )
+            .map(|(n, (fr, fv))| {
+                (
+                    n.to_string(),
+                    three(&|o| fr(m, &y, o)),
+                    three(&|o| fv(m, &y, &z, o)),
+                )
+            })
             .collect();
         let mut t = [0.0];
         racebike::kinetic_energy(m, &y, &z, &mut t);
@@ -166,9 +189,20 @@ impl Interpreted {
         let params: Vec<f64> = spec.params.iter().map(|p| p.value).collect();
         let mut out = vec![Vec::new()];
         model.derive.eval(&[], &params, &[], &mut out);
-        let by_name = model.programs.iter().enumerate().map(|(i, p)| (p.def.name.clone(), i)).collect();
+        let by_name = model
+            .programs
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.def.name.clone(), i))
+            .collect();
         let quaternion = spec.floating_joint().map(|_| 3);
-        Interpreted { model, params, k: out.pop().unwrap(), by_name, quaternion }
+        Interpreted {
+            model,
+            params,
+            k: out.pop().unwrap(),
+            by_name,
+            quaternion,
+        }
     }
 
     /// Runs the program `name` on the given inputs; returns its outputs.
@@ -221,7 +255,14 @@ impl Evaluator for Interpreted {
             r_cog: self.group("COG_POSITIONS", &[y]),
             v_cog: self.group("COG_VELOCITIES", &[y, z]),
             omega: self.group("BODY_OMEGAS", &[y, z]),
-            points: self.model.point_names.iter().cloned().zip(pos.into_iter().zip(vel)).map(|(n, (r, v))| (n, r, v)).collect(),
+            points: self
+                .model
+                .point_names
+                .iter()
+                .cloned()
+                .zip(pos.into_iter().zip(vel))
+                .map(|(n, (r, v))| (n, r, v))
+                .collect(),
             kinetic_energy: self.run("kinetic_energy", &[y, z])[0][0],
             ydot: self.run("ydot", &[y, z])[0].clone(),
         }

@@ -47,7 +47,10 @@ pub fn zdot(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<[f64; 
 fn derivative(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<State, StepError> {
     let mut yd = [0.0; N_Y];
     racebike::ydot(m, &s.y, &s.z, &mut yd);
-    Ok(State { y: yd, z: zdot(m, s, q_extra, t)? })
+    Ok(State {
+        y: yd,
+        z: zdot(m, s, q_extra, t)?,
+    })
 }
 
 fn axpy(s: &State, h: f64, d: &State) -> State {

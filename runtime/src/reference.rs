@@ -61,11 +61,17 @@ pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
         let (oy, _) = spec.offsets(ji);
         let parent = match j.parent {
             Some(p) => out[p].expect("parents first"),
-            None => Frame { a: Matrix3::identity(), r: Vector3::zeros() },
+            None => Frame {
+                a: Matrix3::identity(),
+                r: Vector3::zeros(),
+            },
         };
         let mut pre = Matrix3::identity();
         for (ax, ang) in &j.pre_rotation {
-            let r = Rotation3::from_axis_angle(&Unit::new_unchecked(axis_vec::<T>(*ax)), c(spec.value(*ang)));
+            let r = Rotation3::from_axis_angle(
+                &Unit::new_unchecked(axis_vec::<T>(*ax)),
+                c(spec.value(*ang)),
+            );
             pre *= r.matrix();
         }
         let origin = parent.r + parent.a * v3::<T>(spec, &j.origin);
@@ -77,21 +83,33 @@ pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
             JointKind::Revolute { axis } => {
                 let ax = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
                 let rot = Rotation3::from_axis_angle(&Unit::new_unchecked(ax), y[oy]);
-                Frame { a: parent.a * pre * rot.matrix(), r: origin }
+                Frame {
+                    a: parent.a * pre * rot.matrix(),
+                    r: origin,
+                }
             }
             JointKind::Prismatic { axis } => {
                 let ax: Vector3<T> = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
-                Frame { a: parent.a * pre, r: origin + parent.a * pre * ax * y[oy] }
+                Frame {
+                    a: parent.a * pre,
+                    r: origin + parent.a * pre * ax * y[oy],
+                }
             }
         };
         out[j.child] = Some(f);
     }
-    out.into_iter().map(|f| f.expect("tree covers all bodies")).collect()
+    out.into_iter()
+        .map(|f| f.expect("tree covers all bodies"))
+        .collect()
 }
 
 /// CoG positions in inertial axes.
 pub fn cog_positions<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Vector3<T>> {
-    frames(spec, y).iter().zip(&spec.bodies).map(|(f, b)| f.r + f.a * v3::<T>(spec, &b.cog)).collect()
+    frames(spec, y)
+        .iter()
+        .zip(&spec.bodies)
+        .map(|(f, b)| f.r + f.a * v3::<T>(spec, &b.cog))
+        .collect()
 }
 
 /// Position of named point `i` in inertial axes.
@@ -143,7 +161,11 @@ fn vee<T: RealField + Copy>(s: &Matrix3<T>) -> Vector3<T> {
 /// `[omega]x = A^T Adot`).
 pub fn velocities(spec: &Spec, y: &[f64], z: &[f64]) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
     let yd = ydot(spec, y, z);
-    let yy: Vec<Dual64> = y.iter().zip(&yd).map(|(a, b)| Dual64::new(*a, *b)).collect();
+    let yy: Vec<Dual64> = y
+        .iter()
+        .zip(&yd)
+        .map(|(a, b)| Dual64::new(*a, *b))
+        .collect();
     let fr = frames(spec, &yy);
     let mut v = Vec::new();
     let mut w = Vec::new();
@@ -160,7 +182,11 @@ pub fn velocities(spec: &Spec, y: &[f64], z: &[f64]) -> (Vec<Vector3<f64>>, Vec<
 /// Velocity of named point `i` (inertial axes).
 pub fn point_velocity(spec: &Spec, y: &[f64], z: &[f64], i: usize) -> Vector3<f64> {
     let yd = ydot(spec, y, z);
-    let yy: Vec<Dual64> = y.iter().zip(&yd).map(|(a, b)| Dual64::new(*a, *b)).collect();
+    let yy: Vec<Dual64> = y
+        .iter()
+        .zip(&yd)
+        .map(|(a, b)| Dual64::new(*a, *b))
+        .collect();
     point_position(spec, &yy, i).map(|e| e.eps)
 }
 
@@ -197,8 +223,11 @@ pub fn jacobians_y(spec: &Spec, y: &[f64], z: &[f64]) -> Vec<(DMatrix<f64>, DMat
     let mut out = vec![(DMatrix::zeros(3, ny), DMatrix::zeros(3, ny)); nb];
     let zh: Vec<HyperDual64> = z.iter().map(|&x| HyperDual64::from_re(x)).collect();
     for k in 0..ny {
-        let y2: Vec<HyperDual64> =
-            y.iter().enumerate().map(|(i, &x)| HyperDual64::new(x, 0.0, if i == k { 1.0 } else { 0.0 }, 0.0)).collect();
+        let y2: Vec<HyperDual64> = y
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| HyperDual64::new(x, 0.0, if i == k { 1.0 } else { 0.0 }, 0.0))
+            .collect();
         let yd = ydot(spec, &y2, &zh);
         let e1 = HyperDual64::new(0.0, 1.0, 0.0, 0.0);
         let yh: Vec<HyperDual64> = y2.iter().zip(&yd).map(|(a, b)| *a + e1 * *b).collect();
@@ -208,7 +237,9 @@ pub fn jacobians_y(spec: &Spec, y: &[f64], z: &[f64]) -> Vec<(DMatrix<f64>, DMat
             out[b].0.set_column(k, &cog.map(|e| e.eps1eps2));
             let (a, a2) = (f.a.map(|e| e.re), f.a.map(|e| e.eps2));
             let (ad, ad2) = (f.a.map(|e| e.eps1), f.a.map(|e| e.eps1eps2));
-            out[b].1.set_column(k, &vee(&(a2.transpose() * ad + a.transpose() * ad2)));
+            out[b]
+                .1
+                .set_column(k, &vee(&(a2.transpose() * ad + a.transpose() * ad2)));
         }
     }
     out
@@ -252,5 +283,10 @@ pub fn dynamics(spec: &Spec, y: &[f64], z: &[f64]) -> Dynamics {
         q_gyro -= jw.transpose() * DVector::from_column_slice(h.as_slice());
         q_grav += jv.transpose() * DVector::from_column_slice((g * mass).as_slice());
     }
-    Dynamics { m, q_app, q_gyro, q_grav }
+    Dynamics {
+        m,
+        q_app,
+        q_gyro,
+        q_grav,
+    }
 }

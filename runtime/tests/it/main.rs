@@ -1,0 +1,10 @@
+//! Integration tests of the runtime: the generated racebike against the
+//! independent nalgebra route, conservation laws, the static-pose figures of
+//! MODEL.md, spec edits, the CLI seam and a second model.
+
+mod cli;
+mod common;
+mod equations;
+mod free_flight;
+mod generality;
+mod static_pose;
