@@ -96,11 +96,10 @@ fn inline_plan(p: &Program) -> Vec<bool> {
     for ins in &p.instrs {
         let mut s = 1;
         for a in &ins.args {
-            if let Operand::Temp(t) = a {
-                if inline[*t] {
+            if let Operand::Temp(t) = a
+                && inline[*t] {
                     s += size[*t];
                 }
-            }
         }
         size[ins.dst] = s;
         inline[ins.dst] = uses[ins.dst] == 1 && s <= INLINE_LIMIT;
@@ -259,7 +258,6 @@ fn function(g: &Graph, p: &Program) -> TokenStream {
     quote! {
         #(#[doc = #doc])*
         #[allow(non_snake_case, unused_variables, clippy::all)]
-        #[inline]
         pub fn #name(m: &Model, #(#args,)* #(#outs,)*) {
             #(#pre)*
             #b
@@ -271,11 +269,10 @@ fn function(g: &Graph, p: &Program) -> TokenStream {
 fn groups(model: &Generated) -> TokenStream {
     let mut names: Vec<&str> = Vec::new();
     for p in &model.programs {
-        if let Some(gname) = &p.def.group {
-            if !names.contains(&gname.as_str()) {
+        if let Some(gname) = &p.def.group
+            && !names.contains(&gname.as_str()) {
                 names.push(gname);
             }
-        }
     }
     let tables = names.into_iter().map(|gname| {
         let members: Vec<&Program> = model
@@ -363,8 +360,6 @@ pub fn rust_source(model: &Generated) -> String {
     let (yn, zn) = (&model.y_names, &model.z_names);
     let nb = Literal::usize_unsuffixed(model.body_ids.len());
     let bodies = &model.body_ids;
-    let functions = model.programs.iter().map(|p| function(g, p));
-    let tables = groups(model);
     let point_names: Vec<&str> = model.point_names.iter().map(|s| s.as_str()).collect();
     let npn = Literal::usize_unsuffixed(point_names.len());
     let file = quote! {
@@ -462,14 +457,36 @@ pub fn rust_source(model: &Generated) -> String {
 
         /// Named points, in the order of `POINT_POSITIONS` and `POINT_VELOCITIES`.
         pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
-
-        #(#functions)*
-
-        #tables
     };
-    let parsed: syn::File = syn::parse2(file).expect("generated tokens form a valid Rust file");
-    let mut out = String::new();
-    out.push_str(&model.header());
-    out.push_str(&prettyplease::unparse(&parsed));
+    // The functions are formatted on two threads (proc-macro2 tokens are not
+    // Send, so each thread builds, parses and prints its own share).
+    let programs: Vec<&Program> = model.programs.iter().collect();
+    let total: usize = programs.iter().map(|p| p.counts.total() + p.stores.len()).sum();
+    let mut acc = 0;
+    let split = programs
+        .iter()
+        .position(|p| {
+            acc += p.counts.total() + p.stores.len();
+            acc * 2 >= total
+        })
+        .map_or(programs.len(), |i| i + 1);
+    let (first, second) = programs.split_at(split);
+    let (head, part1, part2) = std::thread::scope(|s| {
+        let t = s.spawn(|| format_items(first.iter().map(|p| function(g, p)).collect()));
+        let head = format_items(vec![file]);
+        let part2 = format_items(second.iter().map(|p| function(g, p)).chain([groups(model)]).collect());
+        (head, t.join().expect("formatting thread"), part2)
+    });
+    let mut out = model.header();
+    out.push_str(&head);
+    out.push_str(&part1);
+    out.push_str(&part2);
     out
+}
+
+/// Parses token streams of items and prints them with prettyplease.
+fn format_items(items: Vec<TokenStream>) -> String {
+    let tokens = quote!(#(#items)*);
+    let parsed: syn::File = syn::parse2(tokens).expect("generated tokens form valid Rust items");
+    prettyplease::unparse(&parsed)
 }

@@ -257,13 +257,11 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
     let mut roots: Vec<(usize, usize, Id)> = Vec::new();
     for (o, out) in def.outputs.iter().enumerate() {
         for (i, &e) in out.entries.iter().enumerate() {
-            if out.symmetric {
-                if let Shape::Matrix(_, c) = out.shape {
-                    if i % c < i / c {
+            if out.symmetric
+                && let Shape::Matrix(_, c) = out.shape
+                    && i % c < i / c {
                         continue;
                     }
-                }
-            }
             if !g.is_zero(e) {
                 roots.push((o, i, e));
             }

@@ -1,1 +1,128 @@
-fn main() {}
+//! Criterion benchmarks of the generated racebike equations against the plain
+//! numeric nalgebra route (`runtime::reference`) on the same seeded states,
+//! and of the generator itself. Prints the operation counts first.
+//!
+//! Run: `cargo bench -p runtime --bench equations`.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use generated::racebike::{self, Model};
+use runtime::reference;
+
+/// Seeded pseudo-random states (an LCG: no dependency, same states every run).
+fn states(n: usize) -> Vec<([f64; 12], [f64; 11])> {
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let mut y = [0.0; 12];
+            let mut z = [0.0; 11];
+            for v in y.iter_mut().chain(z.iter_mut()) {
+                *v = next();
+            }
+            let q = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]).sqrt();
+            for e in &mut y[3..7] {
+                *e /= q;
+            }
+            z[9] *= 100.0;
+            z[10] *= 100.0;
+            (y, z)
+        })
+        .collect()
+}
+
+fn report_counts() {
+    let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").unwrap();
+    let g = codegen::generate(&spec, "model-spec/racebike.toml");
+    for name in ["mass_matrix", "q_app", "q_gyro", "q_grav", "dynamics"] {
+        eprintln!("ops  {name:<12} {}", g.program(name).unwrap().counts);
+    }
+}
+
+fn bench_equations(c: &mut Criterion) {
+    report_counts();
+    let m = Model::default();
+    let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").unwrap();
+    let xs = states(64);
+    let mut g = c.benchmark_group("mass_matrix");
+    g.bench_function("generated", |b| {
+        let mut i = 0;
+        let mut out = [[0.0; 11]; 11];
+        b.iter(|| {
+            i = (i + 1) & 63;
+            racebike::mass_matrix(&m, black_box(&xs[i].0), &mut out);
+            black_box(&out);
+        })
+    });
+    g.bench_function("nalgebra_reference", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            let jz = reference::jacobians_z(&spec, black_box(&xs[i].0));
+            let mut mm = nalgebra::DMatrix::<f64>::zeros(11, 11);
+            for (k, (jv, jw)) in jz.iter().enumerate() {
+                let t = nalgebra::DMatrix::from_fn(3, 3, |r, c| reference::inertia(&spec, k)[(r, c)]);
+                mm += jv.transpose() * jv * spec.value(spec.bodies[k].mass) + jw.transpose() * &t * jw;
+            }
+            black_box(mm)
+        })
+    });
+    g.finish();
+    let mut g = c.benchmark_group("dynamics");
+    type Out = ([[f64; 11]; 11], [f64; 11], [f64; 11], [f64; 11]);
+    let variants: [(&str, fn(&Model, &[f64; 12], &[f64; 11], &mut Out)); 2] = [
+        ("generated", |m, y, z, o| racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3)),
+        ("generated_separate_calls", |m, y, z, o| {
+            racebike::mass_matrix(m, y, &mut o.0);
+            racebike::q_app(m, y, z, &mut o.1);
+            racebike::q_gyro(m, y, z, &mut o.2);
+            racebike::q_grav(m, y, &mut o.3);
+        }),
+    ];
+    for (name, f) in variants {
+        g.bench_function(name, |b| {
+            let mut i = 0;
+            let mut out: Out = ([[0.0; 11]; 11], [0.0; 11], [0.0; 11], [0.0; 11]);
+            b.iter(|| {
+                i = (i + 1) & 63;
+                let (y, z) = &xs[i];
+                f(&m, black_box(y), black_box(z), &mut out);
+                black_box(&out);
+            })
+        });
+    }
+    g.bench_function("nalgebra_reference", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) & 63;
+            let (y, z) = &xs[i];
+            black_box(reference::dynamics(&spec, black_box(y), black_box(z)))
+        })
+    });
+    g.finish();
+}
+
+fn bench_codegen(c: &mut Criterion) {
+    let mut g = c.benchmark_group("codegen");
+    g.sample_size(20);
+    g.bench_function("derive_and_lower_racebike", |b| {
+        b.iter(|| {
+            let spec = model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
+            black_box(codegen::generate(&spec, "racebike.toml"))
+        })
+    });
+    g.bench_function("derive_lower_and_emit_rust", |b| {
+        b.iter(|| {
+            let spec = model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
+            black_box(codegen::generate(&spec, "racebike.toml").rust())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_equations, bench_codegen);
+criterion_main!(benches);
