@@ -97,9 +97,10 @@ fn inline_plan(p: &Program) -> Vec<bool> {
         let mut s = 1;
         for a in &ins.args {
             if let Operand::Temp(t) = a
-                && inline[*t] {
-                    s += size[*t];
-                }
+                && inline[*t]
+            {
+                s += size[*t];
+            }
         }
         size[ins.dst] = s;
         inline[ins.dst] = uses[ins.dst] == 1 && s <= INLINE_LIMIT;
@@ -270,9 +271,10 @@ fn groups(model: &Generated) -> TokenStream {
     let mut names: Vec<&str> = Vec::new();
     for p in &model.programs {
         if let Some(gname) = &p.def.group
-            && !names.contains(&gname.as_str()) {
-                names.push(gname);
-            }
+            && !names.contains(&gname.as_str())
+        {
+            names.push(gname);
+        }
     }
     let tables = names.into_iter().map(|gname| {
         let members: Vec<&Program> = model
@@ -461,7 +463,10 @@ pub fn rust_source(model: &Generated) -> String {
     // The functions are formatted on two threads (proc-macro2 tokens are not
     // Send, so each thread builds, parses and prints its own share).
     let programs: Vec<&Program> = model.programs.iter().collect();
-    let total: usize = programs.iter().map(|p| p.counts.total() + p.stores.len()).sum();
+    let total: usize = programs
+        .iter()
+        .map(|p| p.counts.total() + p.stores.len())
+        .sum();
     let mut acc = 0;
     let split = programs
         .iter()
@@ -474,7 +479,13 @@ pub fn rust_source(model: &Generated) -> String {
     let (head, part1, part2) = std::thread::scope(|s| {
         let t = s.spawn(|| format_items(first.iter().map(|p| function(g, p)).collect()));
         let head = format_items(vec![file]);
-        let part2 = format_items(second.iter().map(|p| function(g, p)).chain([groups(model)]).collect());
+        let part2 = format_items(
+            second
+                .iter()
+                .map(|p| function(g, p))
+                .chain([groups(model)])
+                .collect(),
+        );
         (head, t.join().expect("formatting thread"), part2)
     });
     let mut out = model.header();

@@ -255,10 +255,11 @@ impl Graph {
             _ => (b, a),
         };
         if let (Some(x), Node::Mul(c, y)) = (self.as_const(a), self.node(b))
-            && let Some(cv) = self.as_const(c) {
-                let k = self.constant(x * cv);
-                return self.mul(k, y);
-            }
+            && let Some(cv) = self.as_const(c)
+        {
+            let k = self.constant(x * cv);
+            return self.mul(k, y);
+        }
         self.intern(Node::Mul(a, b))
     }
 
@@ -319,9 +320,10 @@ impl Graph {
     /// sqrt a
     pub fn sqrt(&mut self, a: Id) -> Id {
         if let Some(x) = self.as_const(a)
-            && x >= 0.0 {
-                return self.constant(x.sqrt());
-            }
+            && x >= 0.0
+        {
+            return self.constant(x.sqrt());
+        }
         self.intern(Node::Sqrt(a))
     }
 

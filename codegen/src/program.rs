@@ -259,9 +259,10 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
         for (i, &e) in out.entries.iter().enumerate() {
             if out.symmetric
                 && let Shape::Matrix(_, c) = out.shape
-                    && i % c < i / c {
-                        continue;
-                    }
+                && i % c < i / c
+            {
+                continue;
+            }
             if !g.is_zero(e) {
                 roots.push((o, i, e));
             }

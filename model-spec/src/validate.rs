@@ -579,13 +579,14 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         let wheel = lookup_body(&mut ctx, &body_ix, &rt.wheel, false);
         if let Some(w) = wheel
             && let Some(jt) = joints.iter().find(|j| j.child == w)
-                && !matches!(jt.kind, JointKind::Revolute { .. }) {
-                    ctx.invalid(
-                        "a tyre's wheel must be attached by a revolute joint (its spin axis)",
-                        &rt.wheel.span(),
-                        "not a revolute wheel",
-                    );
-                }
+            && !matches!(jt.kind, JointKind::Revolute { .. })
+        {
+            ctx.invalid(
+                "a tyre's wheel must be attached by a revolute joint (its spin axis)",
+                &rt.wheel.span(),
+                "not a revolute wheel",
+            );
+        }
         let crown_circle_radius = ctx.scalar(&rt.crown_circle_radius, Dim::LENGTH, "a tyre radius");
         let crown_radius = ctx.scalar(&rt.crown_radius, Dim::LENGTH, "a tyre radius");
         tyres.push(Tyre {
@@ -803,13 +804,14 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
         .filter(|(_, j)| matches!(j.kind, JointKind::Floating { .. }))
         .collect();
     if let Some((k, j)) = floating.first()
-        && *k != 0 {
-            ctx.invalid(
-                "the floating joint must be the first joint (its coordinates come first in y)",
-                &j.span,
-                "move this joint first",
-            );
-        }
+        && *k != 0
+    {
+        ctx.invalid(
+            "the floating joint must be the first joint (its coordinates come first in y)",
+            &j.span,
+            "move this joint first",
+        );
+    }
     order
 }
 

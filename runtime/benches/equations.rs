@@ -6,7 +6,7 @@
 
 use std::hint::black_box;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use generated::racebike::{self, Model};
 use runtime::reference;
 
@@ -14,7 +14,9 @@ use runtime::reference;
 fn states(n: usize) -> Vec<([f64; 12], [f64; 11])> {
     let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut next = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     (0..n)
@@ -65,8 +67,10 @@ fn bench_equations(c: &mut Criterion) {
             let jz = reference::jacobians_z(&spec, black_box(&xs[i].0));
             let mut mm = nalgebra::DMatrix::<f64>::zeros(11, 11);
             for (k, (jv, jw)) in jz.iter().enumerate() {
-                let t = nalgebra::DMatrix::from_fn(3, 3, |r, c| reference::inertia(&spec, k)[(r, c)]);
-                mm += jv.transpose() * jv * spec.value(spec.bodies[k].mass) + jw.transpose() * &t * jw;
+                let t =
+                    nalgebra::DMatrix::from_fn(3, 3, |r, c| reference::inertia(&spec, k)[(r, c)]);
+                mm += jv.transpose() * jv * spec.value(spec.bodies[k].mass)
+                    + jw.transpose() * &t * jw;
             }
             black_box(mm)
         })
@@ -75,7 +79,9 @@ fn bench_equations(c: &mut Criterion) {
     let mut g = c.benchmark_group("dynamics");
     type Out = ([[f64; 11]; 11], [f64; 11], [f64; 11], [f64; 11]);
     let variants: [(&str, fn(&Model, &[f64; 12], &[f64; 11], &mut Out)); 2] = [
-        ("generated", |m, y, z, o| racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3)),
+        ("generated", |m, y, z, o| {
+            racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3)
+        }),
         ("generated_separate_calls", |m, y, z, o| {
             racebike::mass_matrix(m, y, &mut o.0);
             racebike::q_app(m, y, z, &mut o.1);
@@ -111,13 +117,15 @@ fn bench_codegen(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("derive_and_lower_racebike", |b| {
         b.iter(|| {
-            let spec = model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
+            let spec =
+                model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
             black_box(codegen::generate(&spec, "racebike.toml"))
         })
     });
     g.bench_function("derive_lower_and_emit_rust", |b| {
         b.iter(|| {
-            let spec = model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
+            let spec =
+                model_spec::parse(black_box(generated::RACEBIKE_SPEC), "racebike.toml").unwrap();
             black_box(codegen::generate(&spec, "racebike.toml").rust())
         })
     });

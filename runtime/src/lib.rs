@@ -21,3 +21,4 @@ pub mod eval;
 pub mod evaluator;
 pub mod integrate;
 pub mod reference;
+pub mod track;

@@ -8,3 +8,4 @@ mod equations;
 mod free_flight;
 mod generality;
 mod static_pose;
+mod track;

@@ -1,0 +1,196 @@
+//! Race tracks (thesis Sec. 3.2.1): a closed, smooth spine curve through a
+//! circuit's centre line, parameterised by arc length s, with curvature,
+//! half-widths, the accompanying tripod of Eqs. 3.23-3.25 (tangent, horizontal
+//! normal, binormal; optionally turned by a banking angle) and the projection
+//! of a point onto (s, n).
+
+mod centreline;
+mod spline;
+
+pub use centreline::{BUILT_IN, Centreline, TrackError, load, parse};
+pub use spline::PeriodicSpline;
+
+use nalgebra::{Matrix3, Vector3};
+
+/// A closed circuit.
+#[derive(Clone, Debug)]
+pub struct Track {
+    /// Circuit name.
+    pub name: String,
+    x: PeriodicSpline,
+    y: PeriodicSpline,
+    w_right: PeriodicSpline,
+    w_left: PeriodicSpline,
+    elevation: Option<PeriodicSpline>,
+    banking: Option<PeriodicSpline>,
+}
+
+/// Arc length of one cubic segment between knots `t0` and `t1` (Gauss-Legendre, 5 points).
+fn segment_length(x: &PeriodicSpline, y: &PeriodicSpline, t0: f64, t1: f64) -> f64 {
+    const G: [(f64, f64); 5] = [
+        (0.0, 0.568_888_888_888_888_9),
+        (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+        (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    ];
+    let (mid, half) = ((t0 + t1) / 2.0, (t1 - t0) / 2.0);
+    G.iter()
+        .map(|(u, w)| w * x.eval(mid + half * u).1.hypot(y.eval(mid + half * u).1))
+        .sum::<f64>()
+        * half
+}
+
+impl Track {
+    /// Builds the spine through the centre-line points, reparameterised so
+    /// that the spline parameter is the arc length (|dr/ds| = 1 to ~1e-6).
+    pub fn new(c: &Centreline) -> Result<Track, TrackError> {
+        let n = c.x.len();
+        // Start from chord lengths, then replace each knot spacing by the
+        // spline's own arc length; three passes converge.
+        let mut t = vec![0.0; n];
+        for i in 1..n {
+            t[i] = t[i - 1] + (c.x[i] - c.x[i - 1]).hypot(c.y[i] - c.y[i - 1]);
+        }
+        let mut period = t[n - 1] + (c.x[0] - c.x[n - 1]).hypot(c.y[0] - c.y[n - 1]);
+        for _ in 0..3 {
+            let (sx, sy) = (
+                PeriodicSpline::new(&t, &c.x, period),
+                PeriodicSpline::new(&t, &c.y, period),
+            );
+            let mut s = vec![0.0; n];
+            let mut acc = 0.0;
+            for i in 0..n {
+                let t1 = if i + 1 < n { t[i + 1] } else { period };
+                acc += segment_length(&sx, &sy, t[i], t1);
+                if i + 1 < n {
+                    s[i + 1] = acc;
+                }
+            }
+            t = s;
+            period = acc;
+        }
+        Ok(Track {
+            name: c.name.clone(),
+            x: PeriodicSpline::new(&t, &c.x, period),
+            y: PeriodicSpline::new(&t, &c.y, period),
+            w_right: PeriodicSpline::new(&t, &c.w_right, period),
+            w_left: PeriodicSpline::new(&t, &c.w_left, period),
+            elevation: None,
+            banking: None,
+        })
+    }
+
+    /// Adds an elevation profile z(s) through `(s, z)` samples (m), closed.
+    pub fn with_elevation(mut self, samples: &[(f64, f64)]) -> Self {
+        let (s, z): (Vec<f64>, Vec<f64>) = samples.iter().copied().unzip();
+        self.elevation = Some(PeriodicSpline::new(&s, &z, self.length()));
+        self
+    }
+
+    /// Adds a banking profile phi_road(s) through `(s, rad)` samples, closed;
+    /// banking turns the tripod right-handedly about its tangent, so positive
+    /// banking raises the left edge (and tilts the road normal to the right).
+    pub fn with_banking(mut self, samples: &[(f64, f64)]) -> Self {
+        let (s, b): (Vec<f64>, Vec<f64>) = samples.iter().copied().unzip();
+        self.banking = Some(PeriodicSpline::new(&s, &b, self.length()));
+        self
+    }
+
+    /// Length of the spine, m.
+    pub fn length(&self) -> f64 {
+        self.x.period()
+    }
+
+    /// Position of the spine at s, inertial axes, m.
+    pub fn position(&self, s: f64) -> Vector3<f64> {
+        Vector3::new(
+            self.x.eval(s).0,
+            self.y.eval(s).0,
+            self.elevation.as_ref().map_or(0.0, |e| e.eval(s).0),
+        )
+    }
+
+    /// Signed curvature of the spine in the horizontal plane, 1/m (positive turning left).
+    pub fn curvature(&self, s: f64) -> f64 {
+        let (_, x1, x2) = self.x.eval(s);
+        let (_, y1, y2) = self.y.eval(s);
+        (x1 * y2 - y1 * x2) / (x1 * x1 + y1 * y1).powf(1.5)
+    }
+
+    /// Heading of the spine tangent, rad (atan2 of dy/ds, dx/ds).
+    pub fn heading(&self, s: f64) -> f64 {
+        self.y.eval(s).1.atan2(self.x.eval(s).1)
+    }
+
+    /// Half-widths (right, left) at s, m.
+    pub fn half_widths(&self, s: f64) -> (f64, f64) {
+        (self.w_right.eval(s).0, self.w_left.eval(s).0)
+    }
+
+    /// Banking angle at s, rad.
+    pub fn banking(&self, s: f64) -> f64 {
+        self.banking.as_ref().map_or(0.0, |b| b.eval(s).0)
+    }
+
+    /// The accompanying tripod `A_Ip` at s: columns are the tangent `p_e_x`
+    /// (Eq. 3.23), the horizontal normal `p_e_y = p_e_x x (-I_e_z)`
+    /// normalised (Eq. 3.24; it points to the left of the direction of
+    /// travel) and the binormal `p_e_z = p_e_x x p_e_y` (Eq. 3.25), turned
+    /// about the tangent by the banking angle.
+    pub fn tripod(&self, s: f64) -> Matrix3<f64> {
+        let t = Vector3::new(
+            self.x.eval(s).1,
+            self.y.eval(s).1,
+            self.elevation.as_ref().map_or(0.0, |e| e.eval(s).1),
+        )
+        .normalize();
+        // Eq. 3.24: t x (-e_z) = (-t_y, t_x, 0), horizontal and to the left.
+        let n = Vector3::new(-t.y, t.x, 0.0).normalize();
+        let b = t.cross(&n);
+        let phi = self.banking(s);
+        let (c, sn) = (phi.cos(), phi.sin());
+        let n2 = n * c + b * sn;
+        let b2 = b * c - n * sn;
+        Matrix3::from_columns(&[t, n2, b2])
+    }
+
+    /// Point at arc length s and lateral offset n (positive to the left), on the road surface.
+    pub fn point(&self, s: f64, n: f64) -> Vector3<f64> {
+        self.position(s) + self.tripod(s).column(1) * n
+    }
+
+    /// Projects a horizontal position onto the spine: returns (s, n) with s in
+    /// [0, length) and n the signed lateral offset (positive left). With a
+    /// `hint` (the previous s) only the neighbourhood is searched.
+    pub fn project(&self, x: f64, y: f64, hint: Option<f64>) -> (f64, f64) {
+        let knots = self.x.knots();
+        let dist2 = |s: f64| (self.x.eval(s).0 - x).powi(2) + (self.y.eval(s).0 - y).powi(2);
+        let mut s = match hint {
+            Some(h) => h,
+            None => *knots
+                .iter()
+                .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
+                .expect("a track has knots"),
+        };
+        // Newton on g(s) = (r(s) - p) . r'(s) = 0.
+        for _ in 0..20 {
+            let (px, dx, ddx) = self.x.eval(s);
+            let (py, dy, ddy) = self.y.eval(s);
+            let g = (px - x) * dx + (py - y) * dy;
+            let dg = dx * dx + dy * dy + (px - x) * ddx + (py - y) * ddy;
+            let step = if dg > 1e-9 { g / dg } else { g };
+            let step = step.clamp(-5.0, 5.0);
+            s -= step;
+            if step.abs() < 1e-10 {
+                break;
+            }
+        }
+        let s = s.rem_euclid(self.length());
+        let (px, dx, _) = self.x.eval(s);
+        let (py, dy, _) = self.y.eval(s);
+        let norm = dx.hypot(dy);
+        let n = ((x - px) * -dy + (y - py) * dx) / norm;
+        (s, n)
+    }
+}

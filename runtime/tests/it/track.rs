@@ -1,0 +1,154 @@
+//! Tracks: the spine against a circle's closed forms, the shipped circuits'
+//! lengths, the tripod's orthonormality, projection round trips, and clear
+//! errors for malformed centre-line files.
+
+use runtime::track::{self, Track, TrackError};
+
+fn circle_csv(r: f64, n: usize) -> String {
+    let mut s = String::from("# x_m,y_m,w_tr_right_m,w_tr_left_m\n");
+    for i in 0..n {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / n as f64;
+        s += &format!("{},{},5.0,6.0\n", r * a.cos(), r * a.sin());
+    }
+    s
+}
+
+#[test]
+fn circle_has_its_length_curvature_and_frame() {
+    let r = 150.0;
+    let t = Track::new(&track::parse(&circle_csv(r, 180), "circle").unwrap()).unwrap();
+    let l = 2.0 * std::f64::consts::PI * r;
+    assert!(
+        (t.length() - l).abs() / l < 1e-7,
+        "length {} vs {l}",
+        t.length()
+    );
+    for k in 0..50 {
+        let s = k as f64 * l / 50.0 + 0.37;
+        assert!(
+            (t.curvature(s) - 1.0 / r).abs() < 2e-4 / r,
+            "counter-clockwise circle turns left: {} vs {}",
+            t.curvature(s),
+            1.0 / r
+        );
+        assert!((t.position(s).norm() - r).abs() < 1e-4);
+        let a = t.tripod(s);
+        assert!((a.transpose() * a - nalgebra::Matrix3::identity()).norm() < 1e-12);
+        assert!((a.determinant() - 1.0).abs() < 1e-12);
+        // The normal points to the left of travel: towards the centre here.
+        let n = a.column(1);
+        assert!((n + t.position(s) / r).norm() < 1e-6);
+        let (wr, wl) = t.half_widths(s);
+        assert!((wr - 5.0).abs() < 1e-12 && (wl - 6.0).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn projection_round_trips_on_a_real_circuit() {
+    let t = Track::new(&track::load("Sepang").unwrap()).unwrap();
+    for k in 0..200 {
+        let s = k as f64 * t.length() / 200.0 + 1.3;
+        let (wr, wl) = t.half_widths(s);
+        let n = -wr + (wr + wl) * ((k * 37 % 100) as f64 / 100.0);
+        let p = t.point(s, n);
+        let (s2, n2) = t.project(p.x, p.y, None);
+        let ds = (s2 - s.rem_euclid(t.length())).abs();
+        assert!(ds < 1e-6 || (t.length() - ds) < 1e-6, "s {s} -> {s2}");
+        assert!((n2 - n).abs() < 1e-6, "n {n} -> {n2}");
+        // And with a tracking hint from the previous position.
+        let (s3, _) = t.project(p.x, p.y, Some(s - 3.0));
+        assert!((s3 - s2).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn shipped_circuits_have_their_published_lengths() {
+    // Polyline lengths of the upstream README; the spline through the same points is slightly longer.
+    for (name, polyline) in [
+        ("Sepang", 5537.0),
+        ("Catalunya", 4650.0),
+        ("Silverstone", 5887.0),
+        ("Spielberg", 4315.0),
+        ("Austin", 5508.0),
+    ] {
+        let t = Track::new(&track::load(name).unwrap()).unwrap();
+        let rel = (t.length() - polyline) / polyline;
+        assert!(
+            (0.0..0.002).contains(&rel),
+            "{name}: {} m vs {polyline} m",
+            t.length()
+        );
+        // The spine closes smoothly: position, heading and curvature agree across s = 0.
+        let l = t.length();
+        assert!((t.position(l - 1e-9) - t.position(0.0)).norm() < 1e-6);
+        assert!((t.curvature(l - 1e-9) - t.curvature(0.0)).abs() < 1e-8);
+        // Every circuit has hairpins: the centre line's tightest radius is a few
+        // metres to a few tens (the interpolated centre line of these 5 m samples
+        // reaches 6-11 m at the hairpins; a racing line is much wider).
+        let kmax = (0..(l as usize))
+            .map(|s| t.curvature(s as f64).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            (1.0 / 60.0..1.0 / 5.0).contains(&kmax),
+            "{name}: tightest radius {} m",
+            1.0 / kmax
+        );
+    }
+}
+
+#[test]
+fn banking_and_elevation_turn_and_lift_the_tripod() {
+    let t = Track::new(&track::parse(&circle_csv(100.0, 120), "circle").unwrap()).unwrap();
+    let l = t.length();
+    let t = t
+        .with_banking(&[(0.0, 0.1), (l / 3.0, 0.1), (2.0 * l / 3.0, 0.1)])
+        .with_elevation(&[(0.0, 2.0), (l / 3.0, 2.0), (2.0 * l / 3.0, 2.0)]);
+    let a = t.tripod(10.0);
+    assert!(
+        (a.column(2).z - 0.1f64.cos()).abs() < 1e-12,
+        "normal tilted by the banking angle"
+    );
+    assert!(
+        (a.column(1).z - 0.1f64.sin()).abs() < 1e-12,
+        "positive banking raises the left edge"
+    );
+    assert!((t.position(10.0).z - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn malformed_track_files_name_the_line_and_problem() {
+    let cases: [(&str, &str); 6] = [
+        (
+            "# x_m,y_m,w_tr_right_m,w_tr_left_m\n0,0,5,5\n10,0,5\n20,5,5,5\n",
+            "circuit.csv:3: expected 4 columns",
+        ),
+        (
+            "0,0,5,5\n10,0,5,5\n20,abc,5,5\n0,10,5,5\n",
+            "circuit.csv:3: column 2 `y_m`: `abc` is not a number",
+        ),
+        (
+            "0,0,5,5\n10,0,-5,5\n20,5,5,5\n0,10,5,5\n",
+            "circuit.csv:2: column 3 `w_tr_right_m`: half-width -5 m must be positive",
+        ),
+        (
+            "0,0,5,5\n10,0,5,5\n10,0,5,5\n0,10,5,5\n",
+            "circuit.csv:3: point repeats the previous one",
+        ),
+        (
+            "0,0,5,5\n10,0,5,5\n",
+            "a closed track needs at least 4 points, found 2",
+        ),
+        (
+            "0,0,5,5\n10,0,5,NaN\n20,5,5,5\n0,10,5,5\n",
+            "circuit.csv:2: column 4 `w_tr_left_m`: value NaN is not finite",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = track::parse(text, "circuit.csv").unwrap_err().to_string();
+        assert!(e.contains(want), "{e:?} lacks {want:?}");
+    }
+    match track::load("Mugello") {
+        Err(TrackError::Unknown { known, .. }) => assert!(known.contains("Sepang")),
+        other => panic!("{other:?}"),
+    }
+}
