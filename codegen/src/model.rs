@@ -178,6 +178,18 @@ impl<'a> ModelBuilder<'a> {
         }
         for (b, body) in spec.bodies.iter().enumerate() {
             let id = &body.id;
+            let a = g.mat_mul(&self.kin.a_ir, &self.kin.bodies[b].a_rb);
+            defs.push(self.def(
+                format!("f_AI{id}"),
+                format!("Orientation A_I{id} of body {id} ({}): its axes to inertial axes (columns are its unit axes).", body.name),
+                "Eqs. 3.2, 4.3, 4.18-4.19",
+                vec![y.clone()],
+                vec![matrix("A", "rotation matrix, body to inertial axes", a.iter().map(|r| r.to_vec()).collect())],
+            ));
+            defs.last_mut().unwrap().group = Some("BODY_ORIENTATIONS".into());
+        }
+        for (b, body) in spec.bodies.iter().enumerate() {
+            let id = &body.id;
             let v = self.cog_velocity(g, b);
             defs.push(self.def(
                 format!("f_v{id}0I"),

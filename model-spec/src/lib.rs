@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod paramfile;
 mod raw;
 pub mod spec;
 pub mod units;

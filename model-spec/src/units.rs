@@ -19,6 +19,8 @@ pub struct Dim {
     pub s: i8,
     /// Exponent of the radian.
     pub rad: i8,
+    /// Exponent of the kelvin.
+    pub kelvin: i8,
 }
 
 impl Dim {
@@ -28,6 +30,7 @@ impl Dim {
         m: 0,
         s: 0,
         rad: 0,
+        kelvin: 0,
     };
     /// Mass, kg.
     pub const MASS: Dim = Dim {
@@ -35,6 +38,7 @@ impl Dim {
         m: 0,
         s: 0,
         rad: 0,
+        kelvin: 0,
     };
     /// Length, m.
     pub const LENGTH: Dim = Dim {
@@ -42,6 +46,7 @@ impl Dim {
         m: 1,
         s: 0,
         rad: 0,
+        kelvin: 0,
     };
     /// Plane angle, rad.
     pub const ANGLE: Dim = Dim {
@@ -49,6 +54,7 @@ impl Dim {
         m: 0,
         s: 0,
         rad: 1,
+        kelvin: 0,
     };
     /// Moment of inertia, kg m^2.
     pub const INERTIA: Dim = Dim {
@@ -56,6 +62,7 @@ impl Dim {
         m: 2,
         s: 0,
         rad: 0,
+        kelvin: 0,
     };
     /// Acceleration, m/s^2.
     pub const ACCELERATION: Dim = Dim {
@@ -63,6 +70,7 @@ impl Dim {
         m: 1,
         s: -2,
         rad: 0,
+        kelvin: 0,
     };
 
     fn pow(self, n: i8) -> Dim {
@@ -71,6 +79,7 @@ impl Dim {
             m: self.m * n,
             s: self.s * n,
             rad: self.rad * n,
+            kelvin: self.kelvin * n,
         }
     }
 
@@ -80,7 +89,27 @@ impl Dim {
             m: self.m + o.m,
             s: self.s + o.s,
             rad: self.rad + o.rad,
+            kelvin: self.kelvin + o.kelvin,
         }
+    }
+
+    /// A dimension from exponents of kg, m, s and rad.
+    pub const fn of_exponents(kg: i8, m: i8, s: i8, rad: i8) -> Dim {
+        Dim {
+            kg,
+            m,
+            s,
+            rad,
+            kelvin: 0,
+        }
+    }
+
+    /// Parses a unit expression into its dimension (scale discarded), for
+    /// code that states the dimension it expects as text, e.g. `"N/m"`.
+    pub fn of(unit: &str) -> Dim {
+        parse_unit(unit)
+            .map(|(_, d)| d)
+            .unwrap_or_else(|e| panic!("bad unit literal `{unit}`: {e}"))
     }
 }
 
@@ -92,6 +121,7 @@ impl fmt::Display for Dim {
             ("m", self.m),
             ("s", self.s),
             ("rad", self.rad),
+            ("K", self.kelvin),
         ] {
             match e {
                 0 => {}
@@ -135,7 +165,7 @@ impl fmt::Display for UnitError {
             }
             UnitError::UnknownUnit(u) => write!(
                 f,
-                "unknown unit `{u}` (known: kg g m cm mm km s ms min h deg rad N, with ^n and /)"
+                "unknown unit `{u}` (known: kg g m cm mm km s ms min h deg rad rpm N kN Pa kPa hPa bar W kW K, with ^n and /)"
             ),
             UnitError::BadExponent(e) => write!(f, "bad unit exponent `{e}`"),
         }
@@ -158,13 +188,24 @@ fn unit_symbol(sym: &str) -> Option<(f64, Dim)> {
         "h" => (3600.0, Dim { s: 1, ..Dim::ONE }),
         "rad" => (1.0, Dim::ANGLE),
         "deg" => (std::f64::consts::PI / 180.0, Dim::ANGLE),
-        "N" => (
+        "N" => (1.0, Dim::of_exponents(1, 1, -2, 0)),
+        "kN" => (1e3, Dim::of_exponents(1, 1, -2, 0)),
+        "Pa" => (1.0, Dim::of_exponents(1, -1, -2, 0)),
+        "hPa" => (1e2, Dim::of_exponents(1, -1, -2, 0)),
+        "kPa" => (1e3, Dim::of_exponents(1, -1, -2, 0)),
+        "bar" => (1e5, Dim::of_exponents(1, -1, -2, 0)),
+        "W" => (1.0, Dim::of_exponents(1, 2, -3, 0)),
+        "kW" => (1e3, Dim::of_exponents(1, 2, -3, 0)),
+        // Revolutions per minute, as an angular rate.
+        "rpm" => (
+            2.0 * std::f64::consts::PI / 60.0,
+            Dim::of_exponents(0, 0, -1, 1),
+        ),
+        "K" => (
             1.0,
             Dim {
-                kg: 1,
-                m: 1,
-                s: -2,
-                rad: 0,
+                kelvin: 1,
+                ..Dim::ONE
             },
         ),
         "1" => (1.0, Dim::ONE),
@@ -243,5 +284,16 @@ mod tests {
             Err(UnitError::UnknownUnit("furlong".into()))
         );
         assert_eq!(parse_quantity("kg"), Err(UnitError::NoNumber));
+        let q = parse_quantity("14800 rpm").unwrap();
+        assert!((q.si - 14800.0 * std::f64::consts::PI / 30.0).abs() < 1e-9);
+        assert_eq!(q.dim, Dim::of("rad/s"));
+        assert_eq!(parse_quantity("180 kN/m").unwrap().si, 180e3);
+        assert_eq!(parse_quantity("2 bar").unwrap().dim, Dim::of("N/m^2"));
+        assert_eq!(parse_quantity("288.15 K").unwrap().dim.kelvin, 1);
+        let q = parse_quantity("14800 rpm").unwrap();
+        assert!((q.si - 14800.0 * std::f64::consts::PI / 30.0).abs() < 1e-9);
+        assert_eq!(q.dim, Dim::of("rad/s"));
+        assert_eq!(parse_quantity("180 kN/m").unwrap().si, 180e3);
+        assert_eq!(parse_quantity("2 bar").unwrap().dim, Dim::of("N/m^2"));
     }
 }

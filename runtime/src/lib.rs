@@ -19,6 +19,7 @@
 pub mod cli;
 pub mod eval;
 pub mod evaluator;
+pub mod forces;
 pub mod integrate;
 pub mod reference;
 pub mod track;

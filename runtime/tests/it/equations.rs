@@ -39,6 +39,14 @@ proptest! {
             close(vp, reference::point_velocity(&spec, &y, &z, i).as_slice(), 1e-11, name);
         }
         close(&e.ydot, &reference::ydot(&spec, &y, &z), 1e-14, "ydot");
+        let frames = reference::frames(&spec, &y);
+        let yy: [f64; 12] = y.clone().try_into().unwrap();
+        for (b, f) in racebike::BODY_ORIENTATIONS.iter().enumerate() {
+            let mut a = [[0.0; 3]; 3];
+            f(&Model::default(), &yy, &mut a);
+            let want: Vec<f64> = (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).map(|(i, j)| frames[b].a[(i, j)]).collect();
+            close(&a.concat(), &want, 1e-13, "A_IB");
+        }
     }
 
     #[test]

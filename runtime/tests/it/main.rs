@@ -9,3 +9,4 @@ mod free_flight;
 mod generality;
 mod static_pose;
 mod track;
+mod tyre;

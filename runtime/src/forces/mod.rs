@@ -1,0 +1,5 @@
+//! Force elements of the racebike (thesis Sec. 3.3-3.4, 4.5.7), each a small
+//! module that turns a state into generalized forces through the generated
+//! Jacobians. Groundwork of the forward simulation.
+
+pub mod tyre;

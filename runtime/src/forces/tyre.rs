@@ -1,0 +1,252 @@
+//! Tyre contact and forces (thesis Sec. 3.4): contact kinematics on a
+//! locally flat road patch from the generated toroidal contact functions,
+//! radial deflection with stiffness and damping (the tyre can leave the
+//! ground), effective rolling radius (Eq. 3.40), slips regularised at
+//! standstill (Eqs. 3.43-3.48), longitudinal force by TMsimple
+//! (Eqs. 3.50-3.51), lateral force from camber (Eq. 3.52) and slip angle with
+//! saturation, combined through the friction ellipse (Eqs. 3.53-3.54).
+
+use generated::racebike::{self, Model, N_Y, N_Z};
+use nalgebra::Vector3;
+
+/// Which wheel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wheel {
+    /// Rear wheel H, contact H4.
+    Rear,
+    /// Front wheel V, contact V4.
+    Front,
+}
+
+/// Tyre parameters (SI, forces normalised by the vertical load where noted).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TyreParams {
+    /// Undeformed radius `r_0 = r_c + rho`, m.
+    pub r0: f64,
+    /// Radial stiffness, N/m.
+    pub c_z: f64,
+    /// Radial damping, N s/m.
+    pub d_z: f64,
+    /// TMsimple initial slope `dF_x` per unit slip, normalised by F_z.
+    pub dfx: f64,
+    /// TMsimple maximum `F_x,max / F_z`.
+    pub fx_max: f64,
+    /// TMsimple saturation `F_x,inf / F_z` (<= fx_max).
+    pub fx_inf: f64,
+    /// Camber stiffness `K_y` (Eq. 3.52), normalised lateral force per rad of lean.
+    pub k_y: f64,
+    /// Cornering stiffness, normalised lateral force per rad of slip angle.
+    pub c_alpha: f64,
+    /// Lateral limit `F_y0 / F_z` when acting alone.
+    pub fy_max: f64,
+    /// Speed below which slips are regularised, m/s.
+    pub v_reg: f64,
+}
+
+/// TMsimple longitudinal force, Eqs. 3.50-3.51, for slip `s` and the
+/// model's parameters at vertical load `fz`.
+pub fn tmsimple(p: &TyreParams, s: f64, fz: f64) -> f64 {
+    let k = p.fx_max * fz;
+    let b = std::f64::consts::PI - (p.fx_inf / p.fx_max).asin();
+    // A = K B / dF_x makes the slope at s = 0 equal dF_x (times F_z).
+    let a = p.fx_max * b / p.dfx;
+    k * (b * (1.0 - (-s.abs() / a).exp())).sin() * s.signum()
+}
+
+/// Longitudinal and lateral slip (Eqs. 3.43-3.47) with one denominator:
+/// `r_e |omega|` when driving, `|v_x|` when braking (the larger of the two),
+/// never below `v_reg` so that nothing divides by zero at standstill.
+pub fn slips(vx: f64, vy: f64, omega: f64, re: f64, v_reg: f64) -> (f64, f64) {
+    let den = (re * omega.abs()).max(vx.abs()).max(v_reg);
+    ((re * omega - vx) / den, vy / den)
+}
+
+/// Kinematic state of one tyre contact.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    /// Radial deflection (penetration of the undeformed tyre into the road), m; <= 0 off the ground.
+    pub deflection: f64,
+    /// Its rate, m/s.
+    pub deflection_rate: f64,
+    /// Contact point on the road, inertial axes.
+    pub point: Vector3<f64>,
+    /// Contact axes: x forward in the road plane, y = n x x, z = road normal.
+    pub axes: [Vector3<f64>; 3],
+    /// Velocity of the wheel's material point at the contact, in contact axes (x, y), m/s.
+    pub v_slip: (f64, f64),
+    /// Forward speed of the wheel centre in the road plane, m/s.
+    pub v_x: f64,
+    /// Spin rate of the wheel about its axle (absolute), rad/s.
+    pub omega: f64,
+    /// Local lean angle of the wheel plane against the road normal, rad (positive: leaning right).
+    pub lean: f64,
+    /// Effective rolling radius, Eq. 3.40, m.
+    pub r_e: f64,
+    /// Velocity Jacobian of the contact material point, 3 x 11.
+    pub jacobian: [[f64; N_Z]; 3],
+}
+
+type RFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [f64; 3]);
+type VFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &[f64; 3], &[f64; 1], &mut [f64; 3]);
+type JFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [[f64; N_Z]; 3]);
+type WFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &mut [f64; 3]);
+type AFn = fn(&Model, &[f64; N_Y], &mut [[f64; 3]; 3]);
+
+/// The generated functions of one wheel: contact position, material
+/// velocity and Jacobian, wheel-centre velocity, body rates, orientation.
+fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn) {
+    match w {
+        Wheel::Rear => (
+            racebike::f_rH4I,
+            racebike::f_vH4I,
+            racebike::J_vz_H4,
+            racebike::f_vH1I,
+            racebike::f_omIHH,
+            racebike::f_AIH,
+        ),
+        Wheel::Front => (
+            racebike::f_rV4I,
+            racebike::f_vV4I,
+            racebike::J_vz_V4,
+            racebike::f_vV1I,
+            racebike::f_omIVV,
+            racebike::f_AIV,
+        ),
+    }
+}
+
+/// Contact of wheel `w` with the road plane through `road_point` with unit
+/// normal `normal` (inertial axes).
+pub fn contact(
+    m: &Model,
+    y: &[f64; N_Y],
+    z: &[f64; N_Z],
+    w: Wheel,
+    p: &TyreParams,
+    road_point: &Vector3<f64>,
+    normal: &Vector3<f64>,
+) -> Contact {
+    let (fr, fv, fj, fvc, fw, fa) = functions(w);
+    let n = [normal.x, normal.y, normal.z];
+    // Penetration of the undeformed contact point below the road plane.
+    let mut r = [0.0; 3];
+    fr(m, y, &n, &[0.0], &mut r);
+    let deflection = -(Vector3::from(r) - road_point).dot(normal);
+    let s = [deflection.max(0.0)];
+    fr(m, y, &n, &s, &mut r);
+    let (mut v, mut vc, mut om) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    fv(m, y, z, &n, &s, &mut v);
+    fvc(m, y, z, &mut vc);
+    fw(m, y, z, &mut om);
+    let mut jacobian = [[0.0; N_Z]; 3];
+    fj(m, y, &n, &s, &mut jacobian);
+    let mut a = [[0.0; 3]; 3];
+    fa(m, y, &mut a);
+    // The wheel's own y axis is its axle; om[1] is its absolute spin rate.
+    let axle = Vector3::new(a[0][1], a[1][1], a[2][1]);
+    let x_c = axle.cross(normal).normalize();
+    let y_c = normal.cross(&x_c);
+    let v = Vector3::from(v);
+    Contact {
+        deflection,
+        deflection_rate: -v.dot(normal),
+        point: Vector3::from(r),
+        axes: [x_c, y_c, *normal],
+        v_slip: (v.dot(&x_c), v.dot(&y_c)),
+        v_x: Vector3::from(vc).dot(&x_c),
+        omega: om[1],
+        // Leaning right (positive lean about x) lifts the axle's left end towards the normal.
+        lean: axle.dot(normal).clamp(-1.0, 1.0).asin(),
+        r_e: p.r0 - deflection.max(0.0) / 3.0,
+        jacobian,
+    }
+}
+
+/// Tyre forces in contact axes (F_x forward, F_y left, F_z along the normal), N.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TyreForces {
+    /// Longitudinal force.
+    pub fx: f64,
+    /// Lateral force.
+    pub fy: f64,
+    /// Vertical load (>= 0).
+    pub fz: f64,
+    /// Longitudinal slip.
+    pub slip_x: f64,
+    /// Lateral slip angle, rad.
+    pub slip_angle: f64,
+}
+
+/// Forces of the tyre in the given contact state.
+pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
+    // Radial spring and damper; a tyre off the ground carries nothing and
+    // the damper cannot pull the wheel onto the road.
+    let fz = if c.deflection > 0.0 {
+        (p.c_z * c.deflection + p.d_z * c.deflection_rate).max(0.0)
+    } else {
+        0.0
+    };
+    // Longitudinal slip from the centre speed and the spin (Eqs. 3.43/3.45),
+    // lateral slip from the sliding velocity of the contact (Eqs. 3.46/3.47).
+    let (sx, sy) = slips(c.v_x, c.v_slip.1, c.omega, c.r_e, p.v_reg);
+    let slip_angle = sy.atan(); // Eq. 3.48
+    let fx = tmsimple(p, sx, fz);
+    // Lateral: camber thrust towards the lean side plus slip-angle force
+    // against the sliding direction, saturated smoothly at fy_max F_z.
+    let fy_lim = p.fy_max * fz;
+    let fy_lin = -fz * (p.k_y * c.lean + p.c_alpha * slip_angle);
+    let fy0 = if fy_lim > 0.0 {
+        fy_lim * (fy_lin / fy_lim).tanh()
+    } else {
+        0.0
+    };
+    // Friction ellipse, Eqs. 3.53-3.54.
+    let fx0 = p.fx_max * fz;
+    let c_lat = if fx0 > 0.0 {
+        (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
+    } else {
+        0.0
+    };
+    TyreForces {
+        fx,
+        fy: c_lat * fy0,
+        fz,
+        slip_x: sx,
+        slip_angle,
+    }
+}
+
+/// Generalized force of the tyre force acting on the wheel at the contact
+/// point, `J_vz^T F` (Eq. 4.33).
+pub fn generalized(c: &Contact, f: &TyreForces) -> [f64; N_Z] {
+    let fv = c.axes[0] * f.fx + c.axes[1] * f.fy + c.axes[2] * f.fz;
+    let mut q = [0.0; N_Z];
+    for (j, qj) in q.iter_mut().enumerate() {
+        *qj = c.jacobian[0][j] * fv.x + c.jacobian[1][j] * fv.y + c.jacobian[2][j] * fv.z;
+    }
+    q
+}
+
+impl TyreParams {
+    /// Reads the parameters of tyre `id` (`H` or `V`) from a parameter file;
+    /// `r0` comes from the multibody spec's crown radii.
+    pub fn from_file(
+        f: &model_spec::paramfile::ParamFile,
+        id: &str,
+        r0: f64,
+    ) -> Result<TyreParams, Box<model_spec::SpecError>> {
+        let g = |n: &str, u: &str| f.get(&format!("tyre_{id}_{n}"), u);
+        Ok(TyreParams {
+            r0,
+            c_z: g("c_z", "N/m")?,
+            d_z: g("d_z", "N s/m")?,
+            dfx: g("dfx", "1")?,
+            fx_max: g("fx_max", "1")?,
+            fx_inf: g("fx_inf", "1")?,
+            k_y: g("k_y", "1/rad")?,
+            c_alpha: g("c_alpha", "1/rad")?,
+            fy_max: g("fy_max", "1")?,
+            v_reg: g("v_reg", "m/s")?,
+        })
+    }
+}
