@@ -2,4 +2,5 @@
 //! module that turns a state into generalized forces through the generated
 //! Jacobians. Groundwork of the forward simulation.
 
+pub mod aero;
 pub mod tyre;

@@ -2,6 +2,7 @@
 //! independent nalgebra route, conservation laws, the static-pose figures of
 //! MODEL.md, spec edits, the CLI seam and a second model.
 
+mod aero;
 mod cli;
 mod common;
 mod equations;
