@@ -66,11 +66,26 @@ fn axpy(s: &State, h: f64, d: &State) -> State {
 
 /// One RK4 step of size `h` without external forces (free flight).
 pub fn rk4_step(m: &Model, s: &State, h: f64, t: f64) -> Result<State, StepError> {
-    let q0 = [0.0; N_Z];
-    let k1 = derivative(m, s, &q0, t)?;
-    let k2 = derivative(m, &axpy(s, h / 2.0, &k1), &q0, t + h / 2.0)?;
-    let k3 = derivative(m, &axpy(s, h / 2.0, &k2), &q0, t + h / 2.0)?;
-    let k4 = derivative(m, &axpy(s, h, &k3), &q0, t + h)?;
+    rk4_step_with(m, s, h, t, &mut |_, _| [0.0; N_Z])
+}
+
+/// One RK4 step of size `h` with the generalized forces `q(t, state)`
+/// added to `q_app + q_gyro` (gravity, tyres, ... are the caller's).
+pub fn rk4_step_with(
+    m: &Model,
+    s: &State,
+    h: f64,
+    t: f64,
+    q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
+) -> Result<State, StepError> {
+    let s2 = |h2: f64, k: &State| axpy(s, h2, k);
+    let k1 = derivative(m, s, &q(t, s), t)?;
+    let x2 = s2(h / 2.0, &k1);
+    let k2 = derivative(m, &x2, &q(t + h / 2.0, &x2), t + h / 2.0)?;
+    let x3 = s2(h / 2.0, &k2);
+    let k3 = derivative(m, &x3, &q(t + h / 2.0, &x3), t + h / 2.0)?;
+    let x4 = s2(h, &k3);
+    let k4 = derivative(m, &x4, &q(t + h, &x4), t + h)?;
     let mut o = *s;
     for i in 0..N_Y {
         o.y[i] += h / 6.0 * (k1.y[i] + 2.0 * k2.y[i] + 2.0 * k3.y[i] + k4.y[i]);

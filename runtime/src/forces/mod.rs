@@ -3,4 +3,5 @@
 //! Jacobians. Groundwork of the forward simulation.
 
 pub mod aero;
+pub mod internal;
 pub mod tyre;

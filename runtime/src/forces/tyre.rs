@@ -41,6 +41,8 @@ pub struct TyreParams {
     pub fy_max: f64,
     /// Speed below which slips are regularised, m/s.
     pub v_reg: f64,
+    /// Rolling-resistance coefficient (moment -f_rr F_z r_e against the spin).
+    pub f_rr: f64,
 }
 
 /// TMsimple longitudinal force, Eqs. 3.50-3.51, for slip `s` and the
@@ -84,6 +86,8 @@ pub struct Contact {
     pub r_e: f64,
     /// Velocity Jacobian of the contact material point, 3 x 11.
     pub jacobian: [[f64; N_Z]; 3],
+    /// Row of the wheel's angular-velocity Jacobian along its axle (body axes y).
+    pub axle_jacobian: [f64; N_Z],
 }
 
 type RFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [f64; 3]);
@@ -91,10 +95,11 @@ type VFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &[f64; 3], &[f64; 1], &mut [f64;
 type JFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [[f64; N_Z]; 3]);
 type WFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &mut [f64; 3]);
 type AFn = fn(&Model, &[f64; N_Y], &mut [[f64; 3]; 3]);
+type JwFn = fn(&Model, &[f64; N_Y], &mut [[f64; N_Z]; 3]);
 
 /// The generated functions of one wheel: contact position, material
 /// velocity and Jacobian, wheel-centre velocity, body rates, orientation.
-fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn) {
+fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn, JwFn) {
     match w {
         Wheel::Rear => (
             racebike::f_rH4I,
@@ -103,6 +108,7 @@ fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn) {
             racebike::f_vH1I,
             racebike::f_omIHH,
             racebike::f_AIH,
+            racebike::J_wz_H,
         ),
         Wheel::Front => (
             racebike::f_rV4I,
@@ -111,6 +117,7 @@ fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn) {
             racebike::f_vV1I,
             racebike::f_omIVV,
             racebike::f_AIV,
+            racebike::J_wz_V,
         ),
     }
 }
@@ -126,7 +133,7 @@ pub fn contact(
     road_point: &Vector3<f64>,
     normal: &Vector3<f64>,
 ) -> Contact {
-    let (fr, fv, fj, fvc, fw, fa) = functions(w);
+    let (fr, fv, fj, fvc, fw, fa, fjw) = functions(w);
     let n = [normal.x, normal.y, normal.z];
     // Penetration of the undeformed contact point below the road plane.
     let mut r = [0.0; 3];
@@ -142,6 +149,8 @@ pub fn contact(
     fj(m, y, &n, &s, &mut jacobian);
     let mut a = [[0.0; 3]; 3];
     fa(m, y, &mut a);
+    let mut jw = [[0.0; N_Z]; 3];
+    fjw(m, y, &mut jw);
     // The wheel's own y axis is its axle; om[1] is its absolute spin rate.
     let axle = Vector3::new(a[0][1], a[1][1], a[2][1]);
     let x_c = axle.cross(normal).normalize();
@@ -159,6 +168,7 @@ pub fn contact(
         lean: axle.dot(normal).clamp(-1.0, 1.0).asin(),
         r_e: p.r0 - deflection.max(0.0) / 3.0,
         jacobian,
+        axle_jacobian: jw[1],
     }
 }
 
@@ -171,6 +181,8 @@ pub struct TyreForces {
     pub fy: f64,
     /// Vertical load (>= 0).
     pub fz: f64,
+    /// Rolling-resistance moment on the wheel about its axle, N m.
+    pub my: f64,
     /// Longitudinal slip.
     pub slip_x: f64,
     /// Lateral slip angle, rad.
@@ -190,7 +202,11 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
     // lateral slip from the sliding velocity of the contact (Eqs. 3.46/3.47).
     let (sx, sy) = slips(c.v_x, c.v_slip.1, c.omega, c.r_e, p.v_reg);
     let slip_angle = sy.atan(); // Eq. 3.48
+    let fx0 = p.fx_max * fz;
     let fx = tmsimple(p, sx, fz);
+    // Rolling resistance: the load acts ahead of the contact, a moment
+    // against the spin (Table 3.2's M_y), smooth through standstill.
+    let my = -p.f_rr * fz * c.r_e * (c.omega * c.r_e / p.v_reg).tanh();
     // Lateral: camber thrust towards the lean side plus slip-angle force
     // against the sliding direction, saturated smoothly at fy_max F_z.
     let fy_lim = p.fy_max * fz;
@@ -201,7 +217,6 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
         0.0
     };
     // Friction ellipse, Eqs. 3.53-3.54.
-    let fx0 = p.fx_max * fz;
     let c_lat = if fx0 > 0.0 {
         (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
     } else {
@@ -211,18 +226,23 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
         fx,
         fy: c_lat * fy0,
         fz,
+        my,
         slip_x: sx,
         slip_angle,
     }
 }
 
 /// Generalized force of the tyre force acting on the wheel at the contact
-/// point, `J_vz^T F` (Eq. 4.33).
+/// point and the rolling-resistance moment about the axle,
+/// `J_vz^T F + J_wz^T M` (Eq. 4.33).
 pub fn generalized(c: &Contact, f: &TyreForces) -> [f64; N_Z] {
     let fv = c.axes[0] * f.fx + c.axes[1] * f.fy + c.axes[2] * f.fz;
     let mut q = [0.0; N_Z];
     for (j, qj) in q.iter_mut().enumerate() {
-        *qj = c.jacobian[0][j] * fv.x + c.jacobian[1][j] * fv.y + c.jacobian[2][j] * fv.z;
+        *qj = c.jacobian[0][j] * fv.x
+            + c.jacobian[1][j] * fv.y
+            + c.jacobian[2][j] * fv.z
+            + c.axle_jacobian[j] * f.my;
     }
     q
 }
@@ -247,6 +267,7 @@ impl TyreParams {
             c_alpha: g("c_alpha", "1/rad")?,
             fy_max: g("fy_max", "1")?,
             v_reg: g("v_reg", "m/s")?,
+            f_rr: g("f_rr", "1")?,
         })
     }
 }

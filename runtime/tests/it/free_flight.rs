@@ -29,6 +29,10 @@ fn free_flight_conserves_energy_and_momentum() {
     let (t1, p1) = (kinetic_energy(&m, &s), linear_momentum(&m, &s));
     let pn = (p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2]).sqrt();
     let dp = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2) + (p1[2] - p0[2]).powi(2)).sqrt();
+    eprintln!(
+        "free flight 1 s: worst relative energy drift {worst:e}, momentum drift {:e}",
+        dp / pn
+    );
     assert!(
         worst < 1e-10,
         "relative energy drift {worst:e} (T0 = {t0} J, T1 = {t1} J)"

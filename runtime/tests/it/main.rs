@@ -4,10 +4,12 @@
 
 mod aero;
 mod cli;
+mod coastdown;
 mod common;
 mod equations;
 mod free_flight;
 mod generality;
+mod internal;
 mod static_pose;
 mod track;
 mod tyre;

@@ -203,7 +203,7 @@ fn generalized_tyre_force_does_the_work_of_the_contact_force() {
         &[c.deflection.max(0.0)],
         &mut v,
     );
-    let power_f = fv.dot(&Vector3::from(v));
+    let power_f = fv.dot(&Vector3::from(v)) + f.my * c.omega;
     assert!(
         (power_q - power_f).abs() < 1e-9 * power_f.abs().max(1.0),
         "{power_q} vs {power_f}"

@@ -1,0 +1,154 @@
+//! The racebike with its force elements: everything that turns a state and
+//! the rider's inputs into generalized forces (gravity, tyres, aerodynamics,
+//! suspension, drive, brakes, steering), on a road given as a surface.
+
+use generated::racebike::{self, Model, N_Y, N_Z};
+use model_spec::paramfile::ParamFile;
+use nalgebra::{Matrix3, Vector3};
+
+use crate::forces::aero::{self, AeroCoefficients, Air, DefaultAero};
+use crate::forces::internal::{self, Inputs, Internal};
+use crate::forces::tyre::{self, Contact, TyreForces, TyreParams, Wheel};
+use crate::integrate::State;
+
+/// The road surface under a horizontal position.
+pub trait Road {
+    /// A point of the road and its unit normal near (x, y).
+    fn patch(&self, x: f64, y: f64) -> (Vector3<f64>, Vector3<f64>);
+}
+
+/// A flat, level road at z = 0.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FlatRoad;
+
+impl Road for FlatRoad {
+    fn patch(&self, x: f64, y: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (Vector3::new(x, y, 0.0), Vector3::z())
+    }
+}
+
+/// The racebike with its force-element parameters.
+#[derive(Clone, Debug)]
+pub struct Bike {
+    /// Generated equations and multibody parameters.
+    pub model: Model,
+    /// Rear tyre.
+    pub tyre_h: TyreParams,
+    /// Front tyre.
+    pub tyre_v: TyreParams,
+    /// Suspension, steering damper, brakes.
+    pub internal: Internal,
+    /// Aerodynamic coefficient curves.
+    pub aero: AeroCoefficients,
+    /// Ambient air.
+    pub air: Air,
+}
+
+/// Everything the forces were made of at one instant (for telemetry and truth).
+#[derive(Clone, Debug)]
+pub struct Loads {
+    /// Total generalized force besides q_app and q_gyro.
+    pub q: [f64; N_Z],
+    /// Rear contact.
+    pub contact_h: Contact,
+    /// Front contact.
+    pub contact_v: Contact,
+    /// Rear tyre forces.
+    pub tyre_h: TyreForces,
+    /// Front tyre forces.
+    pub tyre_v: TyreForces,
+    /// Aerodynamic load.
+    pub aero: aero::AeroLoad,
+}
+
+/// The force-element parameters shipped with the racebike spec.
+pub const FORCES_FILE: &str = include_str!("../../model-spec/racebike-forces.toml");
+
+impl Bike {
+    /// The racebike with the parameters of `model-spec/racebike-forces.toml`.
+    pub fn from_file(f: &ParamFile) -> Result<Bike, Box<model_spec::SpecError>> {
+        let model = Model::default();
+        let p = model.params();
+        Ok(Bike {
+            tyre_h: TyreParams::from_file(f, "H", p.r_cH + p.rho_H)?,
+            tyre_v: TyreParams::from_file(f, "V", p.r_cV + p.rho_V)?,
+            internal: Internal::from_file(f)?,
+            aero: AeroCoefficients::Default(DefaultAero::from_file(f)?),
+            air: Air {
+                temperature: f.get("air_temperature", "K")?,
+                pressure: f.get("air_pressure", "Pa")?,
+                wind: Vector3::zeros(),
+            },
+            model,
+        })
+    }
+
+    /// The built-in racebike.
+    pub fn default_racebike() -> Bike {
+        let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
+            .expect("shipped parameter file is valid");
+        Bike::from_file(&f).expect("shipped parameter file is complete")
+    }
+
+    /// All generalized forces at a state with the rider's inputs.
+    pub fn loads(&self, s: &State, u: &Inputs, road: &dyn Road) -> Loads {
+        let m = &self.model;
+        let (y, z) = (&s.y, &s.z);
+        let mut q = [0.0; N_Z];
+        racebike::q_grav(m, y, &mut q);
+        let wheel = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
+            let mut c = [0.0; 3];
+            centre(m, y, &mut c);
+            let (point, normal) = road.patch(c[0], c[1]);
+            let ct = tyre::contact(m, y, z, w, p, &point, &normal);
+            let f = tyre::forces(p, &ct);
+            (ct, f)
+        };
+        let (ch, fh) = wheel(Wheel::Rear, &self.tyre_h, racebike::f_rH1I);
+        let (cv, fv) = wheel(Wheel::Front, &self.tyre_v, racebike::f_rV1I);
+        for (c, f) in [(&ch, &fh), (&cv, &fv)] {
+            let qt = tyre::generalized(c, f);
+            for j in 0..N_Z {
+                q[j] += qt[j];
+            }
+        }
+        // Aerodynamics at C1, with the lean relative to the rear contact's road normal.
+        let mut a = [[0.0; 3]; 3];
+        racebike::f_AIC(m, y, &mut a);
+        let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
+        let n = ch.axes[2];
+        let lean = lean_angle(&a_ic, &n);
+        let l_ref = (cv.point - ch.point).norm();
+        let al = aero::load(
+            &self.aero,
+            &self.air,
+            &a_ic,
+            &Vector3::new(z[0], z[1], z[2]),
+            &n,
+            lean,
+            l_ref,
+        );
+        let qa = aero::generalized(&al);
+        let qi = internal::generalized(&self.internal, y, z, u);
+        for j in 0..N_Z {
+            q[j] += qa[j] + qi[j];
+        }
+        Loads {
+            q,
+            contact_h: ch,
+            contact_v: cv,
+            tyre_h: fh,
+            tyre_v: fv,
+            aero: al,
+        }
+    }
+}
+
+/// Lean angle of the chassis relative to a road normal: the rotation about
+/// the patch x axis that brings the normal onto the chassis z axis
+/// (positive: leaning right, DIN ISO 8855).
+pub fn lean_angle(a_ic: &Matrix3<f64>, n: &Vector3<f64>) -> f64 {
+    let a_ip = aero::patch_axes(a_ic, n);
+    let e_z = a_ip.transpose() * a_ic.column(2);
+    (-e_z.y).atan2(e_z.z)
+}
