@@ -25,7 +25,16 @@ use crate::units::{Dim, parse_quantity};
 #[serde(untagged)]
 enum RawEntry {
     Bare(String),
-    Full { value: String, source: String },
+    Full {
+        value: String,
+        source: String,
+    },
+    Table {
+        x: String,
+        y: String,
+        points: Vec<[f64; 2]>,
+        source: String,
+    },
 }
 
 #[derive(Debug, Deserialize)]
@@ -51,11 +60,28 @@ pub struct FileParam {
     pub span: std::ops::Range<usize>,
 }
 
+/// A tabulated curve `y(x)` of a parameter file, SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileTable {
+    /// Name.
+    pub name: String,
+    /// Points (x, y), SI.
+    pub points: Vec<(f64, f64)>,
+    /// Dimensions of x and y.
+    pub dims: (Dim, Dim),
+    /// Where it comes from.
+    pub source: String,
+    /// Span of the name.
+    pub span: std::ops::Range<usize>,
+}
+
 /// A parsed parameter file.
 #[derive(Debug)]
 pub struct ParamFile {
     /// Parameters in file order.
     pub params: Vec<FileParam>,
+    /// Tabulated curves in file order.
+    pub tables: Vec<FileTable>,
     path: String,
     src: String,
 }
@@ -78,11 +104,44 @@ impl ParamFile {
             }])
         })?;
         let mut params = Vec::new();
+        let mut tables = Vec::new();
         let mut problems = Vec::new();
         for (k, v) in &raw.parameters {
             let (value, source) = match v.get_ref() {
                 RawEntry::Bare(v) => (v, String::new()),
                 RawEntry::Full { value, source } => (value, source.clone()),
+                RawEntry::Table {
+                    x,
+                    y,
+                    points,
+                    source,
+                } => {
+                    let at = (v.span().start, v.span().len()).into();
+                    match (crate::units::parse_unit(x), crate::units::parse_unit(y)) {
+                        (Ok((sx, dx)), Ok((sy, dy))) => {
+                            if points.windows(2).any(|w| !(w[1][0] > w[0][0])) {
+                                problems.push(Problem::Invalid {
+                                    message: format!("table `{}`: x must increase", k.get_ref()),
+                                    at,
+                                    label: "not increasing".into(),
+                                });
+                            }
+                            tables.push(FileTable {
+                                name: k.get_ref().clone(),
+                                points: points.iter().map(|p| (p[0] * sx, p[1] * sy)).collect(),
+                                dims: (dx, dy),
+                                source: source.clone(),
+                                span: k.span(),
+                            });
+                        }
+                        (Err(e), _) | (_, Err(e)) => problems.push(Problem::BadQuantity {
+                            text: format!("{x} / {y}"),
+                            reason: e.to_string(),
+                            at,
+                        }),
+                    }
+                    continue;
+                }
             };
             match parse_quantity(value) {
                 Ok(q) => params.push(FileParam {
@@ -106,9 +165,46 @@ impl ParamFile {
         params.sort_by_key(|p| p.span.start);
         Ok(ParamFile {
             params,
+            tables,
             path: path.into(),
             src: src.into(),
         })
+    }
+
+    /// The points of table `name`, whose columns must have the dimensions
+    /// of `x_unit` and `y_unit`.
+    pub fn table(
+        &self,
+        name: &str,
+        x_unit: &str,
+        y_unit: &str,
+    ) -> Result<Vec<(f64, f64)>, Box<SpecError>> {
+        let want = (Dim::of(x_unit), Dim::of(y_unit));
+        let fail = |p: Problem| {
+            Box::new(SpecError {
+                path: self.path.clone(),
+                src: NamedSource::new(&self.path, self.src.clone()),
+                problems: vec![p],
+            })
+        };
+        match self.tables.iter().find(|t| t.name == name) {
+            Some(t) if t.dims == want && t.points.len() >= 2 => Ok(t.points.clone()),
+            Some(t) => Err(fail(Problem::Invalid {
+                message: format!(
+                    "table `{name}` needs at least 2 points of ({x_unit}, {y_unit}), has {} in ({}, {})",
+                    t.points.len(),
+                    t.dims.0,
+                    t.dims.1
+                ),
+                at: (t.span.start, t.span.len()).into(),
+                label: "wrong units or too few points".into(),
+            })),
+            None => Err(fail(Problem::Invalid {
+                message: format!("missing table `{name}` ({x_unit} -> {y_unit})"),
+                at: (0, 0).into(),
+                label: "add it under [parameters]".into(),
+            })),
+        }
     }
 
     /// The SI value of `name`, which must have the dimension of `unit`
@@ -166,6 +262,12 @@ mod tests {
                 .render_plain()
                 .contains("missing parameter `nope` [m]")
         );
+        let t = ParamFile::parse("[parameters]\nc = { x = \"rpm\", y = \"N m\", points = [[6000, 60], [12000, 80]], source = \"s\" }\n", "t.toml").unwrap();
+        let pts = t.table("c", "rad/s", "N m").unwrap();
+        assert!(
+            (pts[1].0 - 12000.0 * std::f64::consts::PI / 30.0).abs() < 1e-9 && pts[1].1 == 80.0
+        );
+        assert!(t.table("c", "m", "N m").is_err());
         let bad = ParamFile::parse("[parameters]\nx = \"3 furlong\"\n", "p.toml").unwrap_err();
         assert!(bad.render_plain().contains("p.toml:2:5"));
     }

@@ -3,5 +3,6 @@
 //! Jacobians. Groundwork of the forward simulation.
 
 pub mod aero;
+pub mod driveline;
 pub mod internal;
 pub mod tyre;

@@ -6,6 +6,7 @@ mod aero;
 mod cli;
 mod coastdown;
 mod common;
+mod driveline;
 mod equations;
 mod free_flight;
 mod generality;
