@@ -22,5 +22,6 @@ pub mod eval;
 pub mod evaluator;
 pub mod forces;
 pub mod integrate;
+pub mod lapsim;
 pub mod reference;
 pub mod track;

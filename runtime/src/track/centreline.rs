@@ -164,6 +164,64 @@ pub fn parse(text: &str, file: &str) -> Result<Centreline, TrackError> {
     Ok(c)
 }
 
+/// Parses a race line (`# x_m,y_m`, closed): a path without widths, whose
+/// half-widths are NaN.
+pub fn parse_line(text: &str, file: &str) -> Result<Centreline, TrackError> {
+    let padded: String = text
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with('#') || l.trim().is_empty() {
+                l.to_string()
+            } else {
+                format!("{l},1,1")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut c = parse(&padded, file)?;
+    c.w_right
+        .iter_mut()
+        .chain(c.w_left.iter_mut())
+        .for_each(|w| *w = f64::NAN);
+    Ok(c)
+}
+
+/// Race lines of the shipped circuits (`runtime/data/racelines/`, LGPL-3.0).
+pub const BUILT_IN_LINES: [(&str, &str); 5] = [
+    ("Sepang", include_str!("../../data/racelines/Sepang.csv")),
+    (
+        "Catalunya",
+        include_str!("../../data/racelines/Catalunya.csv"),
+    ),
+    (
+        "Silverstone",
+        include_str!("../../data/racelines/Silverstone.csv"),
+    ),
+    (
+        "Spielberg",
+        include_str!("../../data/racelines/Spielberg.csv"),
+    ),
+    ("Austin", include_str!("../../data/racelines/Austin.csv")),
+];
+
+/// The race line of a built-in circuit.
+pub fn race_line(name: &str) -> Result<Centreline, TrackError> {
+    match BUILT_IN_LINES
+        .iter()
+        .find(|(n, _)| n.eq_ignore_ascii_case(name))
+    {
+        Some((n, text)) => parse_line(text, &format!("{n} race line")),
+        None => Err(TrackError::Unknown {
+            name: name.into(),
+            known: BUILT_IN_LINES
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", "),
+        }),
+    }
+}
+
 /// The circuits shipped with bike-aim (`runtime/data/tracks/`, LGPL-3.0).
 pub const BUILT_IN: [(&str, &str); 5] = [
     ("Sepang", include_str!("../../data/tracks/Sepang.csv")),

@@ -7,7 +7,9 @@
 mod centreline;
 mod spline;
 
-pub use centreline::{BUILT_IN, Centreline, TrackError, load, parse};
+pub use centreline::{
+    BUILT_IN, BUILT_IN_LINES, Centreline, TrackError, load, parse, parse_line, race_line,
+};
 pub use spline::PeriodicSpline;
 
 use nalgebra::{Matrix3, Vector3};

@@ -11,6 +11,7 @@ mod equations;
 mod free_flight;
 mod generality;
 mod internal;
+mod lapsim;
 mod static_pose;
 mod track;
 mod tyre;
