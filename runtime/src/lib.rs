@@ -21,6 +21,7 @@ pub mod cli;
 pub mod eval;
 pub mod evaluator;
 pub mod forces;
+pub mod gps;
 pub mod integrate;
 pub mod lapsim;
 pub mod reference;

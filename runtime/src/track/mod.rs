@@ -5,11 +5,13 @@
 //! of a point onto (s, n).
 
 mod centreline;
+mod road;
 mod spline;
 
 pub use centreline::{
     BUILT_IN, BUILT_IN_LINES, Centreline, TrackError, load, parse, parse_line, race_line,
 };
+pub use road::TrackRoad;
 pub use spline::PeriodicSpline;
 
 use nalgebra::{Matrix3, Vector3};
@@ -157,13 +159,15 @@ impl Track {
         Matrix3::from_columns(&[t, n2, b2])
     }
 
-    /// Point at arc length s and lateral offset n (positive to the left), on the road surface.
+    /// Point at arc length s and lateral offset n (positive to the left)
+    /// measured along the (banked) road surface.
     pub fn point(&self, s: f64, n: f64) -> Vector3<f64> {
         self.position(s) + self.tripod(s).column(1) * n
     }
 
     /// Projects a horizontal position onto the spine: returns (s, n) with s in
-    /// [0, length) and n the signed lateral offset (positive left). With a
+    /// [0, length) and n the signed horizontal lateral offset (positive left;
+    /// on a banked track the distance along the surface is n / cos(banking)). With a
     /// `hint` (the previous s) only the neighbourhood is searched.
     pub fn project(&self, x: f64, y: f64, hint: Option<f64>) -> (f64, f64) {
         let knots = self.x.knots();

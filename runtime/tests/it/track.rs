@@ -152,3 +152,31 @@ fn malformed_track_files_name_the_line_and_problem() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_track_road_puts_the_tyres_on_its_surface() {
+    use runtime::bike::Road;
+    let t = Track::new(&track::load("Sepang").unwrap()).unwrap();
+    let l = t.length();
+    let t = t.with_banking(&[(0.0, 0.05), (l / 3.0, 0.05), (2.0 * l / 3.0, 0.05)]);
+    let road = runtime::track::TrackRoad::new(&t);
+    for k in 0..50 {
+        let s = 7.0 + k as f64 * 100.0;
+        let p = t.point(s, 3.0);
+        let (q, n) = road.patch(p.x, p.y);
+        // The patch passes through the surface point under (x, y) and is normal to the banked binormal.
+        assert!(
+            (q - p).norm() < 1e-5,
+            "patch point {:?} vs {:?}",
+            q.as_slice(),
+            p.as_slice()
+        );
+        assert!((n - t.tripod(s).column(2)).norm() < 1e-6);
+        assert!((n.z - 0.05f64.cos()).abs() < 1e-9);
+        let (s2, n2) = road.locate(p.x, p.y);
+        assert!(
+            (s2 - s).abs() < 1e-6 && (n2 - 3.0 * 0.05f64.cos()).abs() < 1e-6,
+            "horizontal offset"
+        );
+    }
+}
