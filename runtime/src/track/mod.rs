@@ -172,15 +172,22 @@ impl Track {
     pub fn project(&self, x: f64, y: f64, hint: Option<f64>) -> (f64, f64) {
         let knots = self.x.knots();
         let dist2 = |s: f64| (self.x.eval(s).0 - x).powi(2) + (self.y.eval(s).0 - y).powi(2);
-        let mut s = match hint {
-            Some(h) => h,
-            None => *knots
-                .iter()
-                .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
-                .expect("a track has knots"),
+        let l = self.length();
+        // Start from the nearest knot: all of them, or those within 150 m of the hint.
+        let near = |k: &&f64| match hint {
+            Some(h) => {
+                let d = (**k - h).rem_euclid(l);
+                d < 150.0 || d > l - 150.0
+            }
+            None => true,
         };
+        let mut s = *knots
+            .iter()
+            .filter(near)
+            .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
+            .unwrap_or(&knots[0]);
         // Newton on g(s) = (r(s) - p) . r'(s) = 0.
-        for _ in 0..20 {
+        for _ in 0..30 {
             let (px, dx, ddx) = self.x.eval(s);
             let (py, dy, ddy) = self.y.eval(s);
             let g = (px - x) * dx + (py - y) * dy;
