@@ -147,11 +147,9 @@ impl<'a> ModelBuilder<'a> {
         self.kin.to_inertial_velocity(g, &w)
     }
 
+    /// Inertial CoG position of body b.
     fn cog_position(&self, g: &mut Graph, b: usize) -> V3 {
-        let cog = {
-            let body = &self.spec.bodies[b];
-            body.cog
-        };
+        let cog = self.spec.bodies[b].cog;
         let c = [s(g, cog[0]), s(g, cog[1]), s(g, cog[2])];
         self.kin.point_position(g, b, &c)
     }

@@ -101,9 +101,9 @@ pub fn generalized(p: &Internal, y: &[f64], z: &[f64], u: &Inputs) -> [f64; N_Z]
     let mut q = [0.0; N_Z];
     // Fork: compression s_G > 0 is resisted (virtual work -F ds_G).
     q[I_S_G] -= p.fork.force(y[9], z[I_S_G]);
-    // Rear: the swingarm compresses with theta_S decreasing? The swingarm
-    // rotates about +y; the wheel moves up (towards C) when theta_S grows
-    // from its negative static value, so compression = theta_S - theta_ext.
+    // Rear: with A_CS = R_y(theta_S) the axle sits at z = -x_S12 sin(theta_S)
+    // below C1, so it rises (the suspension compresses) as theta_S grows from
+    // its negative static value: compression = theta_S - theta_ext.
     q[I_THETA_S] -= p.rear.force(y[7] - p.theta_s_ext, z[I_THETA_S]);
     // Steering: rider torque and damper about the steering axis.
     q[I_DELTA] += u.steer_torque - p.steer_damping * z[I_DELTA];
