@@ -25,4 +25,5 @@ pub mod gps;
 pub mod integrate;
 pub mod lapsim;
 pub mod reference;
+pub mod stability;
 pub mod track;

@@ -12,6 +12,7 @@ mod free_flight;
 mod generality;
 mod internal;
 mod lapsim;
+mod stability;
 mod static_pose;
 mod track;
 mod tyre;

@@ -1,0 +1,88 @@
+//! Linear stability of straight running: a settled upright state at a given
+//! speed and the Jacobians of the full state derivative (all force elements)
+//! with respect to the state and the rider's steering torque, by central
+//! differences. Used to study the weave, wobble and capsize modes and to
+//! design rider feedback (examples `modes` and `lqr`).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::bike::{Bike, Road};
+use crate::forces::internal::Inputs;
+use crate::integrate::{State, rk4_step_with, zdot};
+
+/// Upright straight running at speed `v`: the state after the suspension
+/// and tyres have settled for 1.5 s with the speed held.
+pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> State {
+    let mut y = [0.0; 12];
+    y[2] = 0.44;
+    y[3] = 1.0;
+    y[7] = (-12.0f64).to_radians();
+    y[9] = 0.022;
+    let mut z = [0.0; 11];
+    z[0] = v;
+    z[9] = v / bike.tyre_v.r0;
+    z[10] = v / bike.tyre_h.r0;
+    let mut s = State { y, z };
+    let u = Inputs::default();
+    for k in 0..3000 {
+        s = rk4_step_with(&bike.model, &s, 5e-4, k as f64 * 5e-4, &mut |_, st| {
+            bike.loads(st, &u, road).q
+        })
+        .expect("settling stays finite");
+        let f = v / s.z[0];
+        s.z[0] = v;
+        s.z[9] *= f;
+        s.z[10] *= f;
+    }
+    s
+}
+
+/// The state derivative (ydot, zdot) with steering torque `tau`.
+pub fn derivative(bike: &Bike, road: &dyn Road, x: &[f64], tau: f64) -> DVector<f64> {
+    let s = State {
+        y: x[..12].try_into().unwrap(),
+        z: x[12..].try_into().unwrap(),
+    };
+    let u = Inputs {
+        steer_torque: tau,
+        ..Default::default()
+    };
+    let mut yd = [0.0; 12];
+    generated::racebike::ydot(&bike.model, &s.y, &s.z, &mut yd);
+    let q = bike.loads(&s, &u, road).q;
+    let zd = zdot(&bike.model, &s, &q, 0.0).expect("mass matrix is positive definite");
+    DVector::from_iterator(23, yd.iter().chain(zd.iter()).copied())
+}
+
+/// Jacobians A = df/dx (23 x 23) and B = df/dtau (23) at state `s`.
+pub fn linearise(bike: &Bike, road: &dyn Road, s: &State) -> (DMatrix<f64>, DVector<f64>) {
+    let x: Vec<f64> = s.y.iter().chain(s.z.iter()).copied().collect();
+    let n = x.len();
+    let mut a = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let h = 1e-6 * x[j].abs().max(1.0);
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        xp[j] += h;
+        xm[j] -= h;
+        a.set_column(
+            j,
+            &((derivative(bike, road, &xp, 0.0) - derivative(bike, road, &xm, 0.0)) / (2.0 * h)),
+        );
+    }
+    let b = (derivative(bike, road, &x, 1.0) - derivative(bike, road, &x, -1.0)) / 2.0;
+    (a, b)
+}
+
+/// Eigenvalues (re, |im|) of A, largest real part first, without the
+/// neutral modes (position, heading, spin angles, quaternion norm).
+pub fn modes(a: &DMatrix<f64>) -> Vec<(f64, f64)> {
+    let mut ev: Vec<(f64, f64)> = a
+        .complex_eigenvalues()
+        .iter()
+        .filter(|e| e.re.abs() > 1e-6 || e.im.abs() > 1e-6)
+        .map(|e| (e.re, e.im.abs()))
+        .collect();
+    ev.sort_by(|p, q| q.0.total_cmp(&p.0));
+    ev.dedup_by(|p, q| (p.0 - q.0).abs() < 1e-9 && (p.1 - q.1).abs() < 1e-9);
+    ev
+}
