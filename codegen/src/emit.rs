@@ -162,8 +162,8 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
             }
             _ => 0,
         };
+        // Structural zeros are written once, by clearing the whole array.
         if stored.len() + mirrored < out.shape.len() {
-            let t = array_type(out.shape);
             let zero = match out.shape {
                 Shape::Vector(n) => {
                     let n = Literal::usize_unsuffixed(n);
@@ -174,7 +174,6 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
                     quote!([[0.0f64; #c]; #r])
                 }
             };
-            let _ = t;
             stmts.push(quote!(*#name = #zero;));
         }
         for s in &stored {
