@@ -26,4 +26,5 @@ pub mod integrate;
 pub mod lapsim;
 pub mod reference;
 pub mod stability;
+pub mod telemetry;
 pub mod track;

@@ -14,5 +14,6 @@ mod internal;
 mod lapsim;
 mod stability;
 mod static_pose;
+mod telemetry;
 mod track;
 mod tyre;

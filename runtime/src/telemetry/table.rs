@@ -1,0 +1,346 @@
+//! Telemetry as a table of channels: writing logger-style CSV (names row,
+//! units row) and reading it back with validation that names the channel,
+//! the line and the problem. Nothing is dropped silently: a bad value stops
+//! the import with its position.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+
+use thiserror::Error;
+
+use super::channels::{self, Channel};
+
+/// Channels with units and values (one column per channel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Telemetry {
+    /// Channel names.
+    pub names: Vec<String>,
+    /// Their units.
+    pub units: Vec<String>,
+    /// Values, one vector per channel, all of the same length.
+    pub columns: Vec<Vec<f64>>,
+}
+
+/// Why telemetry cannot be imported.
+#[derive(Debug, Error, PartialEq)]
+pub enum TelemetryError {
+    /// Required channels that the file does not have.
+    #[error("{file}: missing channel{} {}", if missing.len() == 1 { "" } else { "s" }, missing.join(", "))]
+    MissingChannel {
+        /// File.
+        file: String,
+        /// Channels (as mapped names, with the canonical name when they differ).
+        missing: Vec<String>,
+    },
+    /// A row with the wrong number of fields.
+    #[error("{file}:{line}: {found} fields, the header has {expected}")]
+    RowLength {
+        /// File.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Fields found.
+        found: usize,
+        /// Fields expected.
+        expected: usize,
+    },
+    /// A unit that cannot be converted to the channel's unit.
+    #[error("{file}: channel {channel}: unit `{found}` cannot be converted to `{expected}`")]
+    Unit {
+        /// File.
+        file: String,
+        /// Channel.
+        channel: String,
+        /// Unit in the file.
+        found: String,
+        /// Unit of the channel.
+        expected: String,
+    },
+    /// A value that is not a number or not finite.
+    #[error("{file}:{line}: channel {channel}: `{text}` is {}", if *not_a_number { "not a number" } else { "not finite" })]
+    BadValue {
+        /// File.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Channel.
+        channel: String,
+        /// The text.
+        text: String,
+        /// Unreadable (true) or NaN/infinite (false).
+        not_a_number: bool,
+    },
+    /// Time that does not increase.
+    #[error("{file}:{line}: channel Time: {t} s {} the previous {t_prev} s", if t == t_prev { "duplicates" } else { "goes back before" })]
+    Time {
+        /// File.
+        file: String,
+        /// Line.
+        line: u64,
+        /// This time.
+        t: f64,
+        /// The previous time.
+        t_prev: f64,
+    },
+    /// A gap in the time base.
+    #[error("{file}:{line}: channel Time: gap of {dt} s after {t_prev} s (sampling step {step} s)")]
+    Gap {
+        /// File.
+        file: String,
+        /// Line.
+        line: u64,
+        /// The gap.
+        dt: f64,
+        /// Time before the gap.
+        t_prev: f64,
+        /// Median sampling step.
+        step: f64,
+    },
+    /// A value outside the channel's plausible range.
+    #[error(
+        "{file}:{line}: channel {channel}: {value} {unit} is outside the plausible range {min} .. {max} {unit}"
+    )]
+    OutOfRange {
+        /// File.
+        file: String,
+        /// Line.
+        line: u64,
+        /// Channel.
+        channel: String,
+        /// Value (channel unit).
+        value: f64,
+        /// Unit.
+        unit: String,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// The file is not CSV, or the channel map is not valid TOML.
+    #[error("{file}: {message}")]
+    Format {
+        /// File.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// Maps the channel names bike-aim uses to the column names of a logger
+/// export, so other naming schemes work without code changes.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ChannelMap {
+    map: BTreeMap<String, String>,
+}
+
+impl ChannelMap {
+    /// Reads `[channels]` entries `bike_aim_name = "column name"` from TOML.
+    pub fn from_toml(text: &str, file: &str) -> Result<ChannelMap, TelemetryError> {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Raw {
+            channels: BTreeMap<String, String>,
+        }
+        let raw: Raw = toml::from_str(text).map_err(|e| TelemetryError::Format {
+            file: file.into(),
+            message: e.to_string(),
+        })?;
+        if let Some(bad) = raw.channels.keys().find(|k| channels::find(k).is_none()) {
+            return Err(TelemetryError::Format {
+                file: file.into(),
+                message: format!("`{bad}` is not a bike-aim channel"),
+            });
+        }
+        Ok(ChannelMap { map: raw.channels })
+    }
+
+    /// The column name of channel `name`.
+    pub fn column<'a>(&'a self, name: &'a str) -> &'a str {
+        self.map.get(name).map_or(name, |s| s.as_str())
+    }
+}
+
+impl Telemetry {
+    /// The values of channel `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, |c| c.len())
+    }
+
+    /// True without samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Writes logger-style CSV: a names row, a units row, then the samples.
+    pub fn write_csv<W: Write>(&self, w: W) -> std::io::Result<()> {
+        let mut wr = csv::Writer::from_writer(w);
+        wr.write_record(&self.names)?;
+        wr.write_record(&self.units)?;
+        let mut row = Vec::with_capacity(self.names.len());
+        for i in 0..self.len() {
+            row.clear();
+            row.extend(self.columns.iter().map(|c| format!("{}", c[i])));
+            wr.write_record(&row)?;
+        }
+        wr.flush()
+    }
+}
+
+/// Reads logger CSV: names row, optional units row, samples. Every channel
+/// in `required` must be present (under its mapped name); values are
+/// converted to the channel's unit and checked (finite, plausible, time
+/// strictly increasing without gaps).
+pub fn read_csv(
+    text: &str,
+    file: &str,
+    map: &ChannelMap,
+    required: &[&str],
+) -> Result<Telemetry, TelemetryError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut records = rdr.records();
+    let fmt = |e: csv::Error| TelemetryError::Format {
+        file: file.into(),
+        message: e.to_string(),
+    };
+    let header: Vec<String> = match records.next() {
+        Some(r) => r.map_err(fmt)?.iter().map(String::from).collect(),
+        None => {
+            return Err(TelemetryError::Format {
+                file: file.into(),
+                message: "empty file".into(),
+            });
+        }
+    };
+    let mut cols = Vec::new();
+    let mut missing = Vec::new();
+    for &name in required {
+        let col = map.column(name);
+        match header.iter().position(|h| h == col) {
+            Some(i) => cols.push(i),
+            None => missing.push(if col == name {
+                name.to_string()
+            } else {
+                format!("{col} ({name})")
+            }),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(TelemetryError::MissingChannel {
+            file: file.into(),
+            missing,
+        });
+    }
+    let specs: Vec<&Channel> = required
+        .iter()
+        .map(|n| channels::find(n).expect("required channels are known channels"))
+        .collect();
+    let mut units: Vec<String> = specs.iter().map(|c| c.unit.to_string()).collect();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); required.len()];
+    let mut lines: Vec<u64> = Vec::new();
+    let mut first = true;
+    for rec in records {
+        let rec = rec.map_err(fmt)?;
+        let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() != header.len() {
+            return Err(TelemetryError::RowLength {
+                file: file.into(),
+                line,
+                found: rec.len(),
+                expected: header.len(),
+            });
+        }
+        // A second row whose first required field is not a number holds the units.
+        if first && rec.get(cols[0]).is_some_and(|f| f.parse::<f64>().is_err()) {
+            for (k, &i) in cols.iter().enumerate() {
+                units[k] = rec.get(i).unwrap_or("").to_string();
+                if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
+                    return Err(TelemetryError::Unit {
+                        file: file.into(),
+                        channel: required[k].into(),
+                        found: units[k].clone(),
+                        expected: specs[k].unit.into(),
+                    });
+                }
+            }
+            first = false;
+            continue;
+        }
+        first = false;
+        for (k, &i) in cols.iter().enumerate() {
+            let text = rec.get(i).unwrap_or("");
+            let bad = |not_a_number| TelemetryError::BadValue {
+                file: file.into(),
+                line,
+                channel: required[k].into(),
+                text: text.into(),
+                not_a_number,
+            };
+            let v: f64 = text.parse().map_err(|_| bad(true))?;
+            if !v.is_finite() {
+                return Err(bad(false));
+            }
+            let v =
+                channels::convert(v, &units[k], specs[k].unit).expect("checked with the units row");
+            if !(specs[k].min..=specs[k].max).contains(&v) {
+                return Err(TelemetryError::OutOfRange {
+                    file: file.into(),
+                    line,
+                    channel: required[k].into(),
+                    value: v,
+                    unit: specs[k].unit.into(),
+                    min: specs[k].min,
+                    max: specs[k].max,
+                });
+            }
+            columns[k].push(v);
+        }
+        lines.push(line);
+    }
+    // Time base: strictly increasing, no gaps beyond 1.5 sampling steps.
+    if let Some(t_col) = required.iter().position(|n| *n == "Time") {
+        let t = &columns[t_col];
+        let line_of = |i: usize| lines[i];
+        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        for (i, w) in t.windows(2).enumerate() {
+            if w[1] <= w[0] {
+                return Err(TelemetryError::Time {
+                    file: file.into(),
+                    line: line_of(i + 1),
+                    t: w[1],
+                    t_prev: w[0],
+                });
+            }
+        }
+        steps.sort_by(f64::total_cmp);
+        if let Some(&step) = steps.get(steps.len() / 2) {
+            for (i, w) in t.windows(2).enumerate() {
+                if w[1] - w[0] > 1.5 * step {
+                    return Err(TelemetryError::Gap {
+                        file: file.into(),
+                        line: line_of(i + 1),
+                        dt: w[1] - w[0],
+                        t_prev: w[0],
+                        step,
+                    });
+                }
+            }
+        }
+    }
+    Ok(Telemetry {
+        names: required.iter().map(|s| s.to_string()).collect(),
+        units: specs.iter().map(|c| c.unit.to_string()).collect(),
+        columns,
+    })
+}
