@@ -20,6 +20,7 @@ pub mod bike;
 pub mod cli;
 pub mod eval;
 pub mod evaluator;
+pub mod fit;
 pub mod forces;
 pub mod gps;
 pub mod integrate;

@@ -8,6 +8,7 @@ mod coastdown;
 mod common;
 mod driveline;
 mod equations;
+mod fit;
 mod free_flight;
 mod generality;
 mod internal;

@@ -1,0 +1,254 @@
+//! Regression fits of the AIM coefficient curves (thesis Sec. 6.2-6.5,
+//! Appendix B) with the statistics MATLAB's `fit` reports: coefficients,
+//! 95 % confidence bounds from the t distribution and the covariance
+//! `s^2 (J^T J)^-1` at the solution, and R^2.
+//!
+//! Forms: `a e^{bx} + c e^{-bx}` (Eqs. B.1-B.3), `d + k e^{bx}` (Eq. 6.1),
+//! polynomials (Eqs. B.4-B.6). Nonlinear forms start from a grid over the
+//! exponent with the linear coefficients solved exactly (variable
+//! projection), then Levenberg-Marquardt refines all coefficients.
+
+use nalgebra::{DMatrix, DVector};
+use statrs::distribution::{ContinuousCDF, StudentsT};
+use thiserror::Error;
+
+/// A regression form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// `a e^{bx} + c e^{-bx}`, coefficients (a, b, c).
+    ExpPair,
+    /// `d + k e^{bx}`, coefficients (d, k, b).
+    ExpSaturation,
+    /// `p1 x^n + ... + p_{n+1}`, coefficients highest power first (MATLAB `polyn`).
+    Poly(usize),
+}
+
+impl Form {
+    /// Number of coefficients.
+    pub fn n_coefficients(&self) -> usize {
+        match *self {
+            Form::ExpPair | Form::ExpSaturation => 3,
+            Form::Poly(n) => n + 1,
+        }
+    }
+
+    /// The form evaluated at x.
+    pub fn eval(&self, c: &[f64], x: f64) -> f64 {
+        match *self {
+            Form::ExpPair => c[0] * (c[1] * x).exp() + c[2] * (-c[1] * x).exp(),
+            Form::ExpSaturation => c[0] + c[1] * (c[2] * x).exp(),
+            Form::Poly(_) => c.iter().fold(0.0, |acc, p| acc * x + p),
+        }
+    }
+
+    /// Gradient of the form with respect to its coefficients at x.
+    fn gradient(&self, c: &[f64], x: f64) -> Vec<f64> {
+        match *self {
+            Form::ExpPair => {
+                let (e, f) = ((c[1] * x).exp(), (-c[1] * x).exp());
+                vec![e, x * (c[0] * e - c[2] * f), f]
+            }
+            Form::ExpSaturation => {
+                let e = (c[2] * x).exp();
+                vec![1.0, e, c[1] * x * e]
+            }
+            Form::Poly(n) => (0..=n).map(|k| x.powi((n - k) as i32)).collect(),
+        }
+    }
+
+    /// Formula text, for reports.
+    pub fn formula(&self) -> String {
+        match *self {
+            Form::ExpPair => "a*exp(b*x) + c*exp(-b*x)".into(),
+            Form::ExpSaturation => "d + k*exp(b*x)".into(),
+            Form::Poly(n) => (0..=n)
+                .map(|k| match n - k {
+                    0 => format!("p{}", k + 1),
+                    1 => format!("p{}*x", k + 1),
+                    e => format!("p{}*x^{e}", k + 1),
+                })
+                .collect::<Vec<_>>()
+                .join(" + "),
+        }
+    }
+}
+
+/// A fitted curve with its statistics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fit {
+    /// The form.
+    pub form: Form,
+    /// Coefficients.
+    pub coefficients: Vec<f64>,
+    /// 95 % confidence bounds (lower, upper) of each coefficient.
+    pub bounds: Vec<(f64, f64)>,
+    /// Coefficient of determination.
+    pub r2: f64,
+    /// Root-mean-square error of the residuals (s, with n - p degrees of freedom).
+    pub rmse: f64,
+    /// Number of samples.
+    pub n: usize,
+}
+
+/// Why a fit failed.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum FitError {
+    /// Fewer samples than coefficients + 1.
+    #[error("{form} needs at least {need} samples, got {got}")]
+    TooFewSamples {
+        /// Formula.
+        form: String,
+        /// Needed.
+        need: usize,
+        /// Given.
+        got: usize,
+    },
+    /// x and y differ in length, or contain non-finite values.
+    #[error("fit data: {0}")]
+    BadData(String),
+    /// The normal equations are singular (e.g. all x equal).
+    #[error("{0}: the data do not determine every coefficient (singular Jacobian)")]
+    Singular(String),
+}
+
+fn linear_solve(j: &DMatrix<f64>, r: &DVector<f64>) -> Option<DVector<f64>> {
+    // Least squares through SVD: robust for ill-conditioned exponentials.
+    j.clone().svd(true, true).solve(r, 1e-12).ok()
+}
+
+fn sse(form: Form, c: &[f64], x: &[f64], y: &[f64]) -> f64 {
+    x.iter()
+        .zip(y)
+        .map(|(xi, yi)| (yi - form.eval(c, *xi)).powi(2))
+        .sum()
+}
+
+/// Starting coefficients for the nonlinear forms: best exponent on a grid,
+/// linear coefficients solved exactly for each.
+fn start(form: Form, x: &[f64], y: &[f64]) -> Vec<f64> {
+    let span = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+    let yv = DVector::from_column_slice(y);
+    let mut best = (f64::INFINITY, vec![0.0; 3]);
+    for k in -60..=60 {
+        let b = k as f64 * 0.25 / span;
+        let cols: [Box<dyn Fn(f64) -> f64>; 2] = match form {
+            Form::ExpPair => [
+                Box::new(move |x| (b * x).exp()),
+                Box::new(move |x| (-b * x).exp()),
+            ],
+            _ => [Box::new(|_| 1.0), Box::new(move |x| (b * x).exp())],
+        };
+        let a = DMatrix::from_fn(x.len(), 2, |i, j| cols[j](x[i]));
+        let Some(sol) = linear_solve(&a, &yv) else {
+            continue;
+        };
+        let c = match form {
+            Form::ExpPair => vec![sol[0], b, sol[1]],
+            _ => vec![sol[0], sol[1], b],
+        };
+        let e = sse(form, &c, x, y);
+        if e < best.0 {
+            best = (e, c);
+        }
+    }
+    best.1
+}
+
+/// Fits `form` to (x, y).
+pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
+    let p = form.n_coefficients();
+    if x.len() != y.len() {
+        return Err(FitError::BadData(format!(
+            "{} x values but {} y values",
+            x.len(),
+            y.len()
+        )));
+    }
+    if let Some(i) = x
+        .iter()
+        .zip(y)
+        .position(|(a, b)| !a.is_finite() || !b.is_finite())
+    {
+        return Err(FitError::BadData(format!("sample {i} is not finite")));
+    }
+    let n = x.len();
+    if n < p + 1 {
+        return Err(FitError::TooFewSamples {
+            form: form.formula(),
+            need: p + 1,
+            got: n,
+        });
+    }
+    let jac = |c: &[f64]| DMatrix::from_fn(n, p, |i, j| form.gradient(c, x[i])[j]);
+    let resid = |c: &[f64]| {
+        DVector::from_iterator(n, x.iter().zip(y).map(|(xi, yi)| yi - form.eval(c, *xi)))
+    };
+    let mut c = match form {
+        Form::Poly(_) => linear_solve(&jac(&vec![0.0; p]), &DVector::from_column_slice(y))
+            .ok_or_else(|| FitError::Singular(form.formula()))?
+            .iter()
+            .copied()
+            .collect(),
+        _ => start(form, x, y),
+    };
+    if !matches!(form, Form::Poly(_)) {
+        // Levenberg-Marquardt.
+        let mut lambda = 1e-3;
+        let mut e = sse(form, &c, x, y);
+        for _ in 0..200 {
+            let j = jac(&c);
+            let r = resid(&c);
+            let jtj = j.transpose() * &j;
+            let g = j.transpose() * &r;
+            let damped = &jtj + DMatrix::from_diagonal(&jtj.diagonal()) * lambda;
+            let Some(step) = damped.lu().solve(&g) else {
+                break;
+            };
+            let trial: Vec<f64> = c.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+            let e_trial = sse(form, &trial, x, y);
+            if e_trial < e {
+                let done = (e - e_trial) <= 1e-15 * e.max(1e-300);
+                c = trial;
+                e = e_trial;
+                lambda = (lambda * 0.3).max(1e-12);
+                if done {
+                    break;
+                }
+            } else {
+                lambda *= 10.0;
+                if lambda > 1e12 {
+                    break;
+                }
+            }
+        }
+    }
+    // a e^{bx} + c e^{-bx} is the same curve as c e^{(-b)x} + a e^{bx}:
+    // report the one with b >= 0, as Appendix B does.
+    if form == Form::ExpPair && c[1] < 0.0 {
+        c = vec![c[2], -c[1], c[0]];
+    }
+    let j = jac(&c);
+    let dof = (n - p) as f64;
+    let e = sse(form, &c, x, y);
+    let s2 = e / dof;
+    let cov = (j.transpose() * &j)
+        .try_inverse()
+        .ok_or_else(|| FitError::Singular(form.formula()))?
+        * s2;
+    let t = StudentsT::new(0.0, 1.0, dof)
+        .expect("dof > 0")
+        .inverse_cdf(0.975);
+    let bounds = (0..p)
+        .map(|i| (c[i] - t * cov[(i, i)].sqrt(), c[i] + t * cov[(i, i)].sqrt()))
+        .collect();
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+    Ok(Fit {
+        form,
+        coefficients: c,
+        bounds,
+        r2: 1.0 - e / sst,
+        rmse: s2.sqrt(),
+        n,
+    })
+}
