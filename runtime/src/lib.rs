@@ -16,6 +16,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod aim;
 pub mod bike;
 pub mod cli;
 pub mod eval;

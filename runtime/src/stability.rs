@@ -10,19 +10,27 @@ use crate::bike::{Bike, Road};
 use crate::forces::internal::Inputs;
 use crate::integrate::{State, rk4_step_with, zdot};
 
-/// Upright straight running at speed `v`: the state after the suspension
-/// and tyres have settled for 1.5 s with the speed held.
-pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> State {
+/// The bike upright on a level road at z = 0, rolling straight along x at
+/// speed `v` with its wheels spinning freely, near its static pose
+/// (C1 0.437 m up, theta_S = -13.3 deg, 20 mm fork compression): a start
+/// from which the suspension settles within a second.
+pub fn upright(bike: &Bike, v: f64) -> State {
     let mut y = [0.0; 12];
-    y[2] = 0.44;
+    y[2] = 0.437;
     y[3] = 1.0;
-    y[7] = (-12.0f64).to_radians();
-    y[9] = 0.022;
+    y[7] = (-13.3f64).to_radians();
+    y[9] = 0.02;
     let mut z = [0.0; 11];
     z[0] = v;
     z[9] = v / bike.tyre_v.r0;
     z[10] = v / bike.tyre_h.r0;
-    let mut s = State { y, z };
+    State { y, z }
+}
+
+/// Upright straight running at speed `v`: the state after the suspension
+/// and tyres have settled for 1.5 s with the speed held.
+pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> State {
+    let mut s = upright(bike, v);
     let u = Inputs::default();
     for k in 0..3000 {
         s = rk4_step_with(&bike.model, &s, 5e-4, k as f64 * 5e-4, &mut |_, st| {

@@ -12,16 +12,7 @@ use runtime::integrate::{State, rk4_step_with};
 fn coast_down_follows_drag_and_rolling_resistance() {
     let bike = Bike::default_racebike();
     let v0 = 60.0;
-    let mut y = [0.0; 12];
-    y[2] = 0.437;
-    y[3] = 1.0;
-    y[7] = (-13.3f64).to_radians();
-    y[9] = 0.02;
-    let mut z = [0.0; 11];
-    z[0] = v0;
-    z[9] = v0 / bike.tyre_v.r0;
-    z[10] = v0 / bike.tyre_h.r0;
-    let mut s = State { y, z };
+    let mut s = runtime::stability::upright(&bike, v0);
     let (h, u) = (5e-4, Inputs::default());
     // Let the suspension and tyres settle for 1 s, then compare 10 s of coasting.
     let mut t = 0.0;

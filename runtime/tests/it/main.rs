@@ -3,6 +3,7 @@
 //! MODEL.md, spec edits, the CLI seam and a second model.
 
 mod aero;
+mod aim;
 mod cli;
 mod coastdown;
 mod common;
