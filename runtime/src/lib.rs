@@ -26,6 +26,7 @@ pub mod forces;
 pub mod gps;
 pub mod integrate;
 pub mod lapsim;
+pub mod logger;
 pub mod reference;
 pub mod stability;
 pub mod telemetry;

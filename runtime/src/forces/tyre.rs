@@ -40,6 +40,11 @@ pub struct TyreParams {
     /// Lateral limit `F_y0 / F_z` when acting alone.
     pub fy_max: f64,
     /// Speed below which slips are regularised, m/s.
+    ///
+    /// It also sets the stiffest mode of the model: near standstill the
+    /// slip force damps the wheel spin with `dfx F_z / v_reg` against
+    /// `I / r^2`, about 8,000 1/s with the defaults, so explicit RK4 needs
+    /// steps below ~0.35 ms there (at racing speed the same mode is ~100 1/s).
     pub v_reg: f64,
     /// Rolling-resistance coefficient (moment -f_rr F_z r_e against the spin).
     pub f_rr: f64,

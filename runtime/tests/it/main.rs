@@ -14,6 +14,7 @@ mod free_flight;
 mod generality;
 mod internal;
 mod lapsim;
+mod logger;
 mod stability;
 mod static_pose;
 mod telemetry;
