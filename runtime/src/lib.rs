@@ -31,3 +31,4 @@ pub mod reference;
 pub mod stability;
 pub mod telemetry;
 pub mod track;
+pub mod trim;

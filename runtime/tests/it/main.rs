@@ -7,6 +7,7 @@ mod aim;
 mod cli;
 mod coastdown;
 mod common;
+mod cornering;
 mod driveline;
 mod equations;
 mod fit;
