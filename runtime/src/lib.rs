@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod aim;
+pub mod analysis;
 pub mod bike;
 pub mod cli;
 pub mod eval;

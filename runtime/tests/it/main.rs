@@ -4,6 +4,7 @@
 
 mod aero;
 mod aim;
+mod analysis;
 mod cli;
 mod coastdown;
 mod common;
