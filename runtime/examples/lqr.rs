@@ -13,24 +13,17 @@
 
 use nalgebra::DMatrix;
 use runtime::bike::{Bike, FlatRoad};
-use runtime::stability::{linearise, modes, straight_running};
+use runtime::rider::dlqr;
+use runtime::stability::{discretise, linearise, modes, straight_running};
 
 fn main() {
     let bike = Bike::default_racebike();
-    let n = 23;
     for v in [20.0, 40.0, 60.0, 80.0] {
         let (a, b) = linearise(&bike, &FlatRoad, &straight_running(&bike, &FlatRoad, v));
-        // Discretise with dt = 2 ms (series to third order).
-        let dt = 2e-3;
-        let ad = DMatrix::identity(n, n)
-            + &a * dt
-            + &a * &a * (dt * dt / 2.0)
-            + &a * &a * &a * (dt.powi(3) / 6.0);
-        let bd =
-            (DMatrix::identity(n, n) * dt + &a * (dt * dt / 2.0) + &a * &a * (dt.powi(3) / 6.0))
-                * &b;
+        let b = DMatrix::from_column_slice(23, 1, b.as_slice());
+        let (ad, bd) = discretise(&a, &b, 2e-3);
         // Penalise lean (e1), roll rate, yaw rate, steer angle and rate, lateral velocity.
-        let mut q = DMatrix::zeros(n, n);
+        let mut q = DMatrix::zeros(23, 23);
         for (i, w) in [
             (4, 400.0),
             (15, 10.0),
@@ -41,15 +34,8 @@ fn main() {
         ] {
             q[(i, i)] = w;
         }
-        let r = 1e-4;
-        let mut p = q.clone();
-        for _ in 0..20000 {
-            let btp = bd.transpose() * &p;
-            let k = (&btp * &ad) / (r + (&btp * &bd)[0]);
-            p = &q + ad.transpose() * &p * &ad - (ad.transpose() * &p * &bd) * &k;
-        }
-        let btp = bd.transpose() * &p;
-        let k = (&btp * &ad) / (r + (&btp * &bd)[0]);
+        let k = dlqr(&ad, &bd, &q, &DMatrix::from_element(1, 1, 1e-4))
+            .expect("Riccati iteration converges");
         let open = modes(&a)[0].0;
         let closed = modes(&(&a - &b * &k))[0].0;
         println!(

@@ -29,6 +29,7 @@ pub mod integrate;
 pub mod lapsim;
 pub mod logger;
 pub mod reference;
+pub mod rider;
 pub mod stability;
 pub mod telemetry;
 pub mod track;

@@ -45,25 +45,32 @@ pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> State {
     s
 }
 
-/// The state derivative (ydot, zdot) with steering torque `tau`.
-pub fn derivative(bike: &Bike, road: &dyn Road, x: &[f64], tau: f64) -> DVector<f64> {
+/// The state derivative (ydot, zdot) with steering and drive torques `u`.
+pub fn derivative(bike: &Bike, road: &dyn Road, x: &[f64], u: [f64; 2]) -> DVector<f64> {
     let s = State {
         y: x[..12].try_into().unwrap(),
         z: x[12..].try_into().unwrap(),
     };
-    let u = Inputs {
-        steer_torque: tau,
+    let inp = Inputs {
+        steer_torque: u[0],
+        drive_torque: u[1],
         ..Default::default()
     };
     let mut yd = [0.0; 12];
     generated::racebike::ydot(&bike.model, &s.y, &s.z, &mut yd);
-    let q = bike.loads(&s, &u, road).q;
+    let q = bike.loads(&s, &inp, road).q;
     let zd = zdot(&bike.model, &s, &q, 0.0).expect("mass matrix is positive definite");
     DVector::from_iterator(23, yd.iter().chain(zd.iter()).copied())
 }
 
-/// Jacobians A = df/dx (23 x 23) and B = df/dtau (23) at state `s`.
-pub fn linearise(bike: &Bike, road: &dyn Road, s: &State) -> (DMatrix<f64>, DVector<f64>) {
+/// Jacobians A = df/dx (23 x 23) and B = df/du (23 x 2; steering, drive
+/// torque) at state `s` and torques `u`, by central differences.
+pub fn linearise_with(
+    bike: &Bike,
+    road: &dyn Road,
+    s: &State,
+    u: [f64; 2],
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let x: Vec<f64> = s.y.iter().chain(s.z.iter()).copied().collect();
     let n = x.len();
     let mut a = DMatrix::zeros(n, n);
@@ -74,11 +81,36 @@ pub fn linearise(bike: &Bike, road: &dyn Road, s: &State) -> (DMatrix<f64>, DVec
         xm[j] -= h;
         a.set_column(
             j,
-            &((derivative(bike, road, &xp, 0.0) - derivative(bike, road, &xm, 0.0)) / (2.0 * h)),
+            &((derivative(bike, road, &xp, u) - derivative(bike, road, &xm, u)) / (2.0 * h)),
         );
     }
-    let b = (derivative(bike, road, &x, 1.0) - derivative(bike, road, &x, -1.0)) / 2.0;
+    let mut b = DMatrix::zeros(n, 2);
+    for k in 0..2 {
+        let (mut up, mut um) = (u, u);
+        up[k] += 1.0;
+        um[k] -= 1.0;
+        b.set_column(
+            k,
+            &((derivative(bike, road, &x, up) - derivative(bike, road, &x, um)) / 2.0),
+        );
+    }
     (a, b)
+}
+
+/// Jacobians A and B = df/dtau (steering torque only) at state `s` without torques.
+pub fn linearise(bike: &Bike, road: &dyn Road, s: &State) -> (DMatrix<f64>, DVector<f64>) {
+    let (a, b) = linearise_with(bike, road, s, [0.0, 0.0]);
+    (a, b.column(0).into_owned())
+}
+
+/// Zero-order-hold discretisation `(A_d, B_d)` with period `dt` (series to third order).
+pub fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let a2 = a * a;
+    let ad =
+        DMatrix::identity(n, n) + a * dt + &a2 * (dt * dt / 2.0) + &a2 * a * (dt.powi(3) / 6.0);
+    let bd = (DMatrix::identity(n, n) * dt + a * (dt * dt / 2.0) + &a2 * (dt.powi(3) / 6.0)) * b;
+    (ad, bd)
 }
 
 /// Eigenvalues (re, |im|) of A, largest real part first, without the
