@@ -132,5 +132,27 @@ fn bench_codegen(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_equations, bench_codegen);
+fn bench_simulation(c: &mut Criterion) {
+    use runtime::bike::{Bike, FlatRoad};
+    use runtime::forces::internal::Inputs;
+    use runtime::integrate::rk4_step_with;
+    let bike = Bike::default_racebike();
+    let s0 = runtime::stability::straight_running(&bike, &FlatRoad, 50.0);
+    let u = Inputs::default();
+    let mut g = c.benchmark_group("simulation");
+    g.bench_function("loads_all_force_elements", |b| {
+        b.iter(|| black_box(bike.loads(black_box(&s0), &u, &FlatRoad)))
+    });
+    g.bench_function("rk4_step_all_force_elements", |b| {
+        b.iter(|| {
+            rk4_step_with(&bike.model, black_box(&s0), 5e-4, 0.0, &mut |_, st| {
+                bike.loads(st, &u, &FlatRoad).q
+            })
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_equations, bench_codegen, bench_simulation);
 criterion_main!(benches);
