@@ -6,6 +6,15 @@
 //! and an independent nalgebra route to the same quantities
 //! ([`reference`]) that the tests and benchmarks compare against.
 //!
+//! Forward simulation: force elements ([`forces`]) assembled on a road
+//! ([`bike`]), circuits ([`track`]), the quasi-steady lap plan ([`lapsim`]),
+//! steady-turn trims ([`trim`]), linear stability ([`stability`]) and the
+//! circle-holding rider ([`rider`]); what a logger records ([`logger`],
+//! [`gps`]) and its CSV form ([`telemetry`]).
+//!
+//! Identification: the AIM core ([`aim`]), race-data analysis
+//! ([`analysis`]) and regression fits ([`fit`]).
+//!
 //! ```
 //! use runtime::evaluator::{Compiled, Evaluator};
 //! let bike = Compiled::default();
