@@ -4,7 +4,7 @@
 //! quantity at a state ([`evaluator`], compiled or interpreted), the
 //! `bike-aim eval` seam ([`eval`]), forward integration ([`integrate`]),
 //! and an independent nalgebra route to the same quantities
-//! ([`reference`]) that the tests and benchmarks compare against.
+//! ([`reference`](mod@reference)) that the tests and benchmarks compare against.
 //!
 //! Forward simulation: force elements ([`forces`]) assembled on a road
 //! ([`bike`]), circuits ([`track`]), the quasi-steady lap plan ([`lapsim`]),
