@@ -79,14 +79,16 @@ pub struct Kinematics {
     pub equalities: Vec<(usize, usize, String)>,
 }
 
-fn scalar(g: &mut Graph, s: Scalar) -> Id {
+/// The graph node of a spec scalar (a structural zero or a parameter).
+pub fn scalar(g: &mut Graph, s: Scalar) -> Id {
     match s {
         Scalar::Zero => g.zero(),
         Scalar::Param(i) => g.param(i),
     }
 }
 
-fn vec3(g: &mut Graph, v: &[Scalar; 3]) -> V3 {
+/// The graph nodes of a spec vector.
+pub fn vec3(g: &mut Graph, v: &[Scalar; 3]) -> V3 {
     [scalar(g, v[0]), scalar(g, v[1]), scalar(g, v[2])]
 }
 

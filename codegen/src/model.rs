@@ -24,7 +24,7 @@
 use model_spec::{JointKind, Spec};
 
 use crate::expr::{Graph, Id};
-use crate::kinematics::{Kinematics, combine};
+use crate::kinematics::{Kinematics, combine, scalar, vec3};
 use crate::linalg::V3;
 use crate::program::{FnDef, Input, Output, Shape};
 
@@ -150,7 +150,7 @@ impl<'a> ModelBuilder<'a> {
     /// Inertial CoG position of body b.
     fn cog_position(&self, g: &mut Graph, b: usize) -> V3 {
         let cog = self.spec.bodies[b].cog;
-        let c = [s(g, cog[0]), s(g, cog[1]), s(g, cog[2])];
+        let c = vec3(g, &cog);
         self.kin.point_position(g, b, &c)
     }
 
@@ -351,7 +351,7 @@ impl<'a> ModelBuilder<'a> {
             vec![vector("T", "kinetic energy, J", vec![t])],
         ));
         for p in &spec.points {
-            let at = [s(g, p.at[0]), s(g, p.at[1]), s(g, p.at[2])];
+            let at = vec3(g, &p.at);
             let r = self.kin.point_position(g, p.body, &at);
             let v = self.kin.point_velocity(g, p.body, &at);
             let bid = &spec.bodies[p.body].id;
@@ -491,7 +491,7 @@ impl<'a> ModelBuilder<'a> {
     fn q_grav(&self, g: &mut Graph) -> Vec<Id> {
         let nz = self.kin.z.len();
         let nt = self.n_trans();
-        let grav = s(g, self.spec.gravity);
+        let grav = scalar(g, self.spec.gravity);
         let ng = g.neg(grav);
         // g in root axes: A_IR^T (0, 0, -g).
         let a = &self.kin.a_ir;
@@ -627,8 +627,8 @@ impl<'a> ModelBuilder<'a> {
         let tt = g.dot(&tv, &tv);
         let len = g.sqrt(tt);
         let d = [g.div(tv[0], len), g.div(tv[1], len), g.div(tv[2], len)];
-        let rc = s(g, t.crown_circle_radius);
-        let rho = s(g, t.crown_radius);
+        let rc = scalar(g, t.crown_circle_radius);
+        let rho = scalar(g, t.crown_radius);
         let rcd = g.v_scale(rc, &d);
         let crown = g.v_sub(&w, &rcd);
         let rr = g.sub(rho, defl);
@@ -699,7 +699,7 @@ impl<'a> ModelBuilder<'a> {
         let root = self.spec.joints[0].child;
         let cog = {
             let c = self.spec.bodies[root].cog;
-            [s(g, c[0]), s(g, c[1]), s(g, c[2])]
+            vec3(g, &c)
         };
         let r_c0c1 = [g.neg(cog[0]), g.neg(cog[1]), g.neg(cog[2])];
         let f_c = g.mat_t_vec(&self.kin.a_ir, &f_i);
@@ -731,12 +731,5 @@ impl<'a> ModelBuilder<'a> {
                 vector("M_p", "AIM moment about C1 in road-patch axes, N m", m_p.to_vec()),
             ],
         )
-    }
-}
-
-fn s(g: &mut Graph, x: model_spec::Scalar) -> Id {
-    match x {
-        model_spec::Scalar::Zero => g.zero(),
-        model_spec::Scalar::Param(i) => g.param(i),
     }
 }

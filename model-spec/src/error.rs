@@ -2,8 +2,6 @@
 //! offending text; [`SpecError`] carries all problems of one file at once and
 //! renders them with file, line and column (miette).
 
-#[allow(unused_imports)]
-use miette::Diagnostic as _;
 use miette::{Diagnostic, NamedSource, SourceSpan};
 use thiserror::Error;
 
@@ -248,6 +246,15 @@ pub enum LoadError {
 }
 
 impl SpecError {
+    /// The problems of the file `path` whose text is `src`.
+    pub fn new(path: &str, src: &str, problems: Vec<Problem>) -> Box<SpecError> {
+        Box::new(SpecError {
+            path: path.to_string(),
+            src: NamedSource::new(path, src.to_string()),
+            problems,
+        })
+    }
+
     /// Renders all problems as plain text (no colour), with file:line:column
     /// and source excerpts. Used by the CLI when stderr is not a terminal
     /// and by the snapshot tests.
@@ -264,7 +271,15 @@ impl SpecError {
 }
 
 impl Problem {
-    #[allow(clippy::needless_lifetimes)]
+    /// The syntax problem of a TOML parse error.
+    pub fn syntax(e: &toml::de::Error) -> Problem {
+        let span = e.span().unwrap_or(0..0);
+        Problem::Syntax {
+            message: e.message().trim().to_string(),
+            at: (span.start, span.end.saturating_sub(span.start)).into(),
+        }
+    }
+
     /// Byte offset of the primary label, for ordering problems by position.
     pub fn offset(&self) -> usize {
         self.labels()

@@ -28,25 +28,11 @@ mod validate;
 pub use error::{LoadError, Problem, SpecError};
 pub use spec::{Axis, Body, Joint, JointKind, Param, Point, Scalar, Span, Spec, Tyre};
 
-use miette::NamedSource;
-
 /// Parses and validates spec text; `path` is only used in messages.
 pub fn parse(src: &str, path: &str) -> Result<Spec, Box<SpecError>> {
-    let fail = |problems: Vec<Problem>| {
-        Box::new(SpecError {
-            path: path.to_string(),
-            src: NamedSource::new(path, src.to_string()),
-            problems,
-        })
-    };
-    let raw: raw::RawSpec = toml::from_str(src).map_err(|e| {
-        let span = e.span().unwrap_or(0..0);
-        fail(vec![Problem::Syntax {
-            message: e.message().trim().to_string(),
-            at: (span.start, span.end.saturating_sub(span.start)).into(),
-        }])
-    })?;
-    validate::validate(&raw).map_err(fail)
+    let raw: raw::RawSpec =
+        toml::from_str(src).map_err(|e| SpecError::new(path, src, vec![Problem::syntax(&e)]))?;
+    validate::validate(&raw).map_err(|problems| SpecError::new(path, src, problems))
 }
 
 /// Reads, parses and validates the spec file at `path`.

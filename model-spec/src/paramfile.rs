@@ -14,7 +14,6 @@
 
 use std::collections::BTreeMap;
 
-use miette::NamedSource;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -89,20 +88,8 @@ pub struct ParamFile {
 impl ParamFile {
     /// Parses parameter-file text; `path` names it in messages.
     pub fn parse(src: &str, path: &str) -> Result<ParamFile, Box<SpecError>> {
-        let fail = |problems: Vec<Problem>| {
-            Box::new(SpecError {
-                path: path.into(),
-                src: NamedSource::new(path, src.to_string()),
-                problems,
-            })
-        };
-        let raw: RawFile = toml::from_str(src).map_err(|e| {
-            let span = e.span().unwrap_or(0..0);
-            fail(vec![Problem::Syntax {
-                message: e.message().trim().into(),
-                at: (span.start, span.end - span.start).into(),
-            }])
-        })?;
+        let fail = |problems: Vec<Problem>| SpecError::new(path, src, problems);
+        let raw: RawFile = toml::from_str(src).map_err(|e| fail(vec![Problem::syntax(&e)]))?;
         let mut params = Vec::new();
         let mut tables = Vec::new();
         let mut problems = Vec::new();
@@ -180,13 +167,7 @@ impl ParamFile {
         y_unit: &str,
     ) -> Result<Vec<(f64, f64)>, Box<SpecError>> {
         let want = (Dim::of(x_unit), Dim::of(y_unit));
-        let fail = |p: Problem| {
-            Box::new(SpecError {
-                path: self.path.clone(),
-                src: NamedSource::new(&self.path, self.src.clone()),
-                problems: vec![p],
-            })
-        };
+        let fail = |p: Problem| SpecError::new(&self.path, &self.src, vec![p]);
         match self.tables.iter().find(|t| t.name == name) {
             Some(t) if t.dims == want && t.points.len() >= 2 => Ok(t.points.clone()),
             Some(t) => Err(fail(Problem::Invalid {
@@ -211,13 +192,7 @@ impl ParamFile {
     /// (e.g. `"N/m"`).
     pub fn get(&self, name: &str, unit: &str) -> Result<f64, Box<SpecError>> {
         let want = Dim::of(unit);
-        let fail = |p: Problem| {
-            Box::new(SpecError {
-                path: self.path.clone(),
-                src: NamedSource::new(&self.path, self.src.clone()),
-                problems: vec![p],
-            })
-        };
+        let fail = |p: Problem| SpecError::new(&self.path, &self.src, vec![p]);
         match self.params.iter().find(|p| p.name == name) {
             Some(p) if p.dim == want => Ok(p.value),
             Some(p) => Err(fail(Problem::Invalid {

@@ -229,23 +229,28 @@ impl Spec {
 
     /// Names of the generalized coordinates y, in order.
     pub fn coordinate_names(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        for j in &self.joints {
-            match &j.kind {
-                JointKind::Floating { coordinates, .. } => out.extend(coordinates.iter().cloned()),
-                _ => out.push(j.coordinate.clone()),
-            }
-        }
-        out
+        self.joint_names(|c, _| c, |j| &j.coordinate)
     }
 
     /// Names of the generalized velocities z, in order.
     pub fn rate_names(&self) -> Vec<String> {
+        self.joint_names(|_, r| r, |j| &j.rate)
+    }
+
+    /// The joints' names in coordinate order: a floating joint contributes
+    /// the list `floating` picks from (coordinates, rates), the others `single`.
+    fn joint_names<'a>(
+        &'a self,
+        floating: impl Fn(&'a [String], &'a [String]) -> &'a [String],
+        single: impl Fn(&'a Joint) -> &'a String,
+    ) -> Vec<String> {
         let mut out = Vec::new();
         for j in &self.joints {
             match &j.kind {
-                JointKind::Floating { rates, .. } => out.extend(rates.iter().cloned()),
-                _ => out.push(j.rate.clone()),
+                JointKind::Floating { coordinates, rates } => {
+                    out.extend(floating(coordinates, rates).iter().cloned())
+                }
+                _ => out.push(single(j).clone()),
             }
         }
         out

@@ -317,13 +317,18 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         });
     }
 
-    // Points (needed by joint origins).
+    // Points (needed by joint origins); tyre contact points share their namespace.
     check_names(
         &mut ctx,
         "point",
         raw.points
             .iter()
-            .map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span())),
+            .map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span()))
+            .chain(
+                raw.tyres
+                    .iter()
+                    .map(|t| (t.get_ref().name.get_ref().as_str(), t.get_ref().name.span())),
+            ),
     );
     let mut points = Vec::new();
     for p in &raw.points {
@@ -559,20 +564,6 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     let tree_order = check_tree(&mut ctx, raw, &bodies, &joints);
 
     // Tyres.
-    // Tyre contact points share the namespace of points.
-    check_names(
-        &mut ctx,
-        "point",
-        raw.points
-            .iter()
-            .map(|p| (p.get_ref().name.get_ref().as_str(), p.get_ref().name.span()))
-            .chain(
-                raw.tyres
-                    .iter()
-                    .map(|t| (t.get_ref().name.get_ref().as_str(), t.get_ref().name.span())),
-            )
-            .skip_while(|_| raw.tyres.is_empty()),
-    );
     let mut tyres = Vec::new();
     for t in &raw.tyres {
         let rt = t.get_ref();

@@ -96,13 +96,13 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
     );
     println!("\nGenerated functions and their cost after CSE:");
     print!("{}", model.summary());
-    let ev = Interpreted::new(&spec);
+    let ev = Interpreted::from_generated(model, &spec);
     let y = spec.static_pose();
     let z = vec![0.0; spec.n_z()];
     let e = ev.evaluate(&y, &z);
     println!("\nStatic pose y0 = {:?}", y);
     println!("Mass matrix M(y0) (SI):");
-    let names = &model.z_names;
+    let names = &ev.model.z_names;
     print!("{:>11}", "");
     for n in names {
         print!("{n:>11}");

@@ -185,7 +185,11 @@ pub struct Interpreted {
 impl Interpreted {
     /// Generates `spec` and precomputes its parameter-only table.
     pub fn new(spec: &model_spec::Spec) -> Self {
-        let model = codegen::generate(spec, "(interpreted)");
+        Self::from_generated(codegen::generate(spec, "(interpreted)"), spec)
+    }
+
+    /// Wraps a model already generated from `spec`.
+    pub fn from_generated(model: codegen::Generated, spec: &model_spec::Spec) -> Self {
         let params: Vec<f64> = spec.params.iter().map(|p| p.value).collect();
         let mut out = vec![Vec::new()];
         model.derive.eval(&[], &params, &[], &mut out);

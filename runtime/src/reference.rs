@@ -156,17 +156,21 @@ fn vee<T: RealField + Copy>(s: &Matrix3<T>) -> Vector3<T> {
     Vector3::new(s[(2, 1)], s[(0, 2)], s[(1, 0)])
 }
 
+/// `y + eps ydot(y, z)`: coordinates carrying their time derivative, so that
+/// any function of them returns its rate in the dual part.
+fn along_ydot(spec: &Spec, y: &[f64], z: &[f64]) -> Vec<Dual64> {
+    let yd = ydot(spec, y, z);
+    y.iter()
+        .zip(&yd)
+        .map(|(a, b)| Dual64::new(*a, *b))
+        .collect()
+}
+
 /// Body velocities by differentiating the composed positions along `ydot`:
 /// CoG velocities (inertial axes) and angular velocities (body axes, from
 /// `[omega]x = A^T Adot`).
 pub fn velocities(spec: &Spec, y: &[f64], z: &[f64]) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
-    let yd = ydot(spec, y, z);
-    let yy: Vec<Dual64> = y
-        .iter()
-        .zip(&yd)
-        .map(|(a, b)| Dual64::new(*a, *b))
-        .collect();
-    let fr = frames(spec, &yy);
+    let fr = frames(spec, &along_ydot(spec, y, z));
     let mut v = Vec::new();
     let mut w = Vec::new();
     for (f, b) in fr.iter().zip(&spec.bodies) {
@@ -181,13 +185,7 @@ pub fn velocities(spec: &Spec, y: &[f64], z: &[f64]) -> (Vec<Vector3<f64>>, Vec<
 
 /// Velocity of named point `i` (inertial axes).
 pub fn point_velocity(spec: &Spec, y: &[f64], z: &[f64], i: usize) -> Vector3<f64> {
-    let yd = ydot(spec, y, z);
-    let yy: Vec<Dual64> = y
-        .iter()
-        .zip(&yd)
-        .map(|(a, b)| Dual64::new(*a, *b))
-        .collect();
-    point_position(spec, &yy, i).map(|e| e.eps)
+    point_position(spec, &along_ydot(spec, y, z), i).map(|e| e.eps)
 }
 
 /// Inertia tensor of body b.
@@ -272,7 +270,8 @@ pub fn dynamics(spec: &Spec, y: &[f64], z: &[f64]) -> Dynamics {
     let mut q_grav = DVector::zeros(nz);
     for (b, body) in spec.bodies.iter().enumerate() {
         let mass = spec.value(body.mass);
-        let t = DMatrix::from_fn(3, 3, |i, j| inertia(spec, b)[(i, j)]);
+        let tb = inertia(spec, b);
+        let t = DMatrix::from_fn(3, 3, |i, j| tb[(i, j)]);
         let (jv, jw) = &jz[b];
         let (jvy, jwy) = &jy[b];
         m += jv.transpose() * jv * mass + jw.transpose() * &t * jw;

@@ -102,28 +102,44 @@ type WFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &mut [f64; 3]);
 type AFn = fn(&Model, &[f64; N_Y], &mut [[f64; 3]; 3]);
 type JwFn = fn(&Model, &[f64; N_Y], &mut [[f64; N_Z]; 3]);
 
-/// The generated functions of one wheel: contact position, material
-/// velocity and Jacobian, wheel-centre velocity, body rates, orientation.
-fn functions(w: Wheel) -> (RFn, VFn, JFn, WFn, WFn, AFn, JwFn) {
+/// The generated functions of one wheel.
+struct WheelFns {
+    /// Contact point (H4/V4).
+    contact: RFn,
+    /// Velocity of the wheel's material point at the contact.
+    contact_velocity: VFn,
+    /// Its Jacobian by z.
+    contact_jacobian: JFn,
+    /// Wheel-centre velocity (H1/V1).
+    centre_velocity: WFn,
+    /// Angular velocity in the wheel's axes.
+    omega: WFn,
+    /// Orientation of the wheel.
+    orientation: AFn,
+    /// Angular-velocity Jacobian in the wheel's axes.
+    omega_jacobian: JwFn,
+}
+
+fn functions(w: Wheel) -> WheelFns {
     match w {
-        Wheel::Rear => (
-            racebike::f_rH4I,
-            racebike::f_vH4I,
-            racebike::J_vz_H4,
-            racebike::f_vH1I,
-            racebike::f_omIHH,
-            racebike::f_AIH,
-            racebike::J_wz_H,
-        ),
-        Wheel::Front => (
-            racebike::f_rV4I,
-            racebike::f_vV4I,
-            racebike::J_vz_V4,
-            racebike::f_vV1I,
-            racebike::f_omIVV,
-            racebike::f_AIV,
-            racebike::J_wz_V,
-        ),
+        Wheel::Rear => WheelFns {
+            contact: racebike::f_rH4I,
+            contact_velocity: racebike::f_vH4I,
+            contact_jacobian: racebike::J_vz_H4,
+            centre_velocity: racebike::f_vH1I,
+            omega: racebike::f_omIHH,
+            orientation: racebike::f_AIH,
+            omega_jacobian: racebike::J_wz_H,
+        },
+        Wheel::Front => WheelFns {
+            contact: racebike::f_rV4I,
+            contact_velocity: racebike::f_vV4I,
+            contact_jacobian: racebike::J_vz_V4,
+            centre_velocity: racebike::f_vV1I,
+            omega: racebike::f_omIVV,
+            orientation: racebike::f_AIV,
+            omega_jacobian: racebike::J_wz_V,
+        },
     }
 }
 
@@ -138,24 +154,26 @@ pub fn contact(
     road_point: &Vector3<f64>,
     normal: &Vector3<f64>,
 ) -> Contact {
-    let (fr, fv, fj, fvc, fw, fa, fjw) = functions(w);
+    let f = functions(w);
     let n = [normal.x, normal.y, normal.z];
     // Penetration of the undeformed contact point below the road plane.
-    let mut r = [0.0; 3];
-    fr(m, y, &n, &[0.0], &mut r);
-    let deflection = -(Vector3::from(r) - road_point).dot(normal);
+    let mut r0 = [0.0; 3];
+    (f.contact)(m, y, &n, &[0.0], &mut r0);
+    let deflection = -(Vector3::from(r0) - road_point).dot(normal);
     let s = [deflection.max(0.0)];
-    fr(m, y, &n, &s, &mut r);
+    // The deflected contact moves along the normal by the deflection
+    // (r = crown - (rho - s) n), so no second evaluation is needed.
+    let point = Vector3::from(r0) + normal * s[0];
     let (mut v, mut vc, mut om) = ([0.0; 3], [0.0; 3], [0.0; 3]);
-    fv(m, y, z, &n, &s, &mut v);
-    fvc(m, y, z, &mut vc);
-    fw(m, y, z, &mut om);
+    (f.contact_velocity)(m, y, z, &n, &s, &mut v);
+    (f.centre_velocity)(m, y, z, &mut vc);
+    (f.omega)(m, y, z, &mut om);
     let mut jacobian = [[0.0; N_Z]; 3];
-    fj(m, y, &n, &s, &mut jacobian);
+    (f.contact_jacobian)(m, y, &n, &s, &mut jacobian);
     let mut a = [[0.0; 3]; 3];
-    fa(m, y, &mut a);
+    (f.orientation)(m, y, &mut a);
     let mut jw = [[0.0; N_Z]; 3];
-    fjw(m, y, &mut jw);
+    (f.omega_jacobian)(m, y, &mut jw);
     // The wheel's own y axis is its axle; om[1] is its absolute spin rate.
     let axle = Vector3::new(a[0][1], a[1][1], a[2][1]);
     let x_c = axle.cross(normal).normalize();
@@ -164,7 +182,7 @@ pub fn contact(
     Contact {
         deflection,
         deflection_rate: -v.dot(normal),
-        point: Vector3::from(r),
+        point,
         axes: [x_c, y_c, *normal],
         v_slip: (v.dot(&x_c), v.dot(&y_c)),
         v_x: Vector3::from(vc).dot(&x_c),

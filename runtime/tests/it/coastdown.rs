@@ -4,7 +4,7 @@
 //! same parameters.
 
 use runtime::bike::{Bike, FlatRoad};
-use runtime::forces::aero::{self, AeroCoefficients};
+use runtime::forces::aero;
 use runtime::forces::internal::Inputs;
 use runtime::integrate::{State, rk4_step_with};
 
@@ -31,9 +31,6 @@ fn coast_down_follows_drag_and_rolling_resistance() {
     let m_eff =
         224.0 + p.Theta_Hyy / l.contact_h.r_e.powi(2) + p.Theta_Vyy / l.contact_v.r_e.powi(2);
     let rho = bike.air.density();
-    let AeroCoefficients::Default(_) = &bike.aero else {
-        unreachable!()
-    };
     let resist = |v: f64| {
         let (cf, _) = aero::coefficients(&bike.aero, v, 0.0);
         let q = 0.5 * rho * v * v;
