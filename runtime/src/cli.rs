@@ -42,6 +42,22 @@ pub enum Command {
         #[arg(long)]
         listing: bool,
     },
+    /// Race the built-in Moto2-like bike round a circuit and write
+    /// telemetry.csv, truth.csv and summary.json.
+    Simulate {
+        /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
+        #[arg(long, default_value = "Sepang")]
+        track: String,
+        /// Number of laps.
+        #[arg(long, default_value_t = 21)]
+        laps: u32,
+        /// Seed of the rider's lap-to-lap variation and the sensor noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output directory (created; existing results are never overwritten).
+        #[arg(long, default_value = "race")]
+        out: PathBuf,
+    },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
         /// JSON file with the states; standard input when absent or `-`.
@@ -62,6 +78,12 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
         Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
+        Command::Simulate {
+            track,
+            laps,
+            seed,
+            out,
+        } => crate::race::command::simulate(&track, laps, seed, &out),
     }
 }
 

@@ -41,6 +41,9 @@ pub struct Envelope {
     pub driveline: Driveline,
     /// Largest total deceleration the rider uses, m/s^2.
     pub decel_max: f64,
+    /// Lateral limit over speed (m/s, m/s^2) where the full model's steady
+    /// turns set it (`Schedule::lateral_limit`); empty: `mu_y g` at every speed.
+    pub lateral: Vec<(f64, f64)>,
 }
 
 impl Envelope {
@@ -71,10 +74,41 @@ impl Envelope {
             aero: bike.aero.clone(),
             driveline: driveline.clone(),
             decel_max,
+            lateral: Vec::new(),
         }
     }
 
-    /// Largest lateral acceleration (tyre limit = lean limit), m/s^2.
+    /// The envelope with the lateral limit `a_y_max(v)` tabulated over speed.
+    pub fn with_lateral_limit(mut self, table: Vec<(f64, f64)>) -> Envelope {
+        self.lateral = table;
+        self
+    }
+
+    /// Largest lateral acceleration at speed `v`, m/s^2.
+    pub fn a_y_max_at(&self, v: f64) -> f64 {
+        if self.lateral.is_empty() {
+            self.a_y_max()
+        } else {
+            crate::forces::driveline::interpolate(&self.lateral, v)
+        }
+    }
+
+    /// The fastest steady speed on curvature `kappa` (capped at `v_cap`).
+    pub fn corner_speed(&self, kappa: f64, v_cap: f64) -> f64 {
+        let k = kappa.abs().max(1e-9);
+        // Fixed point of v^2 k = a_y_max(v); the limit falls with speed, so it contracts.
+        let mut v = (self.a_y_max() / k).sqrt().min(v_cap);
+        for _ in 0..50 {
+            let next = (self.a_y_max_at(v) / k).sqrt().min(v_cap);
+            if (next - v).abs() < 1e-9 {
+                break;
+            }
+            v = 0.5 * (v + next);
+        }
+        v
+    }
+
+    /// Largest lateral acceleration without a speed table (tyre limit = lean limit), m/s^2.
     pub fn a_y_max(&self) -> f64 {
         self.mu_y * self.g
     }
@@ -93,8 +127,8 @@ impl Envelope {
     }
 
     /// Share of the friction ellipse left for longitudinal use at `a_y`.
-    fn ellipse(&self, a_y: f64) -> f64 {
-        (1.0 - (a_y / self.a_y_max()).powi(2)).max(0.0).sqrt()
+    fn ellipse(&self, v: f64, a_y: f64) -> f64 {
+        (1.0 - (a_y / self.a_y_max_at(v)).powi(2)).max(0.0).sqrt()
     }
 
     /// Largest forward acceleration at speed v and lateral acceleration a_y.
@@ -108,14 +142,16 @@ impl Envelope {
         };
         let normal = self.mass * self.g - self.lift(v, a_y);
         // Rear traction (the rear carries the load transfer), wheelie limit, both inside the ellipse.
-        let grip = (self.mu_x * normal).min(self.wheelie * self.mass * self.g) * self.ellipse(a_y);
+        let grip =
+            (self.mu_x * normal).min(self.wheelie * self.mass * self.g) * self.ellipse(v, a_y);
         (f_engine.min(grip) - self.drag(v, a_y) - self.f_rr * normal) / self.mass_eff
     }
 
     /// Largest deceleration (positive number) at speed v and lateral acceleration a_y.
     pub fn a_brake(&self, v: f64, a_y: f64) -> f64 {
         let normal = self.mass * self.g - self.lift(v, a_y);
-        let grip = (self.mu_x * normal).min(self.stoppie * self.mass * self.g) * self.ellipse(a_y);
+        let grip =
+            (self.mu_x * normal).min(self.stoppie * self.mass * self.g) * self.ellipse(v, a_y);
         ((grip + self.drag(v, a_y) + self.f_rr * normal) / self.mass_eff).min(self.decel_max)
     }
 
@@ -161,7 +197,7 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
     let v_top = env.top_speed();
     let v_corner: Vec<f64> = curvature
         .iter()
-        .map(|k| (env.a_y_max() / k.abs().max(1e-9)).sqrt().min(v_top))
+        .map(|&k| env.corner_speed(k, v_top))
         .collect();
     // Start the sweeps at the slowest corner, where the speed is known.
     let start = (0..n)

@@ -28,31 +28,7 @@ pub fn turned(s0: &State, angle: f64, centre: &Vector3<f64>) -> State {
     s
 }
 
-/// Discrete LQR gain for `x+ = A x + B u` with weights Q, R (Riccati
-/// iteration until the cost matrix settles).
-pub fn dlqr(
-    ad: &DMatrix<f64>,
-    bd: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-) -> Option<DMatrix<f64>> {
-    let mut p = q.clone();
-    let gain = |p: &DMatrix<f64>| {
-        (r + bd.transpose() * p * bd)
-            .try_inverse()
-            .map(|s| s * bd.transpose() * p * ad)
-    };
-    for _ in 0..50_000 {
-        let k = gain(&p)?;
-        let next = q + ad.transpose() * &p * ad - ad.transpose() * &p * bd * &k;
-        let change = (&next - &p).amax() / next.amax().max(1e-300);
-        p = next;
-        if change < 1e-12 {
-            break;
-        }
-    }
-    gain(&p)
-}
+pub use crate::schedule::dlqr;
 
 /// A rider holding the steady turn of `trim` around `centre`.
 #[derive(Clone, Debug)]

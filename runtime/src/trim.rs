@@ -106,25 +106,25 @@ fn solve(bike: &Bike, mut u: Vec<f64>, v: f64, curvature: f64) -> Option<(Vec<f6
             }
             t *= 0.5;
             if t < 1e-6 {
-                return None;
+                // No further progress: converged to the differencing noise, or stuck.
+                return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
             }
         }
     }
     Some((u, r.amax()))
 }
 
-/// Finds the steady turn of C1 path radius `radius` (positive: turning
-/// left) at speed `v`, by continuation in curvature from straight running.
-pub fn steady_turn(bike: &Bike, v: f64, radius: f64) -> Option<Trim> {
+/// The unknowns of straight running at speed `v`: the settled upright
+/// state and the drive torque that balances drag and rolling resistance.
+fn straight_guess(bike: &Bike, v: f64) -> Vec<f64> {
     let s0 = crate::stability::straight_running(bike, &FlatRoad, v);
     let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
         s0.y[3], s0.y[4], s0.y[5], s0.y[6],
     ));
     let (_, pitch, _) = q.euler_angles();
     let l = bike.loads(&s0, &Inputs::default(), &FlatRoad);
-    // Drive torque that balances drag and rolling resistance at this speed.
     let resist = -l.aero.force_i.x + bike.tyre_h.f_rr * (l.tyre_h.fz + l.tyre_v.fz);
-    let mut u = vec![
+    vec![
         0.0,
         pitch,
         s0.y[2],
@@ -136,21 +136,110 @@ pub fn steady_turn(bike: &Bike, v: f64, radius: f64) -> Option<Trim> {
         s0.z[10],
         0.0,
         resist * l.contact_h.r_e,
-    ];
-    let steps = 24;
-    let mut res = 0.0;
-    for k in 1..=steps {
-        let kappa = (k as f64 / steps as f64) / radius;
-        let (sol, r) = solve(bike, u, v, kappa)?;
-        u = sol;
-        res = r;
-    }
-    let (state, inputs, yaw_rate) = state_of(&u, v, 1.0 / radius);
-    Some(Trim {
+    ]
+}
+
+fn trim_of(u: &[f64], v: f64, curvature: f64, residual: f64) -> Trim {
+    let (state, inputs, yaw_rate) = state_of(u, v, curvature);
+    Trim {
         state,
         inputs,
         lean: u[0],
         yaw_rate,
-        residual: res,
-    })
+        residual,
+    }
+}
+
+/// Straight running at speed `v` as a trim (drive torque balancing the
+/// resistances), by Newton from the settled upright state.
+pub fn straight(bike: &Bike, v: f64) -> Option<Trim> {
+    let (u, r) = solve(bike, straight_guess(bike, v), v, 0.0)?;
+    Some(trim_of(&u, v, 0.0, r))
+}
+
+/// The unknowns of a trim, for continuation.
+fn unknowns_of(t: &Trim) -> Vec<f64> {
+    let s = &t.state;
+    let q =
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(s.y[3], s.y[4], s.y[5], s.y[6]));
+    let (roll, pitch, _) = q.euler_angles();
+    vec![
+        roll,
+        pitch,
+        s.y[2],
+        s.y[7],
+        s.y[8],
+        s.y[9],
+        s.z[1],
+        s.z[9],
+        s.z[10],
+        t.inputs.steer_torque,
+        t.inputs.drive_torque,
+    ]
+}
+
+/// Straight running at speed `v`, continued from straight running `from`
+/// at a nearby speed (above ~65 m/s Newton does not converge from the
+/// settled free-rolling state, whose rear slip is far from the driven one).
+pub fn straight_from(bike: &Bike, from: &Trim, v: f64) -> Option<Trim> {
+    let v0 = from.state.z[0];
+    let mut u = unknowns_of(from);
+    let steps = ((v - v0).abs() / 2.0).ceil().max(1.0) as usize;
+    let (mut res, mut v_prev) = (0.0, v0);
+    for k in 1..=steps {
+        let vk = v0 + (v - v0) * k as f64 / steps as f64;
+        // Wheel spins and the resisting torque scale with speed and its square.
+        u[7] *= vk / v_prev;
+        u[8] *= vk / v_prev;
+        u[10] *= (vk / v_prev).powi(2);
+        v_prev = vk;
+        let (sol, r) = solve(bike, u, vk, 0.0)?;
+        u = sol;
+        res = r;
+    }
+    Some(trim_of(&u, v, 0.0, res))
+}
+
+/// Steady turns at the speed of the straight-running trim `straight` for
+/// the C1 path curvatures `curvatures` (1/m, positive: left), which must
+/// run outwards from 0 in one direction. Each is continued from the
+/// previous one in steps of at most 0.25 m/s^2 of lateral acceleration;
+/// the list ends early at the first curvature without a trim (beyond the
+/// grip limit).
+pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
+    let v = straight.state.z[0];
+    let mut u = unknowns_of(straight);
+    let mut out = Vec::new();
+    let mut kappa = 0.0;
+    for &target in curvatures {
+        let steps = ((target - kappa).abs() * v * v / 0.25).ceil().max(1.0) as usize;
+        let mut res = 0.0;
+        for k in 1..=steps {
+            let kk = kappa + (target - kappa) * k as f64 / steps as f64;
+            match solve(bike, u.clone(), v, kk) {
+                Some((sol, r)) => {
+                    u = sol;
+                    res = r;
+                }
+                None => return out,
+            }
+        }
+        kappa = target;
+        out.push(trim_of(&u, v, target, res));
+    }
+    out
+}
+
+/// Steady turns at speed `v` (see [`turns_from`]), from straight running.
+pub fn turns(bike: &Bike, v: f64, curvatures: &[f64]) -> Vec<Trim> {
+    match straight(bike, v) {
+        Some(s) => turns_from(bike, &s, curvatures),
+        None => Vec::new(),
+    }
+}
+
+/// Finds the steady turn of C1 path radius `radius` (positive: turning
+/// left) at speed `v`, by continuation in curvature from straight running.
+pub fn steady_turn(bike: &Bike, v: f64, radius: f64) -> Option<Trim> {
+    turns(bike, v, &[1.0 / radius]).pop()
 }

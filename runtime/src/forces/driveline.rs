@@ -25,6 +25,8 @@ pub struct Driveline {
     pub torque_wot: Vec<(f64, f64)>,
     /// Crank torque at closed throttle (engine braking, negative).
     pub torque_closed: Vec<(f64, f64)>,
+    /// Largest back-torque the slipper clutch passes from the wheel to the crank, N m.
+    pub slipper_torque: f64,
     /// Engine speed above which fuel is cut, rad/s.
     pub rev_limit: f64,
     /// Overall engine-to-wheel ratios, first to sixth gear.
@@ -47,6 +49,7 @@ impl Driveline {
         Ok(Driveline {
             torque_wot: f.table("engine_torque_wot", "rad/s", "N m")?,
             torque_closed: f.table("engine_torque_closed", "rad/s", "N m")?,
+            slipper_torque: f.get("slipper_clutch_torque", "N m")?,
             rev_limit: f.get("engine_rev_limit", "rad/s")?,
             ratios,
             efficiency: f.get("driveline_efficiency", "1")?,
@@ -71,10 +74,14 @@ impl Driveline {
         closed + th * (interpolate(&self.torque_wot, n) - closed)
     }
 
-    /// Torque on the rear wheel (clutch engaged), N m.
+    /// Torque on the rear wheel (clutch engaged; engine braking limited by
+    /// the slipper clutch), N m.
     pub fn wheel_torque(&self, wheel_omega: f64, gear: usize, throttle: f64) -> f64 {
         let r = self.ratios[gear - 1];
-        self.crank_torque(wheel_omega * r, throttle) * r * self.efficiency
+        self.crank_torque(wheel_omega * r, throttle)
+            .max(-self.slipper_torque)
+            * r
+            * self.efficiency
     }
 
     /// Brake torques (front, rear) from line pressures, Pa.

@@ -45,13 +45,16 @@ pub struct Spring {
 
 impl Spring {
     /// Force resisting compression at `travel` and `rate` (positive =
-    /// pushes towards extension). The preload acts only while the spring
-    /// is compressed past the top-out stop.
+    /// pushes towards extension). At full extension the preloaded spring
+    /// rests on the top-out stop, which takes the preload: beyond it the
+    /// stop's stiffness acts from the preload downwards (into tension), so
+    /// the force is continuous in travel (a jump by the preload would make
+    /// the top-out a discontinuity for the integrator and for trims).
     pub fn force(&self, travel: f64, rate: f64) -> f64 {
         let spring = if travel > self.travel_min {
             self.preload + self.stiffness * (travel - self.travel_min)
         } else {
-            0.0
+            self.preload
         };
         let top = if travel < self.travel_min {
             self.stop_stiffness * (travel - self.travel_min)

@@ -20,8 +20,12 @@ fn spring_has_preload_rate_damping_and_end_stops() {
     assert_eq!(s.force(0.01, 0.2), 600.0 + 300.0);
     assert_eq!(
         s.force(-0.002, 0.0),
-        -800.0,
-        "top-out stop pulls back, no preload beyond full extension"
+        400.0 - 800.0,
+        "the top-out stop takes the preload and pulls back beyond full extension"
+    );
+    assert!(
+        (s.force(-1e-12, 0.0) - s.force(1e-12, 0.0)).abs() < 1e-6,
+        "continuous at the top-out"
     );
     assert!(
         (s.force(0.14, 0.0) - (400.0 + 20e3 * 0.14 + 4e5 * 0.005)).abs() < 1e-9,

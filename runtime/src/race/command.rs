@@ -1,0 +1,138 @@
+//! The `bike-aim simulate` job: set up the race, ride it with a progress
+//! bar, write telemetry, truth and summary, report how the race ended.
+
+use std::path::Path;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use miette::{IntoDiagnostic, Result, WrapErr, miette};
+use model_spec::paramfile::ParamFile;
+
+use super::output::Recorder;
+use super::setup::Race;
+use super::{Settings, run};
+use crate::bike::FORCES_FILE;
+use crate::gps::Reference;
+use crate::logger::LoggerSetup;
+
+/// Approximate geographic position of the shipped circuits' local origins
+/// (the TUMFTM files are in local metres; the reference is the circuit's
+/// location, good to a few hundred metres, which only shifts the GPS track).
+pub fn gps_reference(track: &str) -> Reference {
+    let (lat, lon, alt) = match track.to_ascii_lowercase().as_str() {
+        "sepang" => (2.7608, 101.7382, 20.0),
+        "catalunya" => (41.5700, 2.2611, 120.0),
+        "silverstone" => (52.0786, -1.0169, 150.0),
+        "spielberg" => (47.2197, 14.7647, 680.0),
+        "austin" => (30.1328, -97.6411, 150.0),
+        _ => (0.0, 0.0, 0.0),
+    };
+    Reference { lat, lon, alt }
+}
+
+/// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json` into `out`.
+pub fn simulate(track: &str, laps: u32, seed: u64, out: &Path) -> Result<()> {
+    if laps == 0 {
+        return Err(miette!("--laps must be at least 1"));
+    }
+    std::fs::create_dir_all(out)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    let summary_path = out.join("summary.json");
+    if summary_path.exists() {
+        return Err(miette!(
+            "{} already exists: choose another --out (results are never overwritten)",
+            summary_path.display()
+        ));
+    }
+    eprintln!("setting up: trims and regulators of the rider, lap plan on {track} ...");
+    let mut race = Race::new(track, seed).map_err(|e| miette!("{e}"))?;
+    let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
+        .map_err(|e| miette::Report::new(*e))?;
+    let setup = LoggerSetup::from_file(&f, &race.bike.model, gps_reference(track))
+        .map_err(|e| miette!("{e}"))?;
+    let mut rec = Recorder::create(
+        out,
+        setup,
+        race.rider.driveline.clone(),
+        race.bike.model.clone(),
+        seed,
+    )
+    .into_diagnostic()?;
+    let planned = race.rider.plan.time;
+    let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} s race time  {msg}  [{elapsed}]")
+            .expect("valid template"),
+    );
+    let mut io_error = None;
+    let settings = Settings::default();
+    let result = run(
+        &race.bike,
+        &race.track,
+        &mut race.rider,
+        laps,
+        &settings,
+        &mut |s| {
+            if io_error.is_none() {
+                io_error = rec.record(s).err();
+            }
+        },
+        &mut |t| {
+            if (t * 100.0).round() as u64 % 100 == 0 {
+                bar.set_position(t as u64);
+            }
+        },
+    );
+    bar.finish_and_clear();
+    if let Some(e) = io_error {
+        return Err(miette!("writing {}: {e}", out.display()));
+    }
+    let mut summary = rec.finish().into_diagnostic()?;
+    summary.track = track.to_string();
+    summary.planned_lap_time = planned;
+    let outcome = match &result {
+        Ok(fin) => {
+            summary.lap_times = fin.lap_times.clone();
+            summary.race_time = fin.time;
+            summary.distance = fin.distance;
+            summary.energy_change = fin.energy.1 - fin.energy.0;
+            summary.work = fin.work;
+            summary.gross_work = fin.gross_work;
+            None
+        }
+        Err(stop) => Some(stop.clone()),
+    };
+    let mut json = serde_json::to_value(&summary).into_diagnostic()?;
+    if let Some(stop) = &outcome {
+        json["stopped"] = serde_json::Value::String(stop.to_string());
+    }
+    std::fs::write(
+        &summary_path,
+        serde_json::to_string_pretty(&json).into_diagnostic()?,
+    )
+    .into_diagnostic()?;
+    println!(
+        "{} laps of {track} (plan {planned:.2} s per lap):",
+        summary.lap_times.len()
+    );
+    for (i, t) in summary.lap_times.iter().enumerate() {
+        println!("  lap {:2}: {t:8.3} s", i + 1);
+    }
+    println!(
+        "top speed {:.1} km/h, lean {:.1} / {:.1} deg, accel {:.1} / decel {:.1} m/s^2, drive slip on straights {:.3}",
+        summary.top_speed_kmh,
+        summary.lean_left_deg,
+        summary.lean_right_deg,
+        summary.accel_max,
+        summary.decel_max,
+        summary.drive_slip_straights
+    );
+    println!(
+        "wrote {}/telemetry.csv, truth.csv, summary.json",
+        out.display()
+    );
+    match outcome {
+        None => Ok(()),
+        Some(stop) => Err(miette!("{stop}")),
+    }
+}

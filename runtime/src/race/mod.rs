@@ -1,0 +1,313 @@
+//! The race: the racing rider rides the full model round a circuit for a
+//! number of laps with fixed-step RK4, and the loop watches for what ends a
+//! race early (capsize, wheelie or stoppie beyond a limit, leaving the
+//! track, a non-finite state), reporting time, track position and cause.
+//!
+//! Every `1 / log_rate` seconds the loop hands a [`Snapshot`] (state, its
+//! acceleration, the loads, the rider's command, lap bookkeeping) to the
+//! caller, who writes telemetry and truth from it; nothing is kept in memory
+//! per sample. The work of all non-gravitational forces is integrated with
+//! the same RK4 stages as the state, so `T + V - W` is a first integral of
+//! the augmented system and its drift measures the integration error.
+
+pub mod command;
+pub mod output;
+pub mod rider;
+pub mod setup;
+
+use generated::racebike::{self, N_Z};
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
+use crate::integrate::{State, StepError, kinetic_energy, potential_energy, rk4_step_with, zdot};
+use crate::schedule::{N_E, state_at};
+use crate::track::Track;
+pub use rider::{Command, Rider, RiderStyle};
+
+/// Integration and logging settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// RK4 step, s.
+    pub step: f64,
+    /// Steps per rider command (the rider's control period is `step * control_every`).
+    pub control_every: usize,
+    /// Snapshots per second.
+    pub log_rate: f64,
+    /// Lean beyond which the bike has capsized, rad.
+    pub capsize_lean: f64,
+    /// Pitch (either way) beyond which a wheelie or stoppie ends the race, rad.
+    pub pitch_limit: f64,
+    /// Margin beyond the track edge (C1 horizontal position) that counts as off track, m.
+    pub off_track_margin: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            step: 1e-3,
+            control_every: 5,
+            log_rate: 100.0,
+            capsize_lean: 70f64.to_radians(),
+            pitch_limit: 30f64.to_radians(),
+            off_track_margin: 1.0,
+        }
+    }
+}
+
+/// Why a race ended early.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Cause {
+    /// Lean angle beyond the capsize limit, rad.
+    Capsize(f64),
+    /// Pitch up beyond the limit, rad.
+    Wheelie(f64),
+    /// Pitch down beyond the limit, rad.
+    Stoppie(f64),
+    /// C1 beyond the track edge by this much, m (positive: left edge).
+    OffTrack(f64),
+    /// The state is NaN or infinite, or M lost definiteness.
+    Integration(StepError),
+}
+
+/// Where and why a race ended early.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("race stopped at t = {time:.3} s, lap {lap}, {s:.1} m along the track: {cause}")]
+pub struct Stop {
+    /// Race time, s.
+    pub time: f64,
+    /// Lap (1-based).
+    pub lap: u32,
+    /// Station on the track centre line, m.
+    pub s: f64,
+    /// Cause.
+    pub cause: Cause,
+}
+
+impl std::fmt::Display for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Cause::Capsize(l) => write!(f, "capsize (lean {:.1} deg)", l.to_degrees()),
+            Cause::Wheelie(p) => write!(
+                f,
+                "wheelie beyond the limit (pitch {:.1} deg)",
+                p.to_degrees()
+            ),
+            Cause::Stoppie(p) => write!(
+                f,
+                "stoppie beyond the limit (pitch {:.1} deg)",
+                p.to_degrees()
+            ),
+            Cause::OffTrack(d) => write!(
+                f,
+                "left the track ({:.2} m beyond the {} edge)",
+                d.abs(),
+                if *d > 0.0 { "left" } else { "right" }
+            ),
+            Cause::Integration(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// What the loop hands out at each logging instant.
+#[derive(Clone, Debug)]
+pub struct Snapshot<'a> {
+    /// Race time, s.
+    pub time: f64,
+    /// Lap (1-based) and time since it started, s.
+    pub lap: u32,
+    /// Time since the lap started, s.
+    pub lap_time: f64,
+    /// State.
+    pub state: &'a State,
+    /// Its generalized acceleration.
+    pub zdot: [f64; N_Z],
+    /// Loads at the state with the rider's inputs.
+    pub loads: &'a Loads,
+    /// The rider's command in force.
+    pub command: &'a Command,
+    /// Track centre-line station and lateral offset of C1, m.
+    pub track_s: f64,
+    /// Lateral offset from the centre line, m (positive left).
+    pub track_n: f64,
+    /// Distance ridden (C1 path length), m.
+    pub distance: f64,
+    /// Work of all forces except gravity since the start, J.
+    pub work: f64,
+}
+
+/// A finished race.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finished {
+    /// Lap times, s (the first from the rolling start at the line's station 0).
+    pub lap_times: Vec<f64>,
+    /// Race time, s.
+    pub time: f64,
+    /// Distance ridden by C1, m.
+    pub distance: f64,
+    /// Kinetic and potential energy at the start and the end, J.
+    pub energy: (f64, f64),
+    /// Work of all non-gravitational forces, J.
+    pub work: f64,
+    /// Integral of |power| of those forces (the scale of the energy balance), J.
+    pub gross_work: f64,
+}
+
+/// The state at path coordinates `x` placed at `origin` with heading `heading`.
+pub fn place(x: &[f64; N_E], origin: &Vector3<f64>, heading: f64) -> State {
+    let mut s = state_at(x);
+    let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, heading);
+    let p = turn * Vector3::new(s.y[0], s.y[1], s.y[2]) + origin;
+    let q = turn
+        * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            s.y[3], s.y[4], s.y[5], s.y[6],
+        ));
+    let v = turn * Vector3::new(s.z[0], s.z[1], s.z[2]);
+    (s.y[0], s.y[1], s.y[2]) = (p.x, p.y, p.z);
+    (s.y[3], s.y[4], s.y[5], s.y[6]) = (q.w, q.i, q.j, q.k);
+    (s.z[0], s.z[1], s.z[2]) = (v.x, v.y, v.z);
+    s
+}
+
+/// The rolling start: the rider's trim at the target speed of station 0,
+/// on the race line, with the wheels rolling.
+pub fn rolling_start(rider: &Rider) -> State {
+    let v = rider.target_speed(0.0);
+    let kappa = rider.line.curvature(0.0);
+    let p = rider.schedule.at(v, v * v * kappa);
+    let mut x = p.x0;
+    // The trim was made at the grid speed: scale to the target speed.
+    let f = v / x[8].hypot(x[9]);
+    for k in [8, 9, 10, 17, 18] {
+        x[k] *= f;
+    }
+    place(
+        &x,
+        &Vector3::new(rider.line.position(0.0).x, rider.line.position(0.0).y, 0.0),
+        rider.line.heading(0.0),
+    )
+}
+
+/// Rides `laps` laps from the rolling start. `snap` receives every logged
+/// instant, `progress` the race time after each logged instant.
+pub fn run(
+    bike: &Bike,
+    track: &Track,
+    rider: &mut Rider,
+    laps: u32,
+    settings: &Settings,
+    snap: &mut dyn FnMut(&Snapshot),
+    progress: &mut dyn FnMut(f64),
+) -> Result<Finished, Stop> {
+    let road = FlatRoad;
+    let m = &bike.model;
+    let h = settings.step;
+    let mut s = rolling_start(rider);
+    rider.set_gear(rider.driveline.best_gear(s.z[10]));
+    let e0 = kinetic_energy(m, &s) + potential_energy(m, &s);
+    let mut loads = bike.loads(&s, &Default::default(), &road);
+    let mut cmd = rider.command(0.0, &s, &loads);
+    loads = bike.loads(&s, &cmd.inputs, &road);
+    let log_every = (1.0 / (settings.log_rate * h)).round().max(1.0) as usize;
+    let (mut t, mut lap, mut lap_start) = (0.0, 1u32, 0.0);
+    let mut lap_times = Vec::new();
+    let (mut work, mut gross, mut distance) = (0.0, 0.0, 0.0);
+    let line_length = rider.line.length();
+    let mut prev_s_line = cmd.s_line;
+    let mut track_hint = None;
+    let mut step = 0usize;
+    loop {
+        if step % settings.control_every == 0 {
+            cmd = rider.command(t, &s, &loads);
+            // A new lap when the line station wraps round.
+            if cmd.s_line < prev_s_line - 0.5 * line_length {
+                lap_times.push(t - lap_start);
+                lap_start = t;
+                if lap == laps {
+                    break;
+                }
+                lap += 1;
+                rider.new_lap();
+            }
+            prev_s_line = cmd.s_line;
+        }
+        if step % log_every == 0 || step % settings.control_every == 0 {
+            loads = bike.loads(&s, &cmd.inputs, &road);
+        }
+        let (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
+        track_hint = Some(ts);
+        let stop = |cause| Stop {
+            time: t,
+            lap,
+            s: ts,
+            cause,
+        };
+        if step % log_every == 0 {
+            let zd = zdot(m, &s, &loads.q, t).map_err(|e| stop(Cause::Integration(e)))?;
+            snap(&Snapshot {
+                time: t,
+                lap,
+                lap_time: t - lap_start,
+                state: &s,
+                zdot: zd,
+                loads: &loads,
+                command: &cmd,
+                track_s: ts,
+                track_n: tn,
+                distance,
+                work,
+            });
+            progress(t);
+        }
+        // Checks on the state about to be integrated.
+        let mut a = [[0.0; 3]; 3];
+        racebike::f_AIC(m, &s.y, &mut a);
+        let a_ic = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+        let lean = lean_angle(&a_ic, &Vector3::z());
+        if lean.abs() > settings.capsize_lean {
+            return Err(stop(Cause::Capsize(lean)));
+        }
+        // Nose-up angle of the chassis x axis.
+        let nose_up = a_ic[(2, 0)].clamp(-1.0, 1.0).asin();
+        if nose_up > settings.pitch_limit {
+            return Err(stop(Cause::Wheelie(nose_up)));
+        }
+        if nose_up < -settings.pitch_limit {
+            return Err(stop(Cause::Stoppie(-nose_up)));
+        }
+        let (w_right, w_left) = track.half_widths(ts);
+        if tn > w_left + settings.off_track_margin {
+            return Err(stop(Cause::OffTrack(tn - w_left)));
+        }
+        if tn < -(w_right + settings.off_track_margin) {
+            return Err(stop(Cause::OffTrack(tn + w_right)));
+        }
+        // One RK4 step; the stage powers integrate the work with the same weights.
+        let mut stage = 0usize;
+        let mut powers = [0.0; 4];
+        let inputs = cmd.inputs;
+        let next = rk4_step_with(m, &s, h, t, &mut |_, st| {
+            let l = bike.loads(st, &inputs, &road as &dyn Road);
+            let mut qg = [0.0; N_Z];
+            racebike::q_grav(m, &st.y, &mut qg);
+            powers[stage] = (0..N_Z).map(|i| st.z[i] * (l.q[i] - qg[i])).sum();
+            stage += 1;
+            l.q
+        })
+        .map_err(|e| stop(Cause::Integration(e)))?;
+        let p = (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3]) / 6.0;
+        work += h * p;
+        gross += h * p.abs();
+        distance += h * 0.5 * (s.z[0].hypot(s.z[1]) + next.z[0].hypot(next.z[1]));
+        s = next;
+        t += h;
+        step += 1;
+    }
+    Ok(Finished {
+        lap_times,
+        time: t,
+        distance,
+        energy: (e0, kinetic_energy(m, &s) + potential_energy(m, &s)),
+        work,
+        gross_work: gross,
+    })
+}

@@ -1,0 +1,345 @@
+//! What `bike-aim simulate` writes: `telemetry.csv` (the logger's channels
+//! with seeded sensor noise, quantisation and offsets, names row and units
+//! row), `truth.csv` (state, acceleration, applied aerodynamics, tyre forces
+//! and the rider's torque on the same time base) and `summary.json`.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+
+use super::Snapshot;
+use crate::forces::driveline::Driveline;
+use crate::logger::{self, Controls, LoggerSetup};
+use crate::telemetry::channels;
+
+/// Sensor model of one channel: white noise, quantisation step, offset spread.
+#[derive(Clone, Copy, Debug)]
+struct Sensor {
+    noise: f64,
+    step: f64,
+    offset_sd: f64,
+}
+
+/// The sensor model per channel (logger units). Channels not listed are
+/// exact (time, lap counter, section id) or constant (TPMS, coolant).
+fn sensor(name: &str) -> Option<Sensor> {
+    let s = |noise, step, offset_sd| {
+        Some(Sensor {
+            noise,
+            step,
+            offset_sd,
+        })
+    };
+    match name {
+        "vWhF" | "vWhR" => s(0.1, 0.01, 0.0),
+        "aLean" => s(0.2, 0.01, 0.3),
+        "cWheelFn" | "cWheelRn" => s(0.02, 0.01, 0.0),
+        "xSuspF" | "xSuspR" => s(0.2, 0.1, 0.5),
+        "nEngine720" => s(10.0, 1.0, 0.0),
+        "MRiderTrq" => s(0.5, 0.1, 0.0),
+        "rThrottle1" => s(0.2, 0.1, 0.0),
+        "pBrakeF" | "pBrakeR" => s(0.05, 0.01, 0.05),
+        "aSteer" => s(0.05, 0.01, 0.1),
+        // GPS: ~0.5 m horizontal (in degrees), 1 m vertical.
+        "GPS_Latitude" | "GPS_Longitude" => s(4.5e-6, 1e-7, 0.0),
+        "GPS_Altitude" => s(1.0, 0.1, 0.0),
+        "IMU_AccX" | "IMU_AccY" | "IMU_AccZ" => s(0.05, 0.001, 0.05),
+        "IMU_RateX" | "IMU_RateY" | "IMU_RateZ" => s(0.1, 0.01, 0.2),
+        _ => None,
+    }
+}
+
+/// Race summary.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Summary {
+    /// Circuit.
+    pub track: String,
+    /// Seed of the rider's variation and the sensor noise.
+    pub seed: u64,
+    /// Lap times, s.
+    pub lap_times: Vec<f64>,
+    /// Planned (quasi-steady) lap time of the rider's envelope on the same line, s.
+    pub planned_lap_time: f64,
+    /// Race time, s.
+    pub race_time: f64,
+    /// Distance ridden by C1, m.
+    pub distance: f64,
+    /// Top speed, km/h.
+    pub top_speed_kmh: f64,
+    /// Largest lean to the right (positive) and left (negative), deg.
+    pub lean_right_deg: f64,
+    /// Largest lean to the left, deg (negative).
+    pub lean_left_deg: f64,
+    /// Largest forward acceleration of C1 along its velocity, m/s^2.
+    pub accel_max: f64,
+    /// Largest deceleration, m/s^2 (positive).
+    pub decel_max: f64,
+    /// Largest rear drive slip, and the mean on full throttle above 200 km/h.
+    pub drive_slip_max: f64,
+    /// Mean rear drive slip on full throttle above 200 km/h.
+    pub drive_slip_straights: f64,
+    /// Events: wheelies (front load below 50 N), slides (rear slip angle above 0.1 rad).
+    pub events: Vec<Event>,
+    /// Energy balance: kinetic plus potential energy change, work of the
+    /// non-gravitational forces, and their integral of |power|, J.
+    pub energy_change: f64,
+    /// Work of all forces except gravity, J.
+    pub work: f64,
+    /// Integral of |power|, J.
+    pub gross_work: f64,
+}
+
+/// Something that happened during the race.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Event {
+    /// "wheelie" or "slide".
+    pub kind: String,
+    /// Start time, s.
+    pub time: f64,
+    /// Lap.
+    pub lap: u32,
+    /// Duration, s.
+    pub duration: f64,
+}
+
+/// Writers of the three files and the running summary.
+pub struct Recorder {
+    telemetry: csv::Writer<BufWriter<File>>,
+    truth: csv::Writer<BufWriter<File>>,
+    setup: LoggerSetup,
+    driveline: Driveline,
+    model: generated::racebike::Model,
+    rng: StdRng,
+    offsets: Vec<f64>,
+    header_written: bool,
+    /// The summary so far.
+    pub summary: Summary,
+    slip_sum: (f64, usize),
+    open: [Option<(f64, u32)>; 2],
+    last_speed: Option<(f64, f64)>,
+}
+
+/// Names of the truth columns.
+fn truth_header() -> Vec<String> {
+    let mut h = vec!["Time".to_string()];
+    h.extend((0..12).map(|i| format!("y{i}")));
+    h.extend((0..11).map(|i| format!("z{i}")));
+    h.extend((0..11).map(|i| format!("zdot{i}")));
+    for n in [
+        "F_aero_x",
+        "F_aero_y",
+        "F_aero_z",
+        "M_aero_x",
+        "M_aero_y",
+        "M_aero_z",
+        "q_dyn",
+        "c_x",
+        "c_y",
+        "c_z",
+        "c_mx",
+        "c_my",
+        "c_mz",
+        "Fx_H",
+        "Fy_H",
+        "Fz_H",
+        "Fx_V",
+        "Fy_V",
+        "Fz_V",
+        "slip_H",
+        "slip_V",
+        "alpha_H",
+        "alpha_V",
+        "T_steer",
+        "T_drive",
+        "T_brake_V",
+        "T_brake_H",
+    ] {
+        h.push(n.into());
+    }
+    h
+}
+
+impl Recorder {
+    /// Creates `telemetry.csv` and `truth.csv` in `dir` (which must exist and
+    /// must not hold them already: nothing a user wrote is overwritten).
+    pub fn create(
+        dir: &Path,
+        setup: LoggerSetup,
+        driveline: Driveline,
+        model: generated::racebike::Model,
+        seed: u64,
+    ) -> std::io::Result<Recorder> {
+        let open = |name: &str| -> std::io::Result<csv::Writer<BufWriter<File>>> {
+            let f = File::create_new(dir.join(name)).map_err(|e| {
+                std::io::Error::new(e.kind(), format!("{}: {e}", dir.join(name).display()))
+            })?;
+            Ok(csv::Writer::from_writer(BufWriter::new(f)))
+        };
+        let mut truth = open("truth.csv")?;
+        truth.write_record(truth_header())?;
+        Ok(Recorder {
+            telemetry: open("telemetry.csv")?,
+            truth,
+            setup,
+            driveline,
+            model,
+            rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
+            offsets: Vec::new(),
+            header_written: false,
+            summary: Summary {
+                seed,
+                lean_left_deg: 0.0,
+                ..Default::default()
+            },
+            slip_sum: (0.0, 0),
+            open: [None, None],
+            last_speed: None,
+        })
+    }
+
+    /// Records one instant.
+    pub fn record(&mut self, s: &Snapshot) -> std::io::Result<()> {
+        let c = s.command;
+        let controls = Controls {
+            time: s.time,
+            lap_time: s.lap_time,
+            lap: s.lap,
+            gear: c.gear,
+            throttle: c.throttle,
+            p_brake_front: c.p_brake.0,
+            p_brake_rear: c.p_brake.1,
+            section: (s.track_s / 100.0) as u32,
+        };
+        let sample = logger::sample(
+            &self.model,
+            &self.driveline,
+            &self.setup,
+            s.state,
+            &s.zdot,
+            s.loads,
+            &controls,
+        );
+        if !self.header_written {
+            self.telemetry
+                .write_record(sample.iter().map(|(n, _)| *n))?;
+            self.telemetry.write_record(
+                sample
+                    .iter()
+                    .map(|(n, _)| channels::find(n).map_or("", |c| c.unit)),
+            )?;
+            for (n, _) in &sample {
+                let sd = sensor(n).map_or(0.0, |x| x.offset_sd);
+                let off = if sd > 0.0 {
+                    Normal::new(0.0, sd).expect("finite").sample(&mut self.rng)
+                } else {
+                    0.0
+                };
+                self.offsets.push(off);
+            }
+            self.header_written = true;
+        }
+        let mut row = Vec::with_capacity(sample.len());
+        for (k, (n, v)) in sample.iter().enumerate() {
+            let value = match sensor(n) {
+                Some(x) => {
+                    let noisy = v
+                        + self.offsets[k]
+                        + Normal::new(0.0, x.noise)
+                            .expect("finite")
+                            .sample(&mut self.rng);
+                    (noisy / x.step).round() * x.step
+                }
+                None => *v,
+            };
+            row.push(format!("{value}"));
+        }
+        self.telemetry.write_record(&row)?;
+        self.truth_row(s)?;
+        self.summarise(s, &sample);
+        Ok(())
+    }
+
+    fn truth_row(&mut self, s: &Snapshot) -> std::io::Result<()> {
+        let l = s.loads;
+        let a = &l.aero;
+        let q = a.q_dyn.max(1e-9);
+        let lref = (l.contact_v.point - l.contact_h.point).norm();
+        let mut r: Vec<f64> = vec![s.time];
+        r.extend(s.state.y);
+        r.extend(s.state.z);
+        r.extend(s.zdot);
+        r.extend(a.force_p.iter());
+        r.extend(a.moment_p.iter());
+        r.push(a.q_dyn);
+        // Coefficients of Eq. 4.50 with A_x = 1 m^2 and l_ref = wheelbase (drag positive).
+        r.extend([-a.force_p.x / q, a.force_p.y / q, a.force_p.z / q]);
+        r.extend(a.moment_p.iter().map(|m| m / (q * lref)));
+        r.extend([l.tyre_h.fx, l.tyre_h.fy, l.tyre_h.fz]);
+        r.extend([l.tyre_v.fx, l.tyre_v.fy, l.tyre_v.fz]);
+        r.extend([l.tyre_h.slip_x, l.tyre_v.slip_x]);
+        r.extend([l.tyre_h.slip_angle, l.tyre_v.slip_angle]);
+        let u = s.command.inputs;
+        r.extend([u.steer_torque, u.drive_torque, u.brake_front, u.brake_rear]);
+        self.truth.write_record(r.iter().map(|v| format!("{v}")))?;
+        Ok(())
+    }
+
+    fn summarise(&mut self, s: &Snapshot, sample: &logger::Sample) {
+        let get = |name: &str| sample.iter().find(|(n, _)| *n == name).map_or(0.0, |x| x.1);
+        let sm = &mut self.summary;
+        let v = s.state.z[0].hypot(s.state.z[1]);
+        sm.top_speed_kmh = sm.top_speed_kmh.max(v * 3.6);
+        let lean = get("aLean");
+        sm.lean_right_deg = sm.lean_right_deg.max(lean);
+        sm.lean_left_deg = sm.lean_left_deg.min(lean);
+        // Acceleration along the path from the speed over 0.1 s (as a logger derives it).
+        if let Some((t0, v0)) = self.last_speed {
+            if s.time - t0 >= 0.1 - 1e-9 {
+                let a = (v - v0) / (s.time - t0);
+                sm.accel_max = sm.accel_max.max(a);
+                sm.decel_max = sm.decel_max.max(-a);
+                self.last_speed = Some((s.time, v));
+            }
+        } else {
+            self.last_speed = Some((s.time, v));
+        }
+        let slip = s.loads.tyre_h.slip_x;
+        sm.drive_slip_max = sm.drive_slip_max.max(slip);
+        if s.command.throttle > 0.95 && v * 3.6 > 200.0 {
+            self.slip_sum.0 += slip;
+            self.slip_sum.1 += 1;
+            sm.drive_slip_straights = self.slip_sum.0 / self.slip_sum.1 as f64;
+        }
+        let flags = [
+            s.loads.tyre_v.fz < 50.0,
+            s.loads.tyre_h.slip_angle.abs() > 0.1,
+        ];
+        for (k, on) in flags.iter().enumerate() {
+            match (self.open[k], on) {
+                (None, true) => self.open[k] = Some((s.time, s.lap)),
+                (Some((t0, lap)), false) => {
+                    sm.events.push(Event {
+                        kind: ["wheelie", "slide"][k].into(),
+                        time: t0,
+                        lap,
+                        duration: s.time - t0,
+                    });
+                    self.open[k] = None;
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Flushes the CSV files.
+    pub fn finish(mut self) -> std::io::Result<Summary> {
+        self.telemetry.flush()?;
+        self.truth.flush()?;
+        Ok(self.summary)
+    }
+}

@@ -1,0 +1,114 @@
+//! Everything a race needs, built from the shipped parameter file and a
+//! circuit: the bike, the track and its race line, the gain schedule, the
+//! envelope with the full model's lateral limit, the lap plan and the rider.
+
+use model_spec::paramfile::ParamFile;
+
+use super::rider::{Rider, RiderStyle};
+use crate::bike::{Bike, FORCES_FILE};
+use crate::forces::driveline::Driveline;
+use crate::lapsim::{self, Envelope, Lap};
+use crate::schedule::Schedule;
+use crate::track::{self, Track, TrackError};
+
+/// Grid speeds of the rider's schedule, m/s (10 to 295 km/h).
+pub const SCHEDULE_SPEEDS: [f64; 8] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 82.0];
+
+/// Share of the full model's steady-turn lateral limit the rider plans with
+/// (the rest is the margin for transients: lean changes, trail braking).
+pub const GRIP_SHARE: f64 = 0.85;
+
+/// Why a race cannot be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// The circuit or its race line could not be read.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+    /// The parameter file is incomplete.
+    #[error("{0}")]
+    Params(String),
+    /// The schedule could not be built.
+    #[error("rider schedule: {0}")]
+    Schedule(String),
+}
+
+/// A race ready to run.
+#[derive(Clone, Debug)]
+pub struct Race {
+    /// The bike.
+    pub bike: Bike,
+    /// The circuit's centre line with its widths (what "off track" means).
+    pub track: Track,
+    /// The rider (with the race line and the plan).
+    pub rider: Rider,
+    /// The envelope the plan was made with.
+    pub envelope: Envelope,
+}
+
+impl Race {
+    /// A race on a built-in circuit (`name`) or a centre-line CSV file, with
+    /// the race line of the built-in circuit of that name when there is one
+    /// and the centre line otherwise; `seed` drives the rider's variation.
+    pub fn new(name: &str, seed: u64) -> Result<Race, SetupError> {
+        let centre = track::load(name)?;
+        let line = match track::race_line(name) {
+            Ok(l) => l,
+            Err(TrackError::Unknown { .. }) => centre.clone(),
+            Err(e) => return Err(e.into()),
+        };
+        let bike = Bike::default_racebike();
+        let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)
+            .map_err(SetupError::Schedule)?;
+        Self::with(
+            bike,
+            Track::new(&centre)?,
+            Track::new(&line)?,
+            schedule,
+            seed,
+        )
+    }
+
+    /// A race of `bike` with a prepared schedule.
+    pub fn with(
+        bike: Bike,
+        track: Track,
+        line: Track,
+        schedule: Schedule,
+        seed: u64,
+    ) -> Result<Race, SetupError> {
+        let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
+            .map_err(|e| SetupError::Params(e.to_string()))?;
+        let driveline = Driveline::from_file(&f).map_err(|e| SetupError::Params(e.to_string()))?;
+        let decel = f
+            .get("rider_decel_max", "m/s^2")
+            .map_err(|e| SetupError::Params(e.to_string()))?;
+        let table = schedule
+            .speeds
+            .iter()
+            .zip(&schedule.limit)
+            .map(|(v, a)| (*v, a * GRIP_SHARE))
+            .collect();
+        // Static geometry of MODEL.md: wheelbase 1.3755 m, CoG 0.595 m, 48.6 % front.
+        let envelope =
+            Envelope::new(&bike, &driveline, decel, 1.3755, 0.595, 0.486).with_lateral_limit(table);
+        let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
+        let p = bike.model.params();
+        let weight = envelope.mass * p.g;
+        let rider = Rider::new(
+            schedule,
+            line,
+            plan,
+            driveline,
+            RiderStyle::default(),
+            envelope.mass_eff,
+            0.486 * weight,
+            seed,
+        );
+        Ok(Race {
+            bike,
+            track,
+            rider,
+            envelope,
+        })
+    }
+}
