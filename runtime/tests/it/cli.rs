@@ -172,3 +172,70 @@ fn codegen_reports_a_bad_spec_with_file_line_and_column() {
     assert!(err.contains("unknown parameter `m_pendulum`"), "{err}");
     assert!(!std::path::Path::new("/tmp/never/cart_pendulum.rs").exists());
 }
+
+#[test]
+fn simulate_is_reproducible_and_refuses_bad_arguments() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-sim-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = |sub: &str| {
+        let out = dir.join(sub);
+        let (ok, stdout, stderr) = bike_aim(
+            &[
+                "simulate",
+                "--laps",
+                "1",
+                "--seed",
+                "3",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            "",
+        );
+        assert!(ok, "{stdout}\n{stderr}");
+        out
+    };
+    let (a, b) = (run("a"), run("b"));
+    for f in ["telemetry.csv", "truth.csv", "summary.json"] {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f} differs between two runs with the same seed");
+    }
+    // Logger export layout: names row, units row, 100 Hz.
+    let tel = std::fs::read_to_string(a.join("telemetry.csv")).unwrap();
+    let mut lines = tel.lines();
+    let names: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let units: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(names[0], "Time");
+    assert_eq!(
+        units[names.iter().position(|n| *n == "vWhR").unwrap()],
+        "km/h"
+    );
+    assert!(names.contains(&"GPS_Latitude") && names.contains(&"IMU_AccZ"));
+    let t: Vec<f64> = lines
+        .take(3)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!((t[1] - t[0] - 0.01).abs() < 1e-9 && (t[2] - t[1] - 0.01).abs() < 1e-9);
+    // Existing results are never overwritten.
+    let (ok, _, stderr) = bike_aim(
+        &["simulate", "--laps", "1", "--out", a.to_str().unwrap()],
+        "",
+    );
+    assert!(!ok && stderr.contains("already exists"), "{stderr}");
+    let (ok, _, stderr) = bike_aim(&["simulate", "--laps", "0", "--out", "x"], "");
+    assert!(!ok && stderr.contains("at least 1"), "{stderr}");
+    let (ok, _, stderr) = bike_aim(
+        &[
+            "simulate",
+            "--track",
+            "Nowhere",
+            "--out",
+            dir.join("c").to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!ok && stderr.contains("Nowhere"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

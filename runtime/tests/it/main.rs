@@ -17,6 +17,7 @@ mod generality;
 mod internal;
 mod lapsim;
 mod logger;
+mod race;
 mod stability;
 mod static_pose;
 mod telemetry;
