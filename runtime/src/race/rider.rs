@@ -110,7 +110,8 @@ pub struct Rider {
     pub mass_eff: f64,
     /// Static front load, N.
     pub front_static: f64,
-    /// Share of the rear's friction the rider uses for braking.
+    /// Share of the rear's friction the rider uses for braking (set by the
+    /// race setup from the tyre parameters, like the two limits below).
     pub rear_brake_share: f64,
     /// Longitudinal friction limit of the rear tyre, F_x,max / F_z.
     pub fx_max: f64,
@@ -282,7 +283,8 @@ impl Rider {
             .min((rear_budget + drive.min(0.0)).max(0.0));
         let mut t_front = brake - t_rear;
         // Ease the front brake as the rear wheel unloads (stoppie): full
-        // below a quarter of the static front load... none at a tenth.
+        // brake while the rear carries a quarter of the static front load or
+        // more, none at a tenth.
         let rear = last.tyre_h.fz / self.front_static;
         t_front *= ((rear - 0.1) / 0.15).clamp(0.0, 1.0);
         // The rider feels a wheel starting to lock and eases that brake.

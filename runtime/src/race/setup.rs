@@ -94,7 +94,7 @@ impl Race {
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let p = bike.model.params();
         let weight = envelope.mass * p.g;
-        let rider = Rider::new(
+        let mut rider = Rider::new(
             schedule,
             line,
             plan,
@@ -104,6 +104,8 @@ impl Race {
             0.486 * weight,
             seed,
         );
+        rider.fx_max = bike.tyre_h.fx_max;
+        rider.fy_max = bike.tyre_h.fy_max;
         Ok(Race {
             bike,
             track,
