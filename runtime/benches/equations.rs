@@ -154,5 +154,42 @@ fn bench_simulation(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_equations, bench_codegen, bench_simulation);
+/// A whole flying lap of Sepang with the racing rider (the issue's
+/// 1,000x-real-time target: a 160 s lap in 0.16 s), against the same lap
+/// at the 1 ms step of the accuracy reference in the same run.
+fn bench_race(c: &mut Criterion) {
+    use runtime::race::Settings;
+    use runtime::race::setup::Race;
+    let race = Race::new("Sepang", 1).expect("race setup");
+    let mut g = c.benchmark_group("race");
+    g.sample_size(10);
+    for (name, settings) in [
+        ("sepang_lap_h5ms", Settings::default()),
+        (
+            "sepang_lap_h1ms",
+            Settings {
+                step: 1e-3,
+                control_every: 5,
+                ..Settings::default()
+            },
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut r = race.clone();
+                r.run(1, &settings, &mut |_| {}, &mut |_| {})
+                    .expect("the lap completes")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_equations,
+    bench_codegen,
+    bench_simulation,
+    bench_race
+);
 criterion_main!(benches);

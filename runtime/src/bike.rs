@@ -49,6 +49,8 @@ pub struct Bike {
 pub struct Loads {
     /// Total generalized force besides q_app and q_gyro.
     pub q: [f64; N_Z],
+    /// Its gravitational part (for energy balances).
+    pub q_grav: [f64; N_Z],
     /// Rear contact.
     pub contact_h: Contact,
     /// Front contact.
@@ -94,8 +96,9 @@ impl Bike {
     pub fn loads(&self, s: &State, u: &Inputs, road: &dyn Road) -> Loads {
         let m = &self.model;
         let (y, z) = (&s.y, &s.z);
-        let mut q = [0.0; N_Z];
-        racebike::q_grav(m, y, &mut q);
+        let mut q_grav = [0.0; N_Z];
+        racebike::q_grav(m, y, &mut q_grav);
+        let mut q = q_grav;
         let wheel = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
             let mut c = [0.0; 3];
             centre(m, y, &mut c);
@@ -135,6 +138,7 @@ impl Bike {
         }
         Loads {
             q,
+            q_grav,
             contact_h: ch,
             contact_v: cv,
             tyre_h: fh,

@@ -15,8 +15,8 @@ use crate::evaluator::{Compiled, Evaluator, Interpreted};
 #[derive(Debug, Parser)]
 #[command(name = "bike-aim", version, about)]
 pub struct Cli {
-    /// What to do; without a command, generates the built-in racebike model
-    /// and prints its functions, operation counts and M at the static pose.
+    /// What to do; without a command, races the built-in Moto2-like bike for
+    /// 21 laps of Sepang (`simulate` with its defaults).
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -24,7 +24,8 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Generate the model and print what was generated (the default).
+    /// Generate the model and print what was generated: functions,
+    /// operation counts, M and q_grav at the static pose, named points.
     Summary {
         /// Spec to generate (default: the built-in racebike).
         #[arg(long)]
@@ -55,8 +56,10 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Output directory (created; existing results are never overwritten).
-        #[arg(long, default_value = "race")]
-        out: PathBuf,
+        /// Default: `runs/<track>-<laps>laps-seed<seed>`, numbered `-2`, `-3`
+        /// ... when that exists.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
@@ -74,7 +77,13 @@ fn load_spec(path: &Path) -> Result<model_spec::Spec> {
 
 /// Runs the CLI.
 pub fn run(cli: Cli) -> Result<()> {
-    match cli.command.unwrap_or(Command::Summary { spec: None }) {
+    let default_race = Command::Simulate {
+        track: "Sepang".into(),
+        laps: 21,
+        seed: 1,
+        out: None,
+    };
+    match cli.command.unwrap_or(default_race) {
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
         Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
@@ -83,7 +92,10 @@ pub fn run(cli: Cli) -> Result<()> {
             laps,
             seed,
             out,
-        } => crate::race::command::simulate(&track, laps, seed, &out),
+        } => {
+            let out = out.unwrap_or_else(|| crate::race::command::fresh_dir(&track, laps, seed));
+            crate::race::command::simulate(&track, laps, seed, &out)
+        }
     }
 }
 

@@ -3,7 +3,6 @@
 //! Cholesky and the quaternion renormalised after each step.
 
 use generated::racebike::{self, Model, N_Y, N_Z};
-use nalgebra::{SMatrix, SVector};
 
 /// A state of the racebike.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,17 +30,62 @@ pub enum StepError {
     },
 }
 
+/// Solves `M x = b` in place for a symmetric positive definite M by
+/// Cholesky factorisation (M's lower triangle is overwritten by L, b by x);
+/// false when M is not positive definite. Written out for the fixed size:
+/// nalgebra's generic static Cholesky plus the copy into its matrix type
+/// took a quarter of a race's run time (perf, Sepang lap), this ~4x less.
+pub fn cholesky_solve(m: &mut [[f64; N_Z]; N_Z], b: &mut [f64; N_Z]) -> bool {
+    // Reciprocals of the diagonal of L: one division per column instead of one per entry.
+    let mut inv = [0.0; N_Z];
+    for j in 0..N_Z {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= m[j][k] * m[j][k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let ljj = d.sqrt();
+        inv[j] = 1.0 / ljj;
+        m[j][j] = ljj;
+        for i in j + 1..N_Z {
+            let mut v = m[i][j];
+            for k in 0..j {
+                v -= m[i][k] * m[j][k];
+            }
+            m[i][j] = v * inv[j];
+        }
+    }
+    // L y = b, then L^T x = y.
+    for i in 0..N_Z {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= m[i][k] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+    for i in (0..N_Z).rev() {
+        let mut v = b[i];
+        for k in i + 1..N_Z {
+            v -= m[k][i] * b[k];
+        }
+        b[i] = v * inv[i];
+    }
+    true
+}
+
 /// Generalized accelerations with the given extra generalized force
 /// (`q_app + q_gyro + q_extra`).
 pub fn zdot(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<[f64; N_Z], StepError> {
     let mut mm = [[0.0; N_Z]; N_Z];
     let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
     racebike::dynamics(m, &s.y, &s.z, &mut mm, &mut qa, &mut qg, &mut qw);
-    let mat = SMatrix::<f64, N_Z, N_Z>::from_fn(|i, j| mm[i][j]);
-    let q = SVector::<f64, N_Z>::from_fn(|i, _| qa[i] + qg[i] + q_extra[i]);
-    let chol = mat.cholesky().ok_or(StepError::NotPositiveDefinite { t })?;
-    let a = chol.solve(&q);
-    Ok(a.into())
+    let mut q: [f64; N_Z] = std::array::from_fn(|i| qa[i] + qg[i] + q_extra[i]);
+    if !cholesky_solve(&mut mm, &mut q) {
+        return Err(StepError::NotPositiveDefinite { t });
+    }
+    Ok(q)
 }
 
 fn derivative(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<State, StepError> {
@@ -78,6 +122,18 @@ pub fn rk4_step_with(
     t: f64,
     q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
 ) -> Result<State, StepError> {
+    rk4_step_traced(m, s, h, t, q).map(|(next, _)| next)
+}
+
+/// [`rk4_step_with`] that also returns the derivative at the start of the
+/// step (its first stage): the state's acceleration for logging, free.
+pub fn rk4_step_traced(
+    m: &Model,
+    s: &State,
+    h: f64,
+    t: f64,
+    q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
+) -> Result<(State, State), StepError> {
     let s2 = |h2: f64, k: &State| axpy(s, h2, k);
     let k1 = derivative(m, s, &q(t, s), t)?;
     let x2 = s2(h / 2.0, &k1);
@@ -100,7 +156,7 @@ pub fn rk4_step_with(
     if o.y.iter().chain(o.z.iter()).any(|v| !v.is_finite()) {
         return Err(StepError::NonFinite { t: t + h });
     }
-    Ok(o)
+    Ok((o, k1))
 }
 
 /// Kinetic energy `1/2 z^T M z`.

@@ -1,15 +1,15 @@
 //! The `bike-aim simulate` job: set up the race, ride it with a progress
 //! bar, write telemetry, truth and summary, report how the race ended.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
 use model_spec::paramfile::ParamFile;
 
+use super::Settings;
 use super::output::Recorder;
 use super::setup::Race;
-use super::{Settings, run};
 use crate::bike::FORCES_FILE;
 use crate::gps::Reference;
 use crate::logger::LoggerSetup;
@@ -27,6 +27,22 @@ pub fn gps_reference(track: &str) -> Reference {
         _ => (0.0, 0.0, 0.0),
     };
     Reference { lat, lon, alt }
+}
+
+/// The default output directory of a race: `runs/<track>-<laps>laps-seed<seed>`,
+/// or the first of `-2`, `-3`, ... that does not exist yet.
+pub fn fresh_dir(track: &str, laps: u32, seed: u64) -> PathBuf {
+    let stem: String = Path::new(track)
+        .file_stem()
+        .map_or("track".into(), |s| s.to_string_lossy().to_lowercase());
+    let base = Path::new("runs").join(format!("{stem}-{laps}laps-seed{seed}"));
+    let mut dir = base.clone();
+    let mut k = 2;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{}-{k}", base.display()));
+        k += 1;
+    }
+    dir
 }
 
 /// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json` into `out`.
@@ -66,10 +82,7 @@ pub fn simulate(track: &str, laps: u32, seed: u64, out: &Path) -> Result<()> {
     );
     let mut io_error = None;
     let settings = Settings::default();
-    let result = run(
-        &race.bike,
-        &race.track,
-        &mut race.rider,
+    let result = race.run(
         laps,
         &settings,
         &mut |s| {

@@ -19,12 +19,23 @@ use generated::racebike::{self, N_Z};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
-use crate::integrate::{State, StepError, kinetic_energy, potential_energy, rk4_step_with, zdot};
+use crate::integrate::{State, StepError, kinetic_energy, potential_energy, rk4_step_traced};
 use crate::schedule::{N_E, state_at};
 use crate::track::Track;
 pub use rider::{Command, Rider, RiderStyle};
 
 /// Integration and logging settings.
+///
+/// The default step of 5 ms sits inside RK4's stability limit
+/// (|lambda h| < 2.78 on the real axis) for every fast mode of the bike at
+/// racing speed: tyre radial spring on the unsprung masses ~120 rad/s
+/// (|lambda h| = 0.6), fork and shock end stops ~160 rad/s (0.8), fork
+/// damping on the front unsprung mass ~100 1/s (0.5) and the slip-damped
+/// wheel spin, whose rate falls with speed as ~4,200 / v 1/s (1.4 at the
+/// 15 m/s of the slowest hairpins; it would limit h below ~8 m/s, which the
+/// rolling start never reaches). Accuracy: the lap time is the same to the
+/// millisecond as at 1 ms with the same control period, and the energy
+/// balance closes to ~1e-5 of the gross work or better.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// RK4 step, s.
@@ -44,8 +55,8 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            step: 1e-3,
-            control_every: 5,
+            step: 5e-3,
+            control_every: 1,
             log_rate: 100.0,
             capsize_lean: 70f64.to_radians(),
             pitch_limit: 30f64.to_radians(),
@@ -204,9 +215,10 @@ pub fn run(
     let mut s = rolling_start(rider);
     rider.set_gear(rider.driveline.best_gear(s.z[10]));
     let e0 = kinetic_energy(m, &s) + potential_energy(m, &s);
-    let mut loads = bike.loads(&s, &Default::default(), &road);
-    let mut cmd = rider.command(0.0, &s, &loads);
-    loads = bike.loads(&s, &cmd.inputs, &road);
+    // The loads the rider feels: those of the last step's first stage (one
+    // step of latency, no extra evaluation).
+    let mut felt = bike.loads(&s, &Default::default(), &road);
+    let mut cmd = rider.command(0.0, &s, &felt);
     let log_every = (1.0 / (settings.log_rate * h)).round().max(1.0) as usize;
     let (mut t, mut lap, mut lap_start) = (0.0, 1u32, 0.0);
     let mut lap_times = Vec::new();
@@ -214,10 +226,13 @@ pub fn run(
     let line_length = rider.line.length();
     let mut prev_s_line = cmd.s_line;
     let mut track_hint = None;
+    let (mut ts, mut tn) = (0.0, 0.0);
     let mut step = 0usize;
     loop {
-        if step % settings.control_every == 0 {
-            cmd = rider.command(t, &s, &loads);
+        let control = step % settings.control_every == 0;
+        let log = step % log_every == 0;
+        if control {
+            cmd = rider.command(t, &s, &felt);
             // A new lap when the line station wraps round.
             if cmd.s_line < prev_s_line - 0.5 * line_length {
                 lap_times.push(t - lap_start);
@@ -230,34 +245,17 @@ pub fn run(
             }
             prev_s_line = cmd.s_line;
         }
-        if step % log_every == 0 || step % settings.control_every == 0 {
-            loads = bike.loads(&s, &cmd.inputs, &road);
+        // Track position for the off-track check and the log, at the rider's rate.
+        if control || log {
+            (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
+            track_hint = Some(ts);
         }
-        let (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
-        track_hint = Some(ts);
         let stop = |cause| Stop {
             time: t,
             lap,
             s: ts,
             cause,
         };
-        if step % log_every == 0 {
-            let zd = zdot(m, &s, &loads.q, t).map_err(|e| stop(Cause::Integration(e)))?;
-            snap(&Snapshot {
-                time: t,
-                lap,
-                lap_time: t - lap_start,
-                state: &s,
-                zdot: zd,
-                loads: &loads,
-                command: &cmd,
-                track_s: ts,
-                track_n: tn,
-                distance,
-                work,
-            });
-            progress(t);
-        }
         // Checks on the state about to be integrated.
         let mut a = [[0.0; 3]; 3];
         racebike::f_AIC(m, &s.y, &mut a);
@@ -281,19 +279,40 @@ pub fn run(
         if tn < -(w_right + settings.off_track_margin) {
             return Err(stop(Cause::OffTrack(tn + w_right)));
         }
-        // One RK4 step; the stage powers integrate the work with the same weights.
+        // One RK4 step; the stage powers integrate the work with the same
+        // weights, and the first stage is the instant's loads and acceleration.
         let mut stage = 0usize;
         let mut powers = [0.0; 4];
+        let mut first = None;
         let inputs = cmd.inputs;
-        let next = rk4_step_with(m, &s, h, t, &mut |_, st| {
+        let (next, k1) = rk4_step_traced(m, &s, h, t, &mut |_, st| {
             let l = bike.loads(st, &inputs, &road as &dyn Road);
-            let mut qg = [0.0; N_Z];
-            racebike::q_grav(m, &st.y, &mut qg);
-            powers[stage] = (0..N_Z).map(|i| st.z[i] * (l.q[i] - qg[i])).sum();
+            powers[stage] = (0..N_Z).map(|i| st.z[i] * (l.q[i] - l.q_grav[i])).sum();
             stage += 1;
-            l.q
+            let q = l.q;
+            if first.is_none() {
+                first = Some(l);
+            }
+            q
         })
         .map_err(|e| stop(Cause::Integration(e)))?;
+        felt = first.expect("RK4 evaluates its first stage");
+        if log {
+            snap(&Snapshot {
+                time: t,
+                lap,
+                lap_time: t - lap_start,
+                state: &s,
+                zdot: k1.z,
+                loads: &felt,
+                command: &cmd,
+                track_s: ts,
+                track_n: tn,
+                distance,
+                work,
+            });
+            progress(t);
+        }
         let p = (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3]) / 6.0;
         work += h * p;
         gross += h * p.abs();

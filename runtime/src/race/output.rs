@@ -75,10 +75,16 @@ pub struct Summary {
     pub lean_right_deg: f64,
     /// Largest lean to the left, deg (negative).
     pub lean_left_deg: f64,
-    /// Largest forward acceleration of C1 along its velocity, m/s^2.
+    /// Largest forward acceleration of C1 along its velocity, from the speed
+    /// change over 0.5 s (the resolution of a logger's filtered
+    /// acceleration channel), m/s^2.
     pub accel_max: f64,
-    /// Largest deceleration, m/s^2 (positive).
+    /// Largest deceleration, same definition, m/s^2 (positive).
     pub decel_max: f64,
+    /// The same peaks over 0.1 s windows (brake and throttle transients), m/s^2.
+    pub accel_max_100ms: f64,
+    /// Largest deceleration over 0.1 s windows, m/s^2.
+    pub decel_max_100ms: f64,
     /// Largest rear drive slip, and the mean on full throttle above 200 km/h.
     pub drive_slip_max: f64,
     /// Mean rear drive slip on full throttle above 200 km/h.
@@ -121,7 +127,7 @@ pub struct Recorder {
     pub summary: Summary,
     slip_sum: (f64, usize),
     open: [Option<(f64, u32)>; 2],
-    last_speed: Option<(f64, f64)>,
+    speeds: std::collections::VecDeque<(f64, f64)>,
 }
 
 /// Names of the truth columns.
@@ -198,7 +204,7 @@ impl Recorder {
             },
             slip_sum: (0.0, 0),
             open: [None, None],
-            last_speed: None,
+            speeds: std::collections::VecDeque::new(),
         })
     }
 
@@ -297,16 +303,30 @@ impl Recorder {
         let lean = get("aLean");
         sm.lean_right_deg = sm.lean_right_deg.max(lean);
         sm.lean_left_deg = sm.lean_left_deg.min(lean);
-        // Acceleration along the path from the speed over 0.1 s (as a logger derives it).
-        if let Some((t0, v0)) = self.last_speed {
-            if s.time - t0 >= 0.1 - 1e-9 {
+        // Acceleration along the path from the speed over 0.1 s and 0.5 s windows.
+        self.speeds.push_back((s.time, v));
+        while self
+            .speeds
+            .front()
+            .is_some_and(|(t0, _)| s.time - t0 > 0.5 + 1e-9)
+        {
+            self.speeds.pop_front();
+        }
+        for window in [0.1, 0.5] {
+            if let Some((t0, v0)) = self
+                .speeds
+                .iter()
+                .find(|(t0, _)| (s.time - t0 - window).abs() < 1e-6)
+            {
                 let a = (v - v0) / (s.time - t0);
-                sm.accel_max = sm.accel_max.max(a);
-                sm.decel_max = sm.decel_max.max(-a);
-                self.last_speed = Some((s.time, v));
+                if window < 0.2 {
+                    sm.accel_max_100ms = sm.accel_max_100ms.max(a);
+                    sm.decel_max_100ms = sm.decel_max_100ms.max(-a);
+                } else {
+                    sm.accel_max = sm.accel_max.max(a);
+                    sm.decel_max = sm.decel_max.max(-a);
+                }
             }
-        } else {
-            self.last_speed = Some((s.time, v));
         }
         let slip = s.loads.tyre_h.slip_x;
         sm.drive_slip_max = sm.drive_slip_max.max(slip);

@@ -117,6 +117,10 @@ pub struct Rider {
     pub fx_max: f64,
     /// Lateral friction limit of the rear tyre, F_y,max / F_z.
     pub fy_max: f64,
+    /// Wheelbase and CoG height of the static pose (load transfer), m.
+    pub wheelbase: f64,
+    /// CoG height, m.
+    pub cog_height: f64,
     rng: StdRng,
     pace: f64,
     offset: f64,
@@ -125,6 +129,11 @@ pub struct Rider {
     hint: Option<f64>,
     last_t: f64,
     smooth: (f64, f64, f64),
+}
+
+/// Wheel torque at `throttle`.
+fn drive_cap(d: &Driveline, omega: f64, gear: usize, throttle: f64) -> f64 {
+    d.wheel_torque(omega, gear, throttle)
 }
 
 /// Linear interpolation of a periodic station table.
@@ -161,6 +170,8 @@ impl Rider {
             rear_brake_share: 0.3,
             fx_max: 1.5,
             fy_max: 1.6,
+            wheelbase: 1.3755,
+            cog_height: 0.595,
             rng: StdRng::seed_from_u64(seed),
             pace: 0.0,
             offset: 0.0,
@@ -218,13 +229,14 @@ impl Rider {
         let force = self.mass_eff * a_des + resist;
         let r = last.contact_h.r_e;
         let omega = last.contact_h.omega.max(1.0);
-        // Gear by road speed (a spinning or locking wheel does not shift):
-        // up at the shift point, down when the lower gear has more torque
-        // and stays below the limiter; one shift per shift_time.
+        // Gears: up at the shift light (engine speed from the wheel, which
+        // includes the drive slip: the limiter cuts there), down by road
+        // speed (a locking rear does not shift) when the lower gear has more
+        // torque and stays below the limiter; one shift per shift_time.
         let d = &self.driveline;
         let road = v / r;
         if t - self.last_shift > self.style.shift_time {
-            if self.gear < 6 && d.engine_speed(road, self.gear) > 0.97 * d.rev_limit {
+            if self.gear < 6 && d.engine_speed(omega.max(road), self.gear) > 0.96 * d.rev_limit {
                 self.gear += 1;
                 self.last_shift = t;
             } else if self.gear > 1
@@ -266,9 +278,16 @@ impl Rider {
         if slip > slip_target {
             throttle *= (1.0 - (slip - slip_target) / 0.03).max(0.0);
         }
-        let front = last.tyre_v.fz / (self.style.wheelie_share * self.front_static);
-        if front < 2.0 {
-            throttle *= (front - 1.0).clamp(0.0, 1.0);
+        // Anti-wheelie: the drive force may grow only by what the front load
+        // above its floor can give up through the load transfer
+        // (dF_z,front = -dF_x h / l); a cap, not a cut, so that the pitch
+        // does not oscillate against the throttle lag.
+        let floor = self.style.wheelie_share * self.front_static;
+        let f_now = last.tyre_h.fx.max(0.0);
+        let f_cap = f_now + (last.tyre_v.fz - floor) * self.wheelbase / self.cog_height;
+        let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);
+        if drive_cap(d, omega, gear, throttle) > cap && wot > closed {
+            throttle = throttle.min(((cap - closed) / (wot - closed)).clamp(0.0, 1.0));
         }
         // Braking: engine braking and the rear brake together stay within
         // the rear's budget (the rider blips the throttle against the

@@ -5,6 +5,7 @@
 use model_spec::paramfile::ParamFile;
 
 use super::rider::{Rider, RiderStyle};
+use super::{Finished, Settings, Snapshot, Stop};
 use crate::bike::{Bike, FORCES_FILE};
 use crate::forces::driveline::Driveline;
 use crate::lapsim::{self, Envelope, Lap};
@@ -17,6 +18,11 @@ pub const SCHEDULE_SPEEDS: [f64; 8] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0,
 /// Share of the full model's steady-turn lateral limit the rider plans with
 /// (the rest is the margin for transients: lean changes, trail braking).
 pub const GRIP_SHARE: f64 = 0.85;
+
+/// Largest lateral acceleration the rider plans with at any speed, m/s^2:
+/// the steady lean there is ~57 deg (trims at 20-40 m/s), which leaves the
+/// transients below the 62 deg of Table 5.1's lean peaks.
+pub const LATERAL_CAP: f64 = 11.0;
 
 /// Why a race cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -46,6 +52,25 @@ pub struct Race {
 }
 
 impl Race {
+    /// Rides `laps` laps (see [`super::run`]).
+    pub fn run(
+        &mut self,
+        laps: u32,
+        settings: &Settings,
+        snap: &mut dyn FnMut(&Snapshot),
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<Finished, Stop> {
+        super::run(
+            &self.bike,
+            &self.track,
+            &mut self.rider,
+            laps,
+            settings,
+            snap,
+            progress,
+        )
+    }
+
     /// A race on a built-in circuit (`name`) or a centre-line CSV file, with
     /// the race line of the built-in circuit of that name when there is one
     /// and the centre line otherwise; `seed` drives the rider's variation.
@@ -86,7 +111,7 @@ impl Race {
             .speeds
             .iter()
             .zip(&schedule.limit)
-            .map(|(v, a)| (*v, a * GRIP_SHARE))
+            .map(|(v, a)| (*v, (a * GRIP_SHARE).min(LATERAL_CAP)))
             .collect();
         // Static geometry of MODEL.md: wheelbase 1.3755 m, CoG 0.595 m, 48.6 % front.
         let envelope =

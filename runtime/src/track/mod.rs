@@ -168,24 +168,21 @@ impl Track {
     /// Projects a horizontal position onto the spine: returns (s, n) with s in
     /// [0, length) and n the signed horizontal lateral offset (positive left;
     /// on a banked track the distance along the surface is n / cos(banking)). With a
-    /// `hint` (the previous s) only the neighbourhood is searched.
+    /// `hint` (the previous s) the search follows the track from there (within
+    /// ~150 m), so a track that doubles back on itself is not confused.
     pub fn project(&self, x: f64, y: f64, hint: Option<f64>) -> (f64, f64) {
         let knots = self.x.knots();
         let dist2 = |s: f64| (self.x.eval(s).0 - x).powi(2) + (self.y.eval(s).0 - y).powi(2);
-        let l = self.length();
-        // Start from the nearest knot: all of them, or those within 150 m of the hint.
-        let near = |k: &&f64| match hint {
-            Some(h) => {
-                let d = (**k - h).rem_euclid(l);
-                d < 150.0 || d > l - 150.0
-            }
-            None => true,
+        // Start from the hint (a point moving along the track is within a
+        // few metres of its last projection: Newton converges in two or
+        // three steps), else from the nearest knot.
+        let mut s = match hint {
+            Some(h) => h,
+            None => *knots
+                .iter()
+                .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
+                .unwrap_or(&knots[0]),
         };
-        let mut s = *knots
-            .iter()
-            .filter(near)
-            .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
-            .unwrap_or(&knots[0]);
         // Newton on g(s) = (r(s) - p) . r'(s) = 0.
         for _ in 0..30 {
             let (px, dx, ddx) = self.x.eval(s);

@@ -31,8 +31,8 @@ fn bike_aim(args: &[&str], stdin: &str) -> (bool, String, String) {
 }
 
 #[test]
-fn default_job_reports_functions_costs_and_the_static_mass_matrix() {
-    let (ok, out, err) = bike_aim(&[], "");
+fn summary_reports_functions_costs_and_the_static_mass_matrix() {
+    let (ok, out, err) = bike_aim(&["summary"], "");
     assert!(ok, "{err}");
     for f in [
         "f_rC0I",
