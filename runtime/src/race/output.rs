@@ -124,6 +124,14 @@ pub struct Recorder {
     offsets: Vec<f64>,
     header_written: bool,
     /// The summary so far.
+    pub tally: Tally,
+}
+
+/// The race summary accumulated sample by sample (what `summary.json` holds
+/// besides the lap times and the energy balance).
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    /// The summary so far.
     pub summary: Summary,
     slip_sum: (f64, usize),
     open: [Option<(f64, u32)>; 2],
@@ -197,14 +205,13 @@ impl Recorder {
             rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
             offsets: Vec::new(),
             header_written: false,
-            summary: Summary {
-                seed,
-                lean_left_deg: 0.0,
+            tally: Tally {
+                summary: Summary {
+                    seed,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
-            slip_sum: (0.0, 0),
-            open: [None, None],
-            speeds: std::collections::VecDeque::new(),
         })
     }
 
@@ -266,7 +273,11 @@ impl Recorder {
         }
         self.telemetry.write_record(&row)?;
         self.truth_row(s)?;
-        self.summarise(s, &sample);
+        let lean = sample
+            .iter()
+            .find(|(n, _)| *n == "aLean")
+            .map_or(0.0, |x| x.1);
+        self.tally.observe(s, lean);
         Ok(())
     }
 
@@ -295,12 +306,20 @@ impl Recorder {
         Ok(())
     }
 
-    fn summarise(&mut self, s: &Snapshot, sample: &logger::Sample) {
-        let get = |name: &str| sample.iter().find(|(n, _)| *n == name).map_or(0.0, |x| x.1);
+    /// Flushes the CSV files.
+    pub fn finish(mut self) -> std::io::Result<Summary> {
+        self.telemetry.flush()?;
+        self.truth.flush()?;
+        Ok(self.tally.summary)
+    }
+}
+
+impl Tally {
+    /// Takes one logged instant with its lean angle (deg, as the logger's aLean).
+    pub fn observe(&mut self, s: &Snapshot, lean: f64) {
         let sm = &mut self.summary;
         let v = s.state.z[0].hypot(s.state.z[1]);
         sm.top_speed_kmh = sm.top_speed_kmh.max(v * 3.6);
-        let lean = get("aLean");
         sm.lean_right_deg = sm.lean_right_deg.max(lean);
         sm.lean_left_deg = sm.lean_left_deg.min(lean);
         // Acceleration along the path from the speed over 0.1 s and 0.5 s windows.
@@ -354,12 +373,5 @@ impl Recorder {
                 _ => {}
             }
         }
-    }
-
-    /// Flushes the CSV files.
-    pub fn finish(mut self) -> std::io::Result<Summary> {
-        self.telemetry.flush()?;
-        self.truth.flush()?;
-        Ok(self.summary)
     }
 }
