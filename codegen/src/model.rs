@@ -652,9 +652,39 @@ impl<'a> ModelBuilder<'a> {
             doc: "radial tyre deflection (0 = undeformed), m".into(),
             vars: vec![defl],
         };
+        // Everything the tyre force element needs, in one pass (shared
+        // trigonometry and rotations): the undeformed contact, its material
+        // velocity and Jacobian, the wheel's inertial angular velocity and
+        // its Jacobian, the centre velocity and the axle. The deflected
+        // contact is r0 + s n, its velocity v0 + omega x (s n).
+        let rn0 = g.v_scale(rho, &n3);
+        let contact0 = g.v_sub(&crown, &rn0);
+        let lever0 = g.v_sub(&contact0, &w);
+        let x0 = g.cross(&om, &lever0);
+        let v0 = g.v_add(&vw, &x0);
+        let jac0 = g.jacobian(&v0, &self.kin.z);
+        let jom = g.jacobian(&om, &self.kin.z);
         let name = &t.name;
         let wid = &spec.bodies[b].id;
+        let fused = self.def(
+            format!("tyre_{name}"),
+            format!(
+                "Kinematics of tyre {name} on wheel {wid} for the force element, in one pass: undeformed contact point r0, velocity v0 of the wheel's material point there and its Jacobian J0 = dv0/dz, the wheel's inertial angular velocity omega and J_w = domega/dz, the centre velocity v_c and the axle (the wheel's spin axis). The contact deflected by s is r0 + s n with velocity v0 + omega x (s n)."
+            ),
+            "Sec. 3.4.1, 4.4 (MODEL.md tyre contact geometry), Eqs. 3.11, 4.26",
+            vec![y.clone(), z.clone(), n_in.clone()],
+            vec![
+                vector("r0", "undeformed contact point, inertial axes, m", contact0.to_vec()),
+                vector("v0", "material velocity at r0, inertial axes, m/s", v0.to_vec()),
+                matrix("J0", "dv0/dz, inertial axes", jac0),
+                vector("omega", "wheel angular velocity, inertial axes, rad/s", om.to_vec()),
+                matrix("J_w", "domega/dz, inertial axes", jom),
+                vector("v_c", "wheel-centre velocity, inertial axes, m/s", vw.to_vec()),
+                vector("axle", "spin axis of the wheel, inertial axes", a_i.to_vec()),
+            ],
+        );
         vec![
+            fused,
             self.def(
                 format!("f_r{name}I"),
                 format!("Contact point {name} of the toroidal tyre on wheel {wid}, inertial axes."),

@@ -95,51 +95,25 @@ pub struct Contact {
     pub axle_jacobian: [f64; N_Z],
 }
 
-type RFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [f64; 3]);
-type VFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &[f64; 3], &[f64; 1], &mut [f64; 3]);
-type JFn = fn(&Model, &[f64; N_Y], &[f64; 3], &[f64; 1], &mut [[f64; N_Z]; 3]);
-type WFn = fn(&Model, &[f64; N_Y], &[f64; N_Z], &mut [f64; 3]);
-type AFn = fn(&Model, &[f64; N_Y], &mut [[f64; 3]; 3]);
-type JwFn = fn(&Model, &[f64; N_Y], &mut [[f64; N_Z]; 3]);
+/// The fused generated kinematics of one tyre (`tyre_H4`, `tyre_V4`).
+type TyreFn = fn(
+    &Model,
+    &[f64; N_Y],
+    &[f64; N_Z],
+    &[f64; 3],
+    &mut [f64; 3],
+    &mut [f64; 3],
+    &mut [[f64; N_Z]; 3],
+    &mut [f64; 3],
+    &mut [[f64; N_Z]; 3],
+    &mut [f64; 3],
+    &mut [f64; 3],
+);
 
-/// The generated functions of one wheel.
-struct WheelFns {
-    /// Contact point (H4/V4).
-    contact: RFn,
-    /// Velocity of the wheel's material point at the contact.
-    contact_velocity: VFn,
-    /// Its Jacobian by z.
-    contact_jacobian: JFn,
-    /// Wheel-centre velocity (H1/V1).
-    centre_velocity: WFn,
-    /// Angular velocity in the wheel's axes.
-    omega: WFn,
-    /// Orientation of the wheel.
-    orientation: AFn,
-    /// Angular-velocity Jacobian in the wheel's axes.
-    omega_jacobian: JwFn,
-}
-
-fn functions(w: Wheel) -> WheelFns {
+fn kinematics(w: Wheel) -> TyreFn {
     match w {
-        Wheel::Rear => WheelFns {
-            contact: racebike::f_rH4I,
-            contact_velocity: racebike::f_vH4I,
-            contact_jacobian: racebike::J_vz_H4,
-            centre_velocity: racebike::f_vH1I,
-            omega: racebike::f_omIHH,
-            orientation: racebike::f_AIH,
-            omega_jacobian: racebike::J_wz_H,
-        },
-        Wheel::Front => WheelFns {
-            contact: racebike::f_rV4I,
-            contact_velocity: racebike::f_vV4I,
-            contact_jacobian: racebike::J_vz_V4,
-            centre_velocity: racebike::f_vV1I,
-            omega: racebike::f_omIVV,
-            orientation: racebike::f_AIV,
-            omega_jacobian: racebike::J_wz_V,
-        },
+        Wheel::Rear => racebike::tyre_H4,
+        Wheel::Front => racebike::tyre_V4,
     }
 }
 
@@ -154,31 +128,34 @@ pub fn contact(
     road_point: &Vector3<f64>,
     normal: &Vector3<f64>,
 ) -> Contact {
-    let f = functions(w);
     let n = [normal.x, normal.y, normal.z];
+    let (mut r0, mut v0, mut om, mut vc, mut axle) =
+        ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+    let (mut j0, mut jw) = ([[0.0; N_Z]; 3], [[0.0; N_Z]; 3]);
+    // One generated pass for the whole wheel (the separate f_rH4I, f_vH4I,
+    // J_vz_H4, f_vH1I, f_omIHH, f_AIH, J_wz_H give the same numbers; the
+    // fused one shares their trigonometry and rotations).
+    (kinematics(w))(
+        m, y, z, &n, &mut r0, &mut v0, &mut j0, &mut om, &mut jw, &mut vc, &mut axle,
+    );
     // Penetration of the undeformed contact point below the road plane.
-    let mut r0 = [0.0; 3];
-    (f.contact)(m, y, &n, &[0.0], &mut r0);
     let deflection = -(Vector3::from(r0) - road_point).dot(normal);
-    let s = [deflection.max(0.0)];
+    let s = deflection.max(0.0);
     // The deflected contact moves along the normal by the deflection
-    // (r = crown - (rho - s) n), so no second evaluation is needed.
-    let point = Vector3::from(r0) + normal * s[0];
-    let (mut v, mut vc, mut om) = ([0.0; 3], [0.0; 3], [0.0; 3]);
-    (f.contact_velocity)(m, y, z, &n, &s, &mut v);
-    (f.centre_velocity)(m, y, z, &mut vc);
-    (f.omega)(m, y, z, &mut om);
-    let mut jacobian = [[0.0; N_Z]; 3];
-    (f.contact_jacobian)(m, y, &n, &s, &mut jacobian);
-    let mut a = [[0.0; 3]; 3];
-    (f.orientation)(m, y, &mut a);
-    let mut jw = [[0.0; N_Z]; 3];
-    (f.omega_jacobian)(m, y, &mut jw);
-    // The wheel's own y axis is its axle; om[1] is its absolute spin rate.
-    let axle = Vector3::new(a[0][1], a[1][1], a[2][1]);
+    // (r = crown - (rho - s) n): its point, material velocity and Jacobian.
+    let point = Vector3::from(r0) + normal * s;
+    let omega_i = Vector3::from(om);
+    let v = Vector3::from(v0) + omega_i.cross(&(normal * s));
+    let mut jacobian = j0;
+    for k in 0..N_Z {
+        let dw = Vector3::new(jw[0][k], jw[1][k], jw[2][k]).cross(&(normal * s));
+        for i in 0..3 {
+            jacobian[i][k] += dw[i];
+        }
+    }
+    let axle = Vector3::from(axle);
     let x_c = axle.cross(normal).normalize();
     let y_c = normal.cross(&x_c);
-    let v = Vector3::from(v);
     Contact {
         deflection,
         deflection_rate: -v.dot(normal),
@@ -186,12 +163,13 @@ pub fn contact(
         axes: [x_c, y_c, *normal],
         v_slip: (v.dot(&x_c), v.dot(&y_c)),
         v_x: Vector3::from(vc).dot(&x_c),
-        omega: om[1],
+        // Absolute spin rate: the angular velocity along the axle.
+        omega: omega_i.dot(&axle),
         // Leaning right (positive lean about x) lifts the axle's left end towards the normal.
         lean: axle.dot(normal).clamp(-1.0, 1.0).asin(),
-        r_e: p.r0 - deflection.max(0.0) / 3.0,
+        r_e: p.r0 - s / 3.0,
         jacobian,
-        axle_jacobian: jw[1],
+        axle_jacobian: std::array::from_fn(|k| (0..3).map(|i| axle[i] * jw[i][k]).sum::<f64>()),
     }
 }
 

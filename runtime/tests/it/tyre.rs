@@ -210,3 +210,98 @@ fn generalized_tyre_force_does_the_work_of_the_contact_force() {
     );
     assert!(f.fz > 0.0);
 }
+
+/// The fused generated tyre kinematics (`tyre_H4`/`tyre_V4`, used by the
+/// force element) against the separate generated functions of the same
+/// quantities, at deflected contacts on a tilted road and a leaning,
+/// steering, pitching bike with spinning wheels.
+#[test]
+fn fused_tyre_kinematics_equal_the_separate_functions() {
+    use generated::racebike as rb;
+    let m = Model::default();
+    let n = Vector3::new(0.05, -0.1, 1.0).normalize();
+    let mut checked = 0;
+    for (lean, steer, pitch, spin) in [
+        (0.0, 0.0, 0.0, 60.0),
+        (0.7, 0.1, -0.05, 90.0),
+        (-0.9, -0.2, 0.08, 30.0),
+    ] {
+        let q = nalgebra::UnitQuaternion::from_euler_angles(lean, pitch, 0.3);
+        let mut y = [0.0; 12];
+        y[2] = 0.42;
+        (y[3], y[4], y[5], y[6]) = (q.w, q.i, q.j, q.k);
+        (y[7], y[8], y[9], y[10], y[11]) = (-0.2, steer, 0.03, 1.0, 2.0);
+        let z = [
+            30.0,
+            1.0,
+            -0.2,
+            0.3,
+            -0.1,
+            0.4,
+            0.2,
+            -0.5,
+            0.1,
+            spin,
+            spin * 1.1,
+        ];
+        for w in [Wheel::Rear, Wheel::Front] {
+            let rear = w == Wheel::Rear;
+            let p = params(if rear { "H" } else { "V" });
+            // A road plane 10 mm above the undeformed contact: 10 mm deflection.
+            let mut r0 = [0.0; 3];
+            let contact_point = if rear { rb::f_rH4I } else { rb::f_rV4I };
+            contact_point(&m, &y, &n.into(), &[0.0], &mut r0);
+            let road = Vector3::from(r0) + n * 0.01;
+            let c = tyre::contact(&m, &y, &z, w, &p, &road, &n);
+            let s = [c.deflection];
+            assert!((s[0] - 0.01).abs() < 1e-12);
+            let (mut r, mut v, mut jac, mut vc, mut om, mut a, mut jw) = (
+                [0.0; 3],
+                [0.0; 3],
+                [[0.0; 11]; 3],
+                [0.0; 3],
+                [0.0; 3],
+                [[0.0; 3]; 3],
+                [[0.0; 11]; 3],
+            );
+            let nn: [f64; 3] = n.into();
+            if rear {
+                rb::f_rH4I(&m, &y, &nn, &s, &mut r);
+                rb::f_vH4I(&m, &y, &z, &nn, &s, &mut v);
+                rb::J_vz_H4(&m, &y, &nn, &s, &mut jac);
+                rb::f_vH1I(&m, &y, &z, &mut vc);
+                rb::f_omIHH(&m, &y, &z, &mut om);
+                rb::f_AIH(&m, &y, &mut a);
+                rb::J_wz_H(&m, &y, &mut jw);
+            } else {
+                rb::f_rV4I(&m, &y, &nn, &s, &mut r);
+                rb::f_vV4I(&m, &y, &z, &nn, &s, &mut v);
+                rb::J_vz_V4(&m, &y, &nn, &s, &mut jac);
+                rb::f_vV1I(&m, &y, &z, &mut vc);
+                rb::f_omIVV(&m, &y, &z, &mut om);
+                rb::f_AIV(&m, &y, &mut a);
+                rb::J_wz_V(&m, &y, &mut jw);
+            }
+            let close = |x: f64, y: f64| (x - y).abs() < 1e-11 * (1.0 + y.abs());
+            for i in 0..3 {
+                assert!(close(c.point[i], r[i]), "contact point {i}");
+                for k in 0..11 {
+                    assert!(close(c.jacobian[i][k], jac[i][k]), "J[{i}][{k}]");
+                }
+            }
+            let axle = Vector3::new(a[0][1], a[1][1], a[2][1]);
+            let x_c = axle.cross(&n).normalize();
+            let y_c = n.cross(&x_c);
+            let v = Vector3::from(v);
+            assert!(close(c.v_slip.0, v.dot(&x_c)) && close(c.v_slip.1, v.dot(&y_c)));
+            assert!(close(c.deflection_rate, -v.dot(&n)));
+            assert!(close(c.v_x, Vector3::from(vc).dot(&x_c)));
+            assert!(close(c.omega, om[1]), "spin {} vs {}", c.omega, om[1]);
+            for k in 0..11 {
+                assert!(close(c.axle_jacobian[k], jw[1][k]), "axle Jacobian {k}");
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 6);
+}
