@@ -15,6 +15,12 @@ use crate::integrate::State;
 pub trait Road {
     /// A point of the road and its unit normal near (x, y).
     fn patch(&self, x: f64, y: f64) -> (Vector3<f64>, Vector3<f64>);
+
+    /// The patch when it is the same everywhere (a level plane), so that
+    /// callers need not locate the wheels first.
+    fn everywhere(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        None
+    }
 }
 
 /// A flat, level road at z = 0.
@@ -24,6 +30,10 @@ pub struct FlatRoad;
 impl Road for FlatRoad {
     fn patch(&self, x: f64, y: f64) -> (Vector3<f64>, Vector3<f64>) {
         (Vector3::new(x, y, 0.0), Vector3::z())
+    }
+
+    fn everywhere(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        Some((Vector3::zeros(), Vector3::z()))
     }
 }
 
@@ -100,9 +110,11 @@ impl Bike {
         racebike::q_grav(m, y, &mut q_grav);
         let mut q = q_grav;
         let wheel = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
-            let mut c = [0.0; 3];
-            centre(m, y, &mut c);
-            let (point, normal) = road.patch(c[0], c[1]);
+            let (point, normal) = road.everywhere().unwrap_or_else(|| {
+                let mut c = [0.0; 3];
+                centre(m, y, &mut c);
+                road.patch(c[0], c[1])
+            });
             let ct = tyre::contact(m, y, z, w, p, &point, &normal);
             let f = tyre::forces(p, &ct);
             (ct, f)

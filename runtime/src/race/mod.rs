@@ -245,8 +245,8 @@ pub fn run(
             }
             prev_s_line = cmd.s_line;
         }
-        // Track position for the off-track check and the log, at the rider's rate.
-        if control || log {
+        // Track position for the off-track check and the log, at the log rate.
+        if log {
             (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
             track_hint = Some(ts);
         }
