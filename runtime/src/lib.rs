@@ -26,6 +26,7 @@
 #![warn(missing_docs)]
 
 pub mod aim;
+pub mod aim_loads;
 pub mod analysis;
 pub mod bike;
 pub mod cli;

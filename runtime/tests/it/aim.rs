@@ -71,3 +71,77 @@ fn aim_force_equals_the_applied_aerodynamics_along_a_trajectory() {
     eprintln!("AIM along the trajectory: worst relative error {worst:e}");
     assert!(worst < 1e-9, "relative AIM error {worst:e}");
 }
+
+/// The tyre-load solve inside q_act (MODEL.md's reading) along a lap of the
+/// race without noise: from the true state, acceleration, drive and brake
+/// torques alone it recovers both normal loads, both longitudinal forces
+/// and the rider's steering torque, and the AIM force is the applied
+/// aerodynamics, to near machine precision.
+#[test]
+fn load_solve_recovers_tyre_loads_steering_torque_and_aero_along_the_race() {
+    use runtime::aim_loads;
+    use runtime::race::Settings;
+    use runtime::race::setup::Race;
+    let mut race = Race::new("Sepang", 3).expect("race setup");
+    let bike = race.bike.clone();
+    let (mut worst_load, mut worst_torque, mut worst_aero, mut n) = (0.0f64, 0.0f64, 0.0f64, 0);
+    let weight = 250.0 * 9.81;
+    race.run(
+        1,
+        &Settings::default(),
+        &mut |s| {
+            // Every 0.5 s: braking, cornering, accelerating, the air and the kerbs alike.
+            if (s.time * 100.0).round() as u64 % 50 != 0 {
+                return;
+            }
+            let u = s.command.inputs;
+            let known = Inputs {
+                steer_torque: f64::NAN,
+                ..u
+            };
+            let r = aim_loads::solve(&bike, s.state, &s.zdot, &known, &Vector3::z())
+                .expect("the five internal rows are regular");
+            let l = s.loads;
+            for (got, want) in [
+                (r.fz.0, l.tyre_h.fz),
+                (r.fz.1, l.tyre_v.fz),
+                (r.fx.0, l.tyre_h.fx),
+                (r.fx.1, l.tyre_v.fx),
+                (r.fy.0, l.tyre_h.fy),
+                (r.fy.1, l.tyre_v.fy),
+            ] {
+                worst_load = worst_load.max((got - want).abs() / weight);
+            }
+            worst_torque = worst_torque.max((r.steer_torque - u.steer_torque).abs());
+            let qa = aero::generalized(&l.aero);
+            for i in 0..6 {
+                worst_aero = worst_aero.max((r.q_aim[i] - qa[i]).abs() / weight);
+            }
+            for i in 6..11 {
+                assert!(
+                    r.q_aim[i].abs() < 1e-9 * weight,
+                    "internal row {i} carries no AIM load"
+                );
+            }
+            n += 1;
+        },
+        &mut |_| {},
+    )
+    .expect("the lap completes");
+    eprintln!(
+        "load solve: {n} samples, tyre forces {worst_load:.1e} of the weight, steering torque {worst_torque:.1e} N m, AIM {worst_aero:.1e} of the weight"
+    );
+    assert!(n > 250, "{n} samples");
+    assert!(
+        worst_load < 1e-9,
+        "tyre forces: worst error {worst_load:e} of the weight"
+    );
+    assert!(
+        worst_torque < 1e-6,
+        "steering torque: worst error {worst_torque:e} N m"
+    );
+    assert!(
+        worst_aero < 1e-9,
+        "AIM vs applied aero: worst error {worst_aero:e} of the weight"
+    );
+}
