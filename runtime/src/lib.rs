@@ -42,6 +42,7 @@ pub mod race;
 pub mod reference;
 pub mod rider;
 pub mod schedule;
+pub mod smooth;
 pub mod stability;
 pub mod telemetry;
 pub mod track;

@@ -18,6 +18,7 @@ mod internal;
 mod lapsim;
 mod logger;
 mod race;
+mod smooth;
 mod stability;
 mod static_pose;
 mod telemetry;
