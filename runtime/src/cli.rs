@@ -61,6 +61,18 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Identify the AIM forces and coefficient curves from race telemetry
+    /// (without TELEMETRY: race the default 21 laps first, then identify).
+    Identify {
+        /// Telemetry CSV (Table 5.1 channel names, optional units row, GPS and IMU).
+        telemetry: Option<PathBuf>,
+        /// Channel map (TOML `[channels]` bike-aim name = "column") for other naming schemes.
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Output directory (default: next to the telemetry, `<name>-aim`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
         /// JSON file with the states; standard input when absent or `-`.
@@ -87,6 +99,11 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
         Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
+        Command::Identify {
+            telemetry,
+            map,
+            out,
+        } => crate::identify_command::run(telemetry.as_deref(), map.as_deref(), out.as_deref()),
         Command::Simulate {
             track,
             laps,

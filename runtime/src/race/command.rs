@@ -35,7 +35,11 @@ pub fn fresh_dir(track: &str, laps: u32, seed: u64) -> PathBuf {
     let stem: String = Path::new(track)
         .file_stem()
         .map_or("track".into(), |s| s.to_string_lossy().to_lowercase());
-    let base = Path::new("runs").join(format!("{stem}-{laps}laps-seed{seed}"));
+    next_free(Path::new("runs").join(format!("{stem}-{laps}laps-seed{seed}")))
+}
+
+/// `base`, or the first of `base-2`, `base-3`, ... that does not exist yet.
+pub fn next_free(base: PathBuf) -> PathBuf {
     let mut dir = base.clone();
     let mut k = 2;
     while dir.exists() {

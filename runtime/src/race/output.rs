@@ -125,6 +125,8 @@ pub struct Recorder {
     header_written: bool,
     /// The summary so far.
     pub tally: Tally,
+    /// Sensor noise, quantisation and offsets on (the default) or off (exact channels).
+    pub sensors: bool,
 }
 
 /// The race summary accumulated sample by sample (what `summary.json` holds
@@ -205,6 +207,7 @@ impl Recorder {
             rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
             offsets: Vec::new(),
             header_written: false,
+            sensors: true,
             tally: Tally {
                 summary: Summary {
                     seed,
@@ -258,7 +261,7 @@ impl Recorder {
         }
         let mut row = Vec::with_capacity(sample.len());
         for (k, (n, v)) in sample.iter().enumerate() {
-            let value = match sensor(n) {
+            let value = match sensor(n).filter(|_| self.sensors) {
                 Some(x) => {
                     let noisy = v
                         + self.offsets[k]

@@ -14,6 +14,7 @@ mod equations;
 mod fit;
 mod free_flight;
 mod generality;
+mod identify;
 mod internal;
 mod lapsim;
 mod logger;

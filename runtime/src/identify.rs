@@ -1,0 +1,308 @@
+//! AIM identification from race telemetry (thesis Sec. 4.6, chapters 5-6):
+//! data preparation (`runtime::prep`), per sample the tyre-load solve and
+//! `q_aim` (`runtime::aim_loads`, `runtime::aim`), the AIM forces and
+//! moments in road-patch axes and the coefficients of Eq. 4.50, the riding
+//! segments (chi and lean groups, the final AIM criteria) and the fits of
+//! Eq. 6.1 and Appendix B with their 95 % bounds.
+
+use generated::racebike;
+use nalgebra::{Matrix3, Vector3};
+use serde::Serialize;
+
+use crate::aim;
+use crate::aim_loads;
+use crate::analysis::{self, aim_segment};
+use crate::bike::Bike;
+use crate::fit::{self, Form};
+use crate::forces::aero;
+use crate::forces::driveline::Driveline;
+use crate::logger::LoggerSetup;
+use crate::prep::{self, Prepared};
+use crate::smooth::savitzky_golay;
+use crate::telemetry::Telemetry;
+
+/// The identified AIM load of one sample.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AimSample {
+    /// Time, s.
+    pub t: f64,
+    /// Lap.
+    pub lap: u32,
+    /// Distance ridden (path integral of the reference speed), m.
+    pub distance: f64,
+    /// Reference speed, m/s.
+    pub v: f64,
+    /// Its derivative, m/s^2.
+    pub a: f64,
+    /// Lean angle, deg.
+    pub lean_deg: f64,
+    /// chi = dphi/dv, rad per m/s.
+    pub chi: f64,
+    /// Chi group (a, b, c) and lean group (1, 2, 3), e.g. "a1".
+    pub group: String,
+    /// Inside the final AIM segment (accelerating, v > 30 m/s, |chi| < 1.3).
+    pub aim_segment: bool,
+    /// AIM force in road-patch axes (x forward, z road normal), N.
+    pub force_p: [f64; 3],
+    /// AIM moment about C1 in road-patch axes, N m.
+    pub moment_p: [f64; 3],
+    /// Coefficients c_D (drag positive), c_Y, c_L (lift up) with A_x = 1 m^2.
+    pub c_force: [f64; 3],
+    /// Coefficients of the moments (roll, pitch, yaw) with l_ref = wheelbase.
+    pub c_moment: [f64; 3],
+    /// Dynamic pressure, Pa.
+    pub q_dyn: f64,
+    /// Wheelbase l_ref, m.
+    pub wheelbase: f64,
+    /// Rear and front normal loads, N.
+    pub fz: (f64, f64),
+    /// Rear and front longitudinal tyre forces, N.
+    pub fx: (f64, f64),
+    /// Rider steering torque, N m.
+    pub steer_torque: f64,
+}
+
+/// One fitted curve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    /// Quantity fitted (c_D, c_Y, c_L, c_roll, c_pitch, c_yaw).
+    pub quantity: String,
+    /// Against (lean angle in rad, or speed in m/s).
+    pub against: String,
+    /// Equation of the thesis.
+    pub equation: String,
+    /// Formula.
+    pub form: String,
+    /// Coefficient names and values.
+    pub coefficients: Vec<(String, f64)>,
+    /// 95 % bounds of each coefficient.
+    pub bounds: Vec<(f64, f64)>,
+    /// Coefficient of determination.
+    pub r2: f64,
+    /// Samples used.
+    pub samples: usize,
+    /// Segment definition.
+    pub segment: String,
+}
+
+/// The identification.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Identification {
+    /// Per-sample AIM loads.
+    pub samples: Vec<AimSample>,
+    /// The fits.
+    pub fits: Vec<FitReport>,
+}
+
+/// Why telemetry cannot be identified.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// The data preparation failed.
+    #[error(transparent)]
+    Prep(#[from] prep::PrepError),
+    /// No sample lies in the segment a fit needs.
+    #[error("fit of {quantity}: {source}")]
+    Fit {
+        /// Quantity.
+        quantity: String,
+        /// Cause.
+        source: fit::FitError,
+    },
+}
+
+/// AIM load of one prepared sample.
+fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+    let m = &bike.model;
+    let up = Vector3::z();
+    let solved = aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &up)?;
+    let mut a = [[0.0; 3]; 3];
+    racebike::f_AIC(m, &p.state.y, &mut a);
+    let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
+    let a_ip = aero::patch_axes(&a_ic, &up);
+    let r = aim::per_sample(m, &p.state.y, &p.state.z, &p.zdot, &solved.q_act, &a_ip);
+    let v = Vector3::new(p.state.z[0], p.state.z[1], p.state.z[2]);
+    let q_dyn = 0.5 * bike.air.density() * v.norm_squared();
+    let (mut h4, mut v4) = ([0.0; 3], [0.0; 3]);
+    let n = [0.0, 0.0, 1.0];
+    racebike::f_rH4I(m, &p.state.y, &n, &[0.0], &mut h4);
+    racebike::f_rV4I(m, &p.state.y, &n, &[0.0], &mut v4);
+    let wheelbase = (Vector3::from(v4) - Vector3::from(h4)).norm();
+    Some((r, solved, q_dyn, wheelbase))
+}
+
+/// The six coefficient fits against lean (Appendix B) and the drag fit
+/// against speed (Eq. 6.1) over the final AIM segment.
+fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
+    let seg: Vec<&AimSample> = samples.iter().filter(|s| s.aim_segment).collect();
+    let lean: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
+    let mut out = Vec::new();
+    let mut one = |quantity: &str,
+                   against: &str,
+                   equation: &str,
+                   form: Form,
+                   x: &[f64],
+                   y: Vec<f64>,
+                   segment: &str|
+     -> Result<(), IdentifyError> {
+        let f = fit::fit(form, x, &y).map_err(|source| IdentifyError::Fit {
+            quantity: quantity.into(),
+            source,
+        })?;
+        let names: Vec<String> = match form {
+            Form::ExpPair => vec!["a".into(), "b".into(), "c".into()],
+            Form::ExpSaturation => vec!["d".into(), "k".into(), "b".into()],
+            Form::Poly(n) => (1..=n + 1).map(|k| format!("p{k}")).collect(),
+        };
+        out.push(FitReport {
+            quantity: quantity.into(),
+            against: against.into(),
+            equation: equation.into(),
+            form: form.formula(),
+            coefficients: names
+                .into_iter()
+                .zip(f.coefficients.iter().copied())
+                .collect(),
+            bounds: f.bounds.clone(),
+            r2: f.r2,
+            samples: f.n,
+            segment: segment.into(),
+        });
+        Ok(())
+    };
+    let final_seg = "final AIM segment: a > 0, v > 30 m/s, |chi| < 1.3";
+    let by = |k: usize, moment: bool| -> Vec<f64> {
+        seg.iter()
+            .map(|s| if moment { s.c_moment[k] } else { s.c_force[k] })
+            .collect()
+    };
+    one(
+        "c_D",
+        "lean angle, rad",
+        "B.1",
+        Form::ExpPair,
+        &lean,
+        by(0, false),
+        final_seg,
+    )?;
+    one(
+        "c_Y",
+        "lean angle, rad",
+        "B.2",
+        Form::ExpPair,
+        &lean,
+        by(1, false),
+        final_seg,
+    )?;
+    one(
+        "c_L",
+        "lean angle, rad",
+        "B.3",
+        Form::ExpPair,
+        &lean,
+        by(2, false),
+        final_seg,
+    )?;
+    one(
+        "c_roll",
+        "lean angle, rad",
+        "B.4",
+        Form::Poly(3),
+        &lean,
+        by(0, true),
+        final_seg,
+    )?;
+    one(
+        "c_pitch",
+        "lean angle, rad",
+        "B.5",
+        Form::Poly(3),
+        &lean,
+        by(1, true),
+        final_seg,
+    )?;
+    one(
+        "c_yaw",
+        "lean angle, rad",
+        "B.6",
+        Form::Poly(1),
+        &lean,
+        by(2, true),
+        final_seg,
+    )?;
+    // Drag against speed at small lean (lean group 1), Eq. 6.1.
+    let upright: Vec<&&AimSample> = seg.iter().filter(|s| s.lean_deg.abs() < 20.0).collect();
+    let v: Vec<f64> = upright.iter().map(|s| s.v).collect();
+    let cd: Vec<f64> = upright.iter().map(|s| s.c_force[0]).collect();
+    one(
+        "c_D",
+        "speed, m/s",
+        "6.1",
+        Form::ExpSaturation,
+        &v,
+        cd,
+        "final AIM segment with |lean| < 20 deg",
+    )?;
+    Ok(out)
+}
+
+/// Identifies the AIM loads of `tel`.
+pub fn identify(
+    tel: &Telemetry,
+    bike: &Bike,
+    setup: &LoggerSetup,
+    driveline: &Driveline,
+) -> Result<Identification, IdentifyError> {
+    let prepared = prep::prepare(tel, &bike.model, setup, driveline)?;
+    let n = prepared.len();
+    if n < 2 {
+        return Ok(Identification {
+            samples: Vec::new(),
+            fits: Vec::new(),
+        });
+    }
+    let dt = (prepared[n - 1].t - prepared[0].t) / (n - 1) as f64;
+    let t: Vec<f64> = prepared.iter().map(|p| p.t).collect();
+    let v: Vec<f64> = prepared.iter().map(|p| p.v).collect();
+    let lean: Vec<f64> = prepared.iter().map(|p| p.lean).collect();
+    let dist = analysis::path_integral(&t, &v);
+    // chi = (dphi/dt) / (dv/dt) from the smoothed derivatives.
+    let dphi = savitzky_golay(&lean, dt, prep::WINDOW_HALF, 3).d1;
+    let mut samples = Vec::with_capacity(n);
+    for (i, p) in prepared.iter().enumerate() {
+        let Some((r, solved, q_dyn, wheelbase)) = per_sample(bike, p) else {
+            continue;
+        };
+        let chi = if p.a.abs() > 1e-3 {
+            dphi[i] / p.a
+        } else {
+            dphi[i] / 1e-3f64.copysign(p.a)
+        };
+        let (cf, cm) = aim::coefficients(&r, q_dyn.max(1e-9), wheelbase);
+        samples.push(AimSample {
+            t: p.t,
+            lap: p.lap,
+            distance: dist[i],
+            v: p.v,
+            a: p.a,
+            lean_deg: p.lean.to_degrees(),
+            chi,
+            group: format!(
+                "{}{}",
+                analysis::chi_group(chi),
+                analysis::lean_group(p.lean)
+            ),
+            aim_segment: aim_segment(p.a, p.v, chi),
+            force_p: r.force_p.into(),
+            moment_p: r.moment_p.into(),
+            c_force: cf,
+            c_moment: cm,
+            q_dyn,
+            wheelbase,
+            fz: solved.fz,
+            fx: solved.fx,
+            steer_torque: solved.steer_torque,
+        });
+    }
+    let fits = fits(&samples)?;
+    Ok(Identification { samples, fits })
+}
