@@ -12,6 +12,10 @@ use nalgebra::{DMatrix, DVector};
 use statrs::distribution::{ContinuousCDF, StudentsT};
 use thiserror::Error;
 
+/// Most coefficients of a form (cubic polynomials have four; higher
+/// polynomials are not used by the thesis).
+const MAX_P: usize = 8;
+
 /// A regression form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Form {
@@ -41,18 +45,23 @@ impl Form {
         }
     }
 
-    /// Gradient of the form with respect to its coefficients at x.
-    fn gradient(&self, c: &[f64], x: f64) -> Vec<f64> {
+    /// Gradient of the form with respect to its coefficients at x, written
+    /// into the first `n_coefficients()` entries of `g`.
+    fn gradient(&self, c: &[f64], x: f64, g: &mut [f64; MAX_P]) {
         match *self {
             Form::ExpPair => {
                 let (e, f) = ((c[1] * x).exp(), (-c[1] * x).exp());
-                vec![e, x * (c[0] * e - c[2] * f), f]
+                g[..3].copy_from_slice(&[e, x * (c[0] * e - c[2] * f), f]);
             }
             Form::ExpSaturation => {
                 let e = (c[2] * x).exp();
-                vec![1.0, e, c[1] * x * e]
+                g[..3].copy_from_slice(&[1.0, e, c[1] * x * e]);
             }
-            Form::Poly(n) => (0..=n).map(|k| x.powi((n - k) as i32)).collect(),
+            Form::Poly(n) => {
+                for k in 0..=n {
+                    g[k] = x.powi((n - k) as i32);
+                }
+            }
         }
     }
 
@@ -123,9 +132,41 @@ fn sse(form: Form, c: &[f64], x: &[f64], y: &[f64]) -> f64 {
         .sum()
 }
 
+/// Normal equations at c: J^T J (p x p), J^T r and the sum of squared
+/// residuals, accumulated sample by sample (no n x p Jacobian is formed:
+/// a race's AIM segment has ~10^5 samples).
+fn normal(form: Form, c: &[f64], x: &[f64], y: &[f64]) -> (DMatrix<f64>, DVector<f64>, f64) {
+    let p = form.n_coefficients();
+    let (mut jtj, mut jtr, mut e) = (DMatrix::zeros(p, p), DVector::zeros(p), 0.0);
+    let mut g = [0.0; MAX_P];
+    for (xi, yi) in x.iter().zip(y) {
+        form.gradient(c, *xi, &mut g);
+        let r = yi - form.eval(c, *xi);
+        e += r * r;
+        for a in 0..p {
+            jtr[a] += g[a] * r;
+            for b in 0..=a {
+                jtj[(a, b)] += g[a] * g[b];
+            }
+        }
+    }
+    for a in 0..p {
+        for b in 0..a {
+            jtj[(b, a)] = jtj[(a, b)];
+        }
+    }
+    (jtj, jtr, e)
+}
+
 /// Starting coefficients for the nonlinear forms: best exponent on a grid,
 /// linear coefficients solved exactly for each.
 fn start(form: Form, x: &[f64], y: &[f64]) -> Vec<f64> {
+    // The start only has to land in the right basin: a few thousand evenly
+    // strided samples do, at a fraction of the cost.
+    let stride = (x.len() / 4000).max(1);
+    let x: Vec<f64> = x.iter().step_by(stride).copied().collect();
+    let y: Vec<f64> = y.iter().step_by(stride).copied().collect();
+    let (x, y) = (&x[..], &y[..]);
     let span = x.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
     let yv = DVector::from_column_slice(y);
     let mut best = (f64::INFINITY, vec![0.0; 3]);
@@ -179,37 +220,35 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
             got: n,
         });
     }
-    let jac = |c: &[f64]| DMatrix::from_fn(n, p, |i, j| form.gradient(c, x[i])[j]);
-    let resid = |c: &[f64]| {
-        DVector::from_iterator(n, x.iter().zip(y).map(|(xi, yi)| yi - form.eval(c, *xi)))
-    };
     let mut c = match form {
-        Form::Poly(_) => linear_solve(&jac(&vec![0.0; p]), &DVector::from_column_slice(y))
-            .ok_or_else(|| FitError::Singular(form.formula()))?
-            .iter()
-            .copied()
-            .collect(),
+        Form::Poly(_) => {
+            let mut g = [0.0; MAX_P];
+            let design = DMatrix::from_fn(n, p, |i, j| {
+                form.gradient(&[], x[i], &mut g);
+                g[j]
+            });
+            linear_solve(&design, &DVector::from_column_slice(y))
+                .ok_or_else(|| FitError::Singular(form.formula()))?
+                .iter()
+                .copied()
+                .collect()
+        }
         _ => start(form, x, y),
     };
     if !matches!(form, Form::Poly(_)) {
-        // Levenberg-Marquardt.
+        // Levenberg-Marquardt on the normal equations.
         let mut lambda = 1e-3;
-        let mut e = sse(form, &c, x, y);
+        let (mut jtj, mut g, mut e) = normal(form, &c, x, y);
         for _ in 0..200 {
-            let j = jac(&c);
-            let r = resid(&c);
-            let jtj = j.transpose() * &j;
-            let g = j.transpose() * &r;
             let damped = &jtj + DMatrix::from_diagonal(&jtj.diagonal()) * lambda;
             let Some(step) = damped.lu().solve(&g) else {
                 break;
             };
             let trial: Vec<f64> = c.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
-            let e_trial = sse(form, &trial, x, y);
+            let (jtj_t, g_t, e_trial) = normal(form, &trial, x, y);
             if e_trial < e {
                 let done = (e - e_trial) <= 1e-15 * e.max(1e-300);
-                c = trial;
-                e = e_trial;
+                (c, jtj, g, e) = (trial, jtj_t, g_t, e_trial);
                 lambda = (lambda * 0.3).max(1e-12);
                 if done {
                     break;
@@ -227,11 +266,10 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     if form == Form::ExpPair && c[1] < 0.0 {
         c = vec![c[2], -c[1], c[0]];
     }
-    let j = jac(&c);
+    let (jtj, _, e) = normal(form, &c, x, y);
     let dof = (n - p) as f64;
-    let e = sse(form, &c, x, y);
     let s2 = e / dof;
-    let cov = (j.transpose() * &j)
+    let cov = jtj
         .try_inverse()
         .ok_or_else(|| FitError::Singular(form.formula()))?
         * s2;

@@ -110,8 +110,9 @@ pub enum IdentifyError {
     },
 }
 
-/// AIM load of one prepared sample.
-fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+/// AIM load of one prepared sample: the AIM load, the solved tyre forces,
+/// the dynamic pressure and the wheelbase.
+pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
     let m = &bike.model;
     let up = Vector3::z();
     let solved = aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &up)?;
@@ -252,7 +253,24 @@ pub fn identify(
     setup: &LoggerSetup,
     driveline: &Driveline,
 ) -> Result<Identification, IdentifyError> {
-    let prepared = prep::prepare(tel, &bike.model, setup, driveline)?;
+    // Two passes: the tyres' radial deflection sets where the closure puts
+    // the wheels (8 mm at the rear change the longitudinal force inferred
+    // from the drive torque by ~2 %), and it follows from the loads, which
+    // follow from the prepared data. The second pass uses the first pass's
+    // loads through the tyres' radial stiffness.
+    let first = prep::prepare(tel, &bike.model, setup, driveline)?;
+    let deflections: Vec<(f64, f64)> = first
+        .iter()
+        .map(|p| {
+            per_sample(bike, p).map_or((0.0, 0.0), |(_, s, _, _)| {
+                (
+                    s.fz.0.max(0.0) / bike.tyre_h.c_z,
+                    s.fz.1.max(0.0) / bike.tyre_v.c_z,
+                )
+            })
+        })
+        .collect();
+    let prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
     let n = prepared.len();
     if n < 2 {
         return Ok(Identification {

@@ -127,18 +127,28 @@ fn contact_heights(m: &Model, y: &[f64; N_Y]) -> [f64; 2] {
     [h[2], v[2]]
 }
 
-/// Kinematic closure: pitch and C1 height that put both tyres on the road,
-/// from the guess `(pitch, z_c)`.
-pub fn closure(m: &Model, lean: f64, joints: [f64; 3], guess: (f64, f64)) -> Option<(f64, f64)> {
+/// Kinematic closure: pitch and C1 height that put both tyres on the road
+/// with radial deflections `deflection` (rear, front; the undeformed
+/// contacts then lie that far below the road), from the guess `(pitch, z_c)`.
+pub fn closure(
+    m: &Model,
+    lean: f64,
+    joints: [f64; 3],
+    deflection: (f64, f64),
+    guess: (f64, f64),
+) -> Option<(f64, f64)> {
     let (mut th, mut zc) = guess;
-    for _ in 0..20 {
+    let heights = |zc: f64, th: f64| {
         let r = contact_heights(m, &posed(zc, lean, th, 0.0, joints));
+        [r[0] + deflection.0, r[1] + deflection.1]
+    };
+    for _ in 0..20 {
+        let r = heights(zc, th);
         if r[0].abs().max(r[1].abs()) < 1e-12 {
             return Some((th, zc));
         }
         let e = 1e-7;
-        let rt = contact_heights(m, &posed(zc, lean, th + e, 0.0, joints));
-        let rz = contact_heights(m, &posed(zc + e, lean, th, 0.0, joints));
+        let (rt, rz) = (heights(zc, th + e), heights(zc + e, th));
         let j = nalgebra::Matrix2::new(
             (rt[0] - r[0]) / e,
             (rz[0] - r[0]) / e,
@@ -152,7 +162,7 @@ pub fn closure(m: &Model, lean: f64, joints: [f64; 3], guess: (f64, f64)) -> Opt
             return None;
         }
     }
-    let r = contact_heights(m, &posed(zc, lean, th, 0.0, joints));
+    let r = heights(zc, th);
     (r[0].abs().max(r[1].abs()) < 1e-9).then_some((th, zc))
 }
 
@@ -164,12 +174,25 @@ fn unwrap(a: &mut [f64]) {
     }
 }
 
-/// Prepares every sample of `tel` (channels in the logger units of Table 5.1).
+/// Prepares every sample of `tel` (channels in the logger units of Table 5.1)
+/// with undeformed tyres.
 pub fn prepare(
     tel: &Telemetry,
     m: &Model,
     setup: &LoggerSetup,
     driveline: &Driveline,
+) -> Result<Vec<Prepared>, PrepError> {
+    prepare_with(tel, m, setup, driveline, &|_| (0.0, 0.0))
+}
+
+/// [`prepare`] with the tyres' radial deflections (rear, front) of each
+/// sample, m: the closure puts the deflected contacts on the road.
+pub fn prepare_with(
+    tel: &Telemetry,
+    m: &Model,
+    setup: &LoggerSetup,
+    driveline: &Driveline,
+    deflection: &dyn Fn(usize) -> (f64, f64),
 ) -> Result<Vec<Prepared>, PrepError> {
     let col = |n: &str| {
         tel.column(n)
@@ -237,8 +260,9 @@ pub fn prepare(
     let mut z_c = vec![0.0; n];
     for i in 0..n {
         let joints = [theta_s[i], steer[i], s_g[i]];
-        let (th, zc) = closure(m, lean[i], joints, guess)
-            .or_else(|| closure(m, lean[i], joints, (0.0, 0.44)))
+        let d = deflection(i);
+        let (th, zc) = closure(m, lean[i], joints, d, guess)
+            .or_else(|| closure(m, lean[i], joints, d, (0.0, 0.44)))
             .ok_or(PrepError::Closure { row: i, t: t[i] })?;
         pitch[i] = th;
         z_c[i] = zc;
