@@ -6,14 +6,10 @@
 //!
 //! Run: `cargo run --release -p runtime --example aim_errors`
 
-use model_spec::paramfile::ParamFile;
-use runtime::bike::FORCES_FILE;
 use runtime::gps::Reference;
 use runtime::identify::per_sample;
-use runtime::logger::LoggerSetup;
 use runtime::prep::{self, Prepared, REQUIRED};
-use runtime::race::Settings;
-use runtime::race::output::Recorder;
+use runtime::race::output::{Logging, record_race};
 use runtime::race::setup::Race;
 use runtime::telemetry::{ChannelMap, read_csv};
 
@@ -21,33 +17,22 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("bike-aim-err-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut race = Race::new("Sepang", 2).expect("race setup");
-    let f = ParamFile::parse(FORCES_FILE, "forces").unwrap();
-    let setup = LoggerSetup::from_file(
-        &f,
-        &race.bike.model,
-        Reference {
+    let logging = Logging {
+        gps: Reference {
             lat: 2.76,
             lon: 101.74,
             alt: 20.0,
         },
-    )
-    .unwrap();
-    let driveline = race.rider.driveline.clone();
-    let mut rec = Recorder::create(
-        &dir,
-        setup.clone(),
-        driveline.clone(),
-        race.bike.model.clone(),
-        2,
-    )
-    .unwrap();
-    rec.sensors = false;
+        seed: 2,
+        sensors: false,
+    };
     let mut truth = Vec::new();
-    race.run(
+    let rec = record_race(
+        &mut race,
         1,
-        &Settings::default(),
+        &dir,
+        &logging,
         &mut |s| {
-            rec.record(s).unwrap();
             let a = s.loads.aero;
             truth.push((
                 *s.state,
@@ -61,7 +46,7 @@ fn main() {
         &mut |_| {},
     )
     .unwrap();
-    rec.finish().unwrap();
+    let (setup, driveline) = (rec.setup, rec.driveline);
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
     let tel = read_csv(&text, "t", &ChannelMap::default(), &REQUIRED).unwrap();
     let prepared = prep::prepare(&tel, &race.bike.model, &setup, &driveline).unwrap();

@@ -141,7 +141,7 @@ pub fn solve(
         );
         let change = (next.0 - c_lat.0).abs().max((next.1 - c_lat.1).abs());
         c_lat = next;
-        if change < 1e-14 {
+        if change < 1e-12 {
             break;
         }
     }

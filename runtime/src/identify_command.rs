@@ -13,6 +13,7 @@ use crate::gps::Reference;
 use crate::identify::{self, Identification};
 use crate::logger::LoggerSetup;
 use crate::prep::REQUIRED;
+use crate::representative::{Averaging, representative_lap};
 use crate::telemetry::{ChannelMap, read_csv};
 
 /// Identifies `telemetry` (with an optional channel map) into `out`.
@@ -66,10 +67,16 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     )
     .map_err(|e| miette!("{e}"))?;
     let driveline = Driveline::from_file(&f).map_err(|e| miette!("{e}"))?;
-    let id = identify::identify(&tel, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
-    write(&id, &out)?;
+    let (lap, averaging) =
+        representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
+    let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
+    write(&id, &averaging, &out)?;
     println!(
-        "identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
+        "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
+        averaging.laps_used.len(),
+        averaging.laps_left_out.len(),
+        averaging.laps_left_out,
+        averaging.segments,
         id.samples.len(),
         id.samples.iter().filter(|s| s.aim_segment).count(),
         file.display(),
@@ -96,7 +103,7 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
 }
 
 /// Writes the report files (refusing to overwrite earlier ones).
-fn write(id: &Identification, out: &Path) -> Result<()> {
+fn write(id: &Identification, averaging: &Averaging, out: &Path) -> Result<()> {
     std::fs::create_dir_all(out)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
@@ -110,7 +117,11 @@ fn write(id: &Identification, out: &Path) -> Result<()> {
                 )
             })
     };
-    serde_json::to_writer_pretty(create("coefficients.json")?, &id.fits).into_diagnostic()?;
+    let report = serde_json::json!({
+        "representative_lap": averaging,
+        "fits": id.fits,
+    });
+    serde_json::to_writer_pretty(create("coefficients.json")?, &report).into_diagnostic()?;
     let mut w = csv::Writer::from_writer(std::io::BufWriter::new(create("aim.csv")?));
     w.write_record([
         "t",

@@ -42,11 +42,12 @@ use crate::telemetry::Telemetry;
 pub const WINDOW_HALF: usize = 12;
 
 /// Channels the preparation needs.
-pub const REQUIRED: [&str; 22] = [
+pub const REQUIRED: [&str; 23] = [
     "Time",
     "NLap",
     "NTime",
     "vWhF",
+    "vWhR",
     "aLean",
     "cWheelFn",
     "cWheelRn",

@@ -5,14 +5,10 @@ use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
-use model_spec::paramfile::ParamFile;
 
-use super::Settings;
-use super::output::Recorder;
+use super::output::{Logging, record_race};
 use super::setup::Race;
-use crate::bike::FORCES_FILE;
 use crate::gps::Reference;
-use crate::logger::LoggerSetup;
 
 /// Approximate geographic position of the shipped circuits' local origins
 /// (the TUMFTM files are in local metres; the reference is the circuit's
@@ -66,45 +62,32 @@ pub fn simulate(track: &str, laps: u32, seed: u64, out: &Path) -> Result<()> {
     }
     eprintln!("setting up: trims and regulators of the rider, lap plan on {track} ...");
     let mut race = Race::new(track, seed).map_err(|e| miette!("{e}"))?;
-    let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
-        .map_err(|e| miette::Report::new(*e))?;
-    let setup = LoggerSetup::from_file(&f, &race.bike.model, gps_reference(track))
-        .map_err(|e| miette!("{e}"))?;
-    let mut rec = Recorder::create(
-        out,
-        setup,
-        race.rider.driveline.clone(),
-        race.bike.model.clone(),
-        seed,
-    )
-    .into_diagnostic()?;
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} s race time  {msg}  [{elapsed}]")
             .expect("valid template"),
     );
-    let mut io_error = None;
-    let settings = Settings::default();
-    let result = race.run(
+    let recorded = record_race(
+        &mut race,
         laps,
-        &settings,
-        &mut |s| {
-            if io_error.is_none() {
-                io_error = rec.record(s).err();
-            }
+        out,
+        &Logging {
+            gps: gps_reference(track),
+            seed,
+            sensors: true,
         },
+        &mut |_| {},
         &mut |t| {
             if (t * 100.0).round() as u64 % 100 == 0 {
                 bar.set_position(t as u64);
             }
         },
-    );
+    )
+    .map_err(|e| miette!("writing {}: {e}", out.display()))?;
     bar.finish_and_clear();
-    if let Some(e) = io_error {
-        return Err(miette!("writing {}: {e}", out.display()));
-    }
-    let mut summary = rec.finish().into_diagnostic()?;
+    let result = recorded.result;
+    let mut summary = recorded.summary;
     summary.track = track.to_string();
     summary.planned_lap_time = planned;
     let outcome = match &result {

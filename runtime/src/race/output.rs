@@ -378,3 +378,78 @@ impl Tally {
         }
     }
 }
+
+/// A recorded race: the logger setup and drive line it was logged with.
+#[derive(Clone, Debug)]
+pub struct Recorded {
+    /// Logger constants (GPS reference of the circuit).
+    pub setup: LoggerSetup,
+    /// The drive line (gear ratios, brake gains) the identification needs.
+    pub driveline: Driveline,
+    /// The race's end (laps, energy balance) or where it stopped.
+    pub result: Result<super::Finished, super::Stop>,
+    /// Running summary.
+    pub summary: Summary,
+}
+
+/// How a race is logged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Logging {
+    /// GPS position of the circuit's local origin.
+    pub gps: crate::gps::Reference,
+    /// Seed of the sensor offsets and noise.
+    pub seed: u64,
+    /// Sensor noise, quantisation and offsets on (as shipped) or off.
+    pub sensors: bool,
+}
+
+/// Races `laps` laps of `race` into `dir` (telemetry.csv, truth.csv),
+/// handing every snapshot also to `also`.
+pub fn record_race(
+    race: &mut super::setup::Race,
+    laps: u32,
+    dir: &Path,
+    logging: &Logging,
+    also: &mut dyn FnMut(&Snapshot),
+    progress: &mut dyn FnMut(f64),
+) -> std::io::Result<Recorded> {
+    let Logging { gps, seed, sensors } = *logging;
+    let f = model_spec::paramfile::ParamFile::parse(
+        crate::bike::FORCES_FILE,
+        "model-spec/racebike-forces.toml",
+    )
+    .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let setup = LoggerSetup::from_file(&f, &race.bike.model, gps)
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let driveline = race.rider.driveline.clone();
+    let mut rec = Recorder::create(
+        dir,
+        setup.clone(),
+        driveline.clone(),
+        race.bike.model.clone(),
+        seed,
+    )?;
+    rec.sensors = sensors;
+    let mut io_error = None;
+    let result = race.run(
+        laps,
+        &super::Settings::default(),
+        &mut |s| {
+            if io_error.is_none() {
+                io_error = rec.record(s).err();
+            }
+            also(s);
+        },
+        progress,
+    );
+    if let Some(e) = io_error {
+        return Err(e);
+    }
+    let summary = rec.finish()?;
+    Ok(Recorded {
+        setup,
+        driveline,
+        result,
+        summary,
+    })
+}

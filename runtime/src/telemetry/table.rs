@@ -250,6 +250,17 @@ pub fn read_csv(
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); required.len()];
     let mut lines: Vec<u64> = Vec::new();
     let mut first = true;
+    // Unit conversions are affine (scale, offset): resolved once per column
+    // below, after the units row, instead of parsing unit text per value.
+    let mut affine: Vec<(f64, f64)> = vec![(1.0, 0.0); required.len()];
+    let resolve = |units: &[String], affine: &mut Vec<(f64, f64)>| {
+        for k in 0..units.len() {
+            let at0 = channels::convert(0.0, &units[k], specs[k].unit).unwrap_or(0.0);
+            let at1 = channels::convert(1.0, &units[k], specs[k].unit).unwrap_or(1.0);
+            affine[k] = (at1 - at0, at0);
+        }
+    };
+    resolve(&units, &mut affine);
     for rec in records {
         let rec = rec.map_err(fmt)?;
         let line = rec.position().map_or(0, |p| p.line());
@@ -275,6 +286,7 @@ pub fn read_csv(
                 }
             }
             first = false;
+            resolve(&units, &mut affine);
             continue;
         }
         first = false;
@@ -291,8 +303,7 @@ pub fn read_csv(
             if !v.is_finite() {
                 return Err(bad(false));
             }
-            let v =
-                channels::convert(v, &units[k], specs[k].unit).expect("checked with the units row");
+            let v = affine[k].0 * v + affine[k].1;
             if !(specs[k].min..=specs[k].max).contains(&v) {
                 return Err(TelemetryError::OutOfRange {
                     file: file.into(),

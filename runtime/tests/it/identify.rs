@@ -3,55 +3,48 @@
 //! data preparation and the model algebra: the prepared states against the
 //! simulator's true ones, and the identified drag against the applied one.
 
-use model_spec::paramfile::ParamFile;
-use runtime::bike::FORCES_FILE;
 use runtime::gps::Reference;
 use runtime::identify;
-use runtime::logger::LoggerSetup;
 use runtime::prep::{self, REQUIRED};
-use runtime::race::Settings;
-use runtime::race::output::Recorder;
+use runtime::race::Snapshot;
+use runtime::race::output::{Logging, Recorded, record_race};
 use runtime::race::setup::Race;
-use runtime::telemetry::{ChannelMap, read_csv};
+use runtime::telemetry::{ChannelMap, Telemetry, read_csv};
 
-#[test]
-fn prepared_states_and_identified_drag_follow_the_truth() {
-    let dir = std::env::temp_dir().join(format!("bike-aim-id-{}", std::process::id()));
+/// Races `laps` laps of Sepang with `seed` into a fresh temporary directory
+/// and reads the telemetry back.
+fn simulated(
+    name: &str,
+    seed: u64,
+    laps: u32,
+    sensors: bool,
+    also: &mut dyn FnMut(&Snapshot),
+) -> (Race, Recorded, Telemetry, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("bike-aim-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let mut race = Race::new("Sepang", 2).expect("race setup");
-    let f = ParamFile::parse(FORCES_FILE, "forces").unwrap();
+    let mut race = Race::new("Sepang", seed).expect("race setup");
     let gps = Reference {
         lat: 2.76,
         lon: 101.74,
         alt: 20.0,
     };
-    let setup = LoggerSetup::from_file(&f, &race.bike.model, gps).unwrap();
-    let driveline = race.rider.driveline.clone();
-    let mut rec = Recorder::create(
-        &dir,
-        setup.clone(),
-        driveline.clone(),
-        race.bike.model.clone(),
-        2,
-    )
-    .unwrap();
-    rec.sensors = false;
-    let mut truth = Vec::new();
-    race.run(
-        1,
-        &Settings::default(),
-        &mut |s| {
-            rec.record(s).unwrap();
-            let a = s.loads.aero;
-            truth.push((s.time, *s.state, s.zdot, -a.force_p.x / a.q_dyn));
-        },
-        &mut |_| {},
-    )
-    .expect("the lap completes");
-    rec.finish().unwrap();
+    let logging = Logging { gps, seed, sensors };
+    let rec = record_race(&mut race, laps, &dir, &logging, also, &mut |_| {}).unwrap();
+    assert!(rec.result.is_ok(), "{:?}", rec.result);
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
     let tel = read_csv(&text, "telemetry.csv", &ChannelMap::default(), &REQUIRED).unwrap();
+    (race, rec, tel, dir)
+}
+
+#[test]
+fn prepared_states_and_identified_drag_follow_the_truth() {
+    let mut truth = Vec::new();
+    let (race, rec, tel, dir) = simulated("id", 2, 1, false, &mut |s| {
+        let a = s.loads.aero;
+        truth.push((s.time, *s.state, s.zdot, -a.force_p.x / a.q_dyn));
+    });
+    let (setup, driveline) = (rec.setup, rec.driveline);
     let prepared = prep::prepare(&tel, &race.bike.model, &setup, &driveline).unwrap();
     assert_eq!(prepared.len(), truth.len(), "nothing is dropped");
     // Over the samples the identification uses (the final AIM segment:
@@ -116,5 +109,99 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
         "identified c_D {got} against {want}"
     );
     assert_eq!(id.fits.len(), 7, "six Appendix B curves and Eq. 6.1");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The recovery check on simulator telemetry as shipped (sensor
+/// noise, quantisation and offsets on): the race's representative lap is
+/// identified, the same form (B.1) is fitted to the drag coefficients the
+/// simulator applied (truth.csv, averaged over the same laps and segments)
+/// over the same samples, and the two agree at zero lean within 3 %.
+#[test]
+fn identified_drag_at_zero_lean_recovers_the_truth() {
+    use runtime::analysis::average_laps;
+    use runtime::fit::{self, Form};
+    use runtime::representative::representative_lap;
+    let (race, rec, tel, dir) = simulated("rec", 4, 4, true, &mut |_| {});
+    let (setup, driveline) = (rec.setup, rec.driveline);
+    let (lap, averaging) = representative_lap(&tel).unwrap();
+    assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
+    let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
+    // The applied drag coefficient, averaged over the same laps and segments.
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let k = rdr
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "c_x")
+        .unwrap();
+    let c_x: Vec<f64> = rdr
+        .records()
+        .map(|r| r.unwrap()[k].parse().unwrap())
+        .collect();
+    let truth = average_laps(&c_x, &averaging.ranges);
+    assert_eq!(truth.len(), lap.len());
+    let dt = 0.01;
+    let (mut x, mut y_id, mut y_truth) = (Vec::new(), Vec::new(), Vec::new());
+    for s in id.samples.iter().filter(|s| s.aim_segment) {
+        x.push(s.lean_deg.to_radians());
+        y_id.push(s.c_force[0]);
+        y_truth.push(truth[(s.t / dt).round() as usize]);
+    }
+    let fi = fit::fit(Form::ExpPair, &x, &y_id).unwrap();
+    let ft = fit::fit(Form::ExpPair, &x, &y_truth).unwrap();
+    let (c_id, c_truth) = (
+        Form::ExpPair.eval(&fi.coefficients, 0.0),
+        Form::ExpPair.eval(&ft.coefficients, 0.0),
+    );
+    eprintln!(
+        "B.1 at zero lean over {} samples of {} averaged laps: identified {c_id:.4}, truth {c_truth:.4} ({:+.2} %)",
+        x.len(),
+        averaging.laps_used.len(),
+        100.0 * (c_id / c_truth - 1.0)
+    );
+    assert!(
+        (c_id / c_truth - 1.0).abs() < 0.03,
+        "c_D(0) {c_id} against {c_truth}"
+    );
+    // The other five curves, for the record (not yet within their bands: see the closing note).
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
+    for (q, name, form, moment) in [
+        (1, "c_y", Form::ExpPair, false),
+        (2, "c_z", Form::ExpPair, false),
+        (0, "c_mx", Form::Poly(3), true),
+        (1, "c_my", Form::Poly(3), true),
+        (2, "c_mz", Form::Poly(1), true),
+    ] {
+        let k = h.iter().position(|c| c == name).unwrap();
+        let col: Vec<f64> = rows.iter().map(|r| r[k].parse().unwrap()).collect();
+        let tr = average_laps(&col, &averaging.ranges);
+        let yi: Vec<f64> = seg
+            .iter()
+            .map(|s| if moment { s.c_moment[q] } else { s.c_force[q] })
+            .collect();
+        let yt: Vec<f64> = seg
+            .iter()
+            .map(|s| tr[(s.t / dt).round() as usize])
+            .collect();
+        match (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
+            (Ok(fi), Ok(ft)) => {
+                let at = |f: &fit::Fit, l: f64| form.eval(&f.coefficients, l);
+                eprintln!(
+                    "{name}: identified/truth at lean -0.8, 0, 0.8 rad: {:+.3}/{:+.3} {:+.3}/{:+.3} {:+.3}/{:+.3}",
+                    at(&fi, -0.8),
+                    at(&ft, -0.8),
+                    at(&fi, 0.0),
+                    at(&ft, 0.0),
+                    at(&fi, 0.8),
+                    at(&ft, 0.8)
+                );
+            }
+            (a, b) => eprintln!("{name}: {:?} {:?}", a.err(), b.err()),
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
