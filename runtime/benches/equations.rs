@@ -185,11 +185,62 @@ fn bench_race(c: &mut Criterion) {
     g.finish();
 }
 
+/// The per-sample AIM core of the identification (tyre-load solve, q_aim,
+/// extraction in patch axes, Eq. 4.50 coefficients) over 1,000 states of a
+/// race lap; the target is one million samples per second.
+fn bench_aim(c: &mut Criterion) {
+    use runtime::forces::internal::Inputs;
+    use runtime::identify::per_sample;
+    use runtime::prep::Prepared;
+    use runtime::race::Settings;
+    use runtime::race::setup::Race;
+    let mut race = Race::new("Sepang", 1).expect("race setup");
+    let mut samples = Vec::new();
+    race.run(
+        1,
+        &Settings::default(),
+        &mut |s| {
+            if samples.len() < 1000 && (s.time * 100.0).round() as u64 % 10 == 0 {
+                samples.push(Prepared {
+                    t: s.time,
+                    lap: 1,
+                    lap_time: s.lap_time,
+                    state: *s.state,
+                    zdot: s.zdot,
+                    inputs: Inputs {
+                        steer_torque: 0.0,
+                        ..s.command.inputs
+                    },
+                    v: s.state.z[0].hypot(s.state.z[1]),
+                    a: 0.0,
+                    lean: 0.0,
+                });
+            }
+        },
+        &mut |_| {},
+    )
+    .expect("the lap completes");
+    let bike = race.bike.clone();
+    let mut g = c.benchmark_group("aim");
+    g.throughput(criterion::Throughput::Elements(samples.len() as u64));
+    g.bench_function("per_sample_core_1000", |b| {
+        b.iter(|| {
+            samples
+                .iter()
+                .filter_map(|p| per_sample(&bike, black_box(p)))
+                .map(|(r, _, q, l)| runtime::aim::coefficients(&r, q, l).0[0])
+                .sum::<f64>()
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
     bench_equations,
     bench_codegen,
     bench_simulation,
-    bench_race
+    bench_race,
+    bench_aim
 );
 criterion_main!(benches);

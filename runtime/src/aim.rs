@@ -43,6 +43,14 @@ pub fn per_sample(
         let inertia: f64 = (0..N_Z).map(|j| mm[i][j] * zdot[j]).sum();
         q_aim[i] = inertia - q_act[i] - qa[i] - qg[i];
     }
+    extract(m, y, &q_aim, a_ip)
+}
+
+/// The AIM force and moment of Sec. 4.6.2 from generalized AIM forces
+/// already formed (e.g. by `runtime::aim_loads::solve`), in inertial,
+/// chassis and road-patch (`a_ip`) axes.
+pub fn extract(m: &Model, y: &[f64; N_Y], q_aim: &[f64; N_Z], a_ip: &Matrix3<f64>) -> Aim {
+    let q_aim = *q_aim;
     let rows: [f64; 9] = std::array::from_fn(|k| a_ip[(k / 3, k % 3)]);
     let (mut fi, mut m1, mut m0, mut fp, mut mp) =
         ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);

@@ -18,7 +18,7 @@
 //! load, also linear in `F_z`. The six chassis rows then give `q_aim`.
 
 use generated::racebike::{self, N_Z};
-use nalgebra::{Matrix5, Vector3, Vector5};
+use nalgebra::Vector3;
 
 use crate::bike::Bike;
 use crate::forces::internal::{self, I_DELTA, Inputs};
@@ -45,6 +45,8 @@ pub struct Solved {
     pub steer_torque: f64,
     /// Passes of the friction-ellipse iteration.
     pub passes: usize,
+    /// Rear and front contact points (with the state's deflection), inertial axes, m.
+    pub contacts: (Vector3<f64>, Vector3<f64>),
 }
 
 /// Lateral force per unit load before the friction ellipse: camber thrust
@@ -57,6 +59,35 @@ fn lateral_per_load(p: &TyreParams, c: &Contact) -> f64 {
 /// Rolling-resistance moment per unit load, N m / N.
 fn rolling_per_load(p: &TyreParams, c: &Contact) -> f64 {
     -p.f_rr * c.r_e * (c.omega * c.r_e / p.v_reg).tanh()
+}
+
+/// `A x = b` for 5 x 5 by Gaussian elimination with partial pivoting,
+/// written out for the fixed size (nalgebra's generic LU was 40 % of the
+/// per-sample cost); `None` when A is singular.
+fn solve5(mut a: [[f64; 5]; 5], mut b: [f64; 5]) -> Option<[f64; 5]> {
+    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..5 {
+        let p = (k..5).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
+        if !(a[p][k].abs() > 1e-13 * scale) {
+            return None;
+        }
+        a.swap(k, p);
+        b.swap(k, p);
+        let inv = 1.0 / a[k][k];
+        for i in k + 1..5 {
+            let f = a[i][k] * inv;
+            for j in k..5 {
+                a[i][j] -= f * a[k][j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = [0.0; 5];
+    for i in (0..5).rev() {
+        let s: f64 = (i + 1..5).map(|j| a[i][j] * x[j]).sum();
+        x[i] = (b[i] - s) / a[i][i];
+    }
+    Some(x)
 }
 
 /// Solves for the tyre forces and the steering torque at state `s` with
@@ -110,41 +141,71 @@ pub fn solve(
         rolling_per_load(&bike.tyre_h, &ch),
         rolling_per_load(&bike.tyre_v, &cv),
     );
+    // Columns of the unknowns; the normal-load columns are the load's own
+    // column plus c_lat g times the unit lateral column, so each pass of the
+    // ellipse iteration only re-mixes precomputed columns.
     let col_fx = (unit(&ch, 1.0, 0.0, 0.0, 0.0), unit(&cv, 1.0, 0.0, 0.0, 0.0));
+    let col_fz = (unit(&ch, 0.0, 0.0, 1.0, rh), unit(&cv, 0.0, 0.0, 1.0, rv));
+    let col_fy = (unit(&ch, 0.0, gh, 0.0, 0.0), unit(&cv, 0.0, gv, 0.0, 0.0));
     let mut steer = [0.0; N_Z];
     steer[I_DELTA] = 1.0;
-    let b = Vector5::from_iterator(INTERNAL.iter().map(|&i| lhs[i]));
-    let (mut c_lat, mut u, mut passes) = ((1.0, 1.0), Vector5::zeros(), 0);
-    let mut cols: [[f64; N_Z]; 5] = [[0.0; N_Z]; 5];
+    let b: [f64; 5] = std::array::from_fn(|r| lhs[INTERNAL[r]]);
+    let (mut c_lat, mut u, mut passes) = ((1.0, 1.0), [0.0; 5], 0);
+    let column = |k: usize, c_lat: (f64, f64), i: usize| match k {
+        0 => col_fx.0[i],
+        1 => col_fx.1[i],
+        2 => col_fz.0[i] + c_lat.0 * col_fy.0[i],
+        3 => col_fz.1[i] + c_lat.1 * col_fy.1[i],
+        _ => steer[i],
+    };
+    let ellipse = |fx: f64, fz: f64, p: &TyreParams| {
+        let fx0 = p.fx_max * fz;
+        if fx0 > 0.0 {
+            (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
+        } else {
+            0.0
+        }
+    };
+    // Fixed point c = ellipse(u(c)), by the secant method on g(c) = ellipse(u(c)) - c
+    // for each wheel (plain iteration contracts by only ~0.5 per pass when
+    // the tyres use much of their grip).
+    let mut prev: Option<((f64, f64), (f64, f64))> = None;
     for pass in 1..=50 {
         passes = pass;
-        cols = [
-            col_fx.0,
-            col_fx.1,
-            unit(&ch, 0.0, c_lat.0 * gh, 1.0, rh),
-            unit(&cv, 0.0, c_lat.1 * gv, 1.0, rv),
-            steer,
-        ];
-        let a = Matrix5::from_fn(|r, k| cols[k][INTERNAL[r]]);
-        u = a.lu().solve(&b)?;
-        let ellipse = |fx: f64, fz: f64, p: &TyreParams| {
-            let fx0 = p.fx_max * fz;
-            if fx0 > 0.0 {
-                (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
-            } else {
-                0.0
-            }
-        };
-        let next = (
-            ellipse(u[0], u[2], &bike.tyre_h),
-            ellipse(u[1], u[3], &bike.tyre_v),
+        let a: [[f64; 5]; 5] =
+            std::array::from_fn(|r| std::array::from_fn(|k| column(k, c_lat, INTERNAL[r])));
+        u = solve5(a, b)?;
+        let g = (
+            ellipse(u[0], u[2], &bike.tyre_h) - c_lat.0,
+            ellipse(u[1], u[3], &bike.tyre_v) - c_lat.1,
         );
-        let change = (next.0 - c_lat.0).abs().max((next.1 - c_lat.1).abs());
-        c_lat = next;
-        if change < 1e-12 {
+        // 1e-10 in the ellipse factor is 1e-10 of the lateral force.
+        if g.0.abs().max(g.1.abs()) < 1e-10 {
             break;
         }
+        let secant = |c: f64, gc: f64, cp: f64, gp: f64| {
+            let d = gc - gp;
+            if d.abs() > 1e-14 && (c - cp).abs() > 1e-14 {
+                (c - gc * (c - cp) / d).clamp(0.0, 1.0)
+            } else {
+                (c + gc).clamp(0.0, 1.0)
+            }
+        };
+        let next = match prev {
+            Some((cp, gp)) => (
+                secant(c_lat.0, g.0, cp.0, gp.0),
+                secant(c_lat.1, g.1, cp.1, gp.1),
+            ),
+            None => (
+                (c_lat.0 + g.0).clamp(0.0, 1.0),
+                (c_lat.1 + g.1).clamp(0.0, 1.0),
+            ),
+        };
+        prev = Some((c_lat, g));
+        c_lat = next;
     }
+    let cols: [[f64; N_Z]; 5] =
+        std::array::from_fn(|k| std::array::from_fn(|i| column(k, c_lat, i)));
     let mut q_act = q_known;
     for (k, col) in cols.iter().enumerate() {
         for i in 0..N_Z {
@@ -160,5 +221,6 @@ pub fn solve(
         fz: (u[2], u[3]),
         steer_torque: u[4],
         passes,
+        contacts: (ch.point, cv.point),
     })
 }

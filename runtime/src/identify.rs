@@ -120,14 +120,11 @@ pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Sol
     racebike::f_AIC(m, &p.state.y, &mut a);
     let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
     let a_ip = aero::patch_axes(&a_ic, &up);
-    let r = aim::per_sample(m, &p.state.y, &p.state.z, &p.zdot, &solved.q_act, &a_ip);
+    let r = aim::extract(m, &p.state.y, &solved.q_aim, &a_ip);
     let v = Vector3::new(p.state.z[0], p.state.z[1], p.state.z[2]);
     let q_dyn = 0.5 * bike.air.density() * v.norm_squared();
-    let (mut h4, mut v4) = ([0.0; 3], [0.0; 3]);
-    let n = [0.0, 0.0, 1.0];
-    racebike::f_rH4I(m, &p.state.y, &n, &[0.0], &mut h4);
-    racebike::f_rV4I(m, &p.state.y, &n, &[0.0], &mut v4);
-    let wheelbase = (Vector3::from(v4) - Vector3::from(h4)).norm();
+    // Eq. 5.11: the distance of the contact points.
+    let wheelbase = (solved.contacts.1 - solved.contacts.0).norm();
     Some((r, solved, q_dyn, wheelbase))
 }
 
@@ -262,12 +259,15 @@ pub fn identify(
     let deflections: Vec<(f64, f64)> = first
         .iter()
         .map(|p| {
-            per_sample(bike, p).map_or((0.0, 0.0), |(_, s, _, _)| {
-                (
-                    s.fz.0.max(0.0) / bike.tyre_h.c_z,
-                    s.fz.1.max(0.0) / bike.tyre_v.c_z,
-                )
-            })
+            aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z()).map_or(
+                (0.0, 0.0),
+                |s| {
+                    (
+                        s.fz.0.max(0.0) / bike.tyre_h.c_z,
+                        s.fz.1.max(0.0) / bike.tyre_v.c_z,
+                    )
+                },
+            )
         })
         .collect();
     let prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
