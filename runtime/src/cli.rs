@@ -16,7 +16,8 @@ use crate::evaluator::{Compiled, Evaluator, Interpreted};
 #[command(name = "bike-aim", version, about)]
 pub struct Cli {
     /// What to do; without a command, races the built-in Moto2-like bike for
-    /// 21 laps of Sepang (`simulate` with its defaults).
+    /// 21 laps of Sepang and identifies the AIM forces from its telemetry
+    /// (`identify` without a telemetry file).
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -89,13 +90,13 @@ fn load_spec(path: &Path) -> Result<model_spec::Spec> {
 
 /// Runs the CLI.
 pub fn run(cli: Cli) -> Result<()> {
-    let default_race = Command::Simulate {
-        track: "Sepang".into(),
-        laps: 21,
-        seed: 1,
+    // The default job: race the built-in 21 laps, then identify them.
+    let default_job = Command::Identify {
+        telemetry: None,
+        map: None,
         out: None,
     };
-    match cli.command.unwrap_or(default_race) {
+    match cli.command.unwrap_or(default_job) {
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
         Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),

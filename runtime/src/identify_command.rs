@@ -70,7 +70,7 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
-    write(&id, &averaging, &out)?;
+    write(&id, &averaging, &out, &file.display().to_string())?;
     println!(
         "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
         averaging.laps_used.len(),
@@ -98,12 +98,15 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
             coeffs.join(", ")
         );
     }
-    println!("wrote {}/coefficients.json, aim.csv", out.display());
+    println!(
+        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG)",
+        out.display()
+    );
     Ok(())
 }
 
 /// Writes the report files (refusing to overwrite earlier ones).
-fn write(id: &Identification, averaging: &Averaging, out: &Path) -> Result<()> {
+fn write(id: &Identification, averaging: &Averaging, out: &Path, source: &str) -> Result<()> {
     std::fs::create_dir_all(out)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
@@ -186,5 +189,14 @@ fn write(id: &Identification, averaging: &Averaging, out: &Path) -> Result<()> {
         w.write_record(&r).into_diagnostic()?;
     }
     w.flush().into_diagnostic()?;
+    let plots = crate::report::plots(id);
+    for (name, svg) in &plots {
+        use std::io::Write as _;
+        create(name)?.write_all(svg.as_bytes()).into_diagnostic()?;
+    }
+    use std::io::Write as _;
+    create("index.html")?
+        .write_all(crate::report::index_html(id, averaging, &plots, source).as_bytes())
+        .into_diagnostic()?;
     Ok(())
 }

@@ -43,6 +43,7 @@ pub mod logger;
 pub mod prep;
 pub mod race;
 pub mod reference;
+pub mod report;
 pub mod representative;
 pub mod rider;
 pub mod schedule;

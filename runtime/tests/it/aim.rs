@@ -145,4 +145,3 @@ fn load_solve_recovers_tyre_loads_steering_torque_and_aero_along_the_race() {
         "AIM vs applied aero: worst error {worst_aero:e} of the weight"
     );
 }
-

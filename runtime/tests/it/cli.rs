@@ -239,3 +239,71 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
     assert!(!ok && stderr.contains("Nowhere"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn identify_names_the_channel_and_row_of_bad_telemetry() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-badtel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let names = runtime::prep::REQUIRED;
+    let row = |t: f64| -> Vec<String> {
+        names
+            .iter()
+            .map(|n| match *n {
+                "Time" | "NTime" => format!("{t}"),
+                "NLap" => "1".into(),
+                "GPS_Latitude" => "2.76".into(),
+                "GPS_Longitude" => "101.74".into(),
+                "vWhF" | "vWhR" => "150".into(),
+                _ => "0".into(),
+            })
+            .collect()
+    };
+    let mut rows: Vec<Vec<String>> = (0..4).map(|i| row(i as f64 * 0.01)).collect();
+    let lean = names.iter().position(|n| *n == "aLean").unwrap();
+    rows[2][lean] = "abc".into();
+    let csv = |rows: &[Vec<String>], skip: Option<usize>| -> String {
+        let keep = |v: &[String]| -> String {
+            v.iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != skip)
+                .map(|(_, x)| x.clone())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        let head: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+        std::iter::once(keep(&head))
+            .chain(rows.iter().map(|r| keep(r)))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let bad_value = dir.join("bad_value.csv");
+    std::fs::write(&bad_value, csv(&rows, None)).unwrap();
+    let (ok, _, err) = bike_aim(
+        &[
+            "identify",
+            bad_value.to_str().unwrap(),
+            "--out",
+            dir.join("o1").to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!ok && err.contains("aLean") && err.contains(":4"), "{err}");
+    let missing = dir.join("missing.csv");
+    std::fs::write(&missing, csv(&rows, Some(lean))).unwrap();
+    let (ok, _, err) = bike_aim(
+        &[
+            "identify",
+            missing.to_str().unwrap(),
+            "--out",
+            dir.join("o2").to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(
+        !ok && err.contains("missing channel") && err.contains("aLean"),
+        "{err}"
+    );
+    let (ok, _, err) = bike_aim(&["identify", dir.join("nope.csv").to_str().unwrap()], "");
+    assert!(!ok && err.contains("cannot read"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
