@@ -85,6 +85,17 @@ pub struct FitReport {
     pub segment: String,
 }
 
+impl FitReport {
+    /// "name = value (lower, upper)" per coefficient, for tables and logs.
+    pub fn coefficient_texts(&self) -> Vec<String> {
+        self.coefficients
+            .iter()
+            .zip(&self.bounds)
+            .map(|((n, v), (lo, hi))| format!("{n} = {v:.5} ({lo:.5}, {hi:.5})"))
+            .collect()
+    }
+}
+
 /// The identification.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Identification {

@@ -83,12 +83,7 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         started.elapsed()
     );
     for fr in &id.fits {
-        let coeffs: Vec<String> = fr
-            .coefficients
-            .iter()
-            .zip(&fr.bounds)
-            .map(|((n, v), (lo, hi))| format!("{n} = {v:.5} ({lo:.5}, {hi:.5})"))
-            .collect();
+        let coeffs = fr.coefficient_texts();
         println!(
             "  {:8} vs {:16} Eq. {:4} R^2 {:.3}  {}",
             fr.quantity,

@@ -194,7 +194,7 @@ fn esc(t: &str) -> String {
 }
 
 /// Every `k`-th sample, at most `max` points.
-fn thin<'a>(s: &'a [AimSample], max: usize) -> impl Iterator<Item = &'a AimSample> {
+fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
     s.iter().step_by((s.len() / max.max(1)).max(1))
 }
 
@@ -248,26 +248,18 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
             .map(|x| (x.distance, f(x)))
             .collect::<Vec<_>>()
     };
-    let forces = [
-        Series {
-            name: "F_x".into(),
-            points: over(&|x| x.force_p[0]),
-            line: true,
-            colour: PALETTE[0],
-        },
-        Series {
-            name: "F_y".into(),
-            points: over(&|x| x.force_p[1]),
-            line: true,
-            colour: PALETTE[1],
-        },
-        Series {
-            name: "F_z".into(),
-            points: over(&|x| x.force_p[2]),
-            line: true,
-            colour: PALETTE[2],
-        },
-    ];
+    let lines =
+        |names: [&str; 3], value: &dyn Fn(&AimSample) -> [f64; 3], first: usize| -> Vec<Series> {
+            (0..3)
+                .map(|k| Series {
+                    name: names[k].into(),
+                    points: over(&|x| value(x)[k]),
+                    line: true,
+                    colour: PALETTE[first + k],
+                })
+                .collect()
+        };
+    let forces = lines(["F_x", "F_y", "F_z"], &|x| x.force_p, 0);
     out.push((
         "aim_forces.svg".into(),
         svg_plot(
@@ -277,26 +269,11 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
             &forces,
         ),
     ));
-    let moments = [
-        Series {
-            name: "M_x (roll)".into(),
-            points: over(&|x| x.moment_p[0]),
-            line: true,
-            colour: PALETTE[3],
-        },
-        Series {
-            name: "M_y (pitch)".into(),
-            points: over(&|x| x.moment_p[1]),
-            line: true,
-            colour: PALETTE[4],
-        },
-        Series {
-            name: "M_z (yaw)".into(),
-            points: over(&|x| x.moment_p[2]),
-            line: true,
-            colour: PALETTE[5],
-        },
-    ];
+    let moments = lines(
+        ["M_x (roll)", "M_y (pitch)", "M_z (yaw)"],
+        &|x| x.moment_p,
+        3,
+    );
     out.push((
         "aim_moments.svg".into(),
         svg_plot(
@@ -420,12 +397,7 @@ pub fn index_html(
     );
     h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>R&sup2;</th><th>samples</th></tr>");
     for f in &id.fits {
-        let c: Vec<String> = f
-            .coefficients
-            .iter()
-            .zip(&f.bounds)
-            .map(|((n, v), (lo, hi))| format!("{n} = {v:.5} ({lo:.5}, {hi:.5})"))
-            .collect();
+        let c = f.coefficient_texts();
         let _ = write!(
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{:.4}</td><td>{}</td></tr>",
