@@ -276,6 +276,12 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     let t = StudentsT::new(0.0, 1.0, dof)
         .expect("dof > 0")
         .inverse_cdf(0.975);
+    // A form that degenerates on the data (e.g. a e^{bx} + c e^{-bx} with
+    // b -> 0 and a ~ -c on a nearly linear curve) has no finite covariance:
+    // say so instead of reporting NaN bounds.
+    if (0..p).any(|i| !(cov[(i, i)].is_finite() && cov[(i, i)] >= 0.0)) {
+        return Err(FitError::Singular(form.formula()));
+    }
     let bounds = (0..p)
         .map(|i| (c[i] - t * cov[(i, i)].sqrt(), c[i] + t * cov[(i, i)].sqrt()))
         .collect();

@@ -83,6 +83,8 @@ pub struct FitReport {
     pub samples: usize,
     /// Segment definition.
     pub segment: String,
+    /// Why the fit failed, when it did (the data do not determine the form).
+    pub failed: Option<String>,
 }
 
 impl FitReport {
@@ -111,19 +113,64 @@ pub enum IdentifyError {
     /// The data preparation failed.
     #[error(transparent)]
     Prep(#[from] prep::PrepError),
-    /// No sample lies in the segment a fit needs.
-    #[error("fit of {quantity}: {source}")]
-    Fit {
-        /// Quantity.
-        quantity: String,
-        /// Cause.
-        source: fit::FitError,
-    },
 }
 
-/// AIM load of one prepared sample: the AIM load, the solved tyre forces,
-/// the dynamic pressure and the wheelbase.
+/// The prepared sample with the chassis turned by the sideslip angle
+/// `beta` about the vertical (heading = course - beta): the velocity keeps
+/// the course, the accelerometer's reading turns with the chassis.
+fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
+    let turn = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, -beta);
+    let q = turn
+        * nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            p.state.y[3],
+            p.state.y[4],
+            p.state.y[5],
+            p.state.y[6],
+        ));
+    let mut out = p.clone();
+    (
+        out.state.y[3],
+        out.state.y[4],
+        out.state.y[5],
+        out.state.y[6],
+    ) = (q.w, q.i, q.j, q.k);
+    let a = turn * Vector3::new(p.zdot[0], p.zdot[1], p.zdot[2]);
+    out.zdot[..3].copy_from_slice(a.as_slice());
+    out
+}
+
+/// AIM load of one prepared sample with the sideslip the telemetry does not
+/// measure: the GPS gives the course, not the chassis heading, and the
+/// lateral tyre forces depend on the slip angles through it. The sideslip
+/// angle is solved (secant method) so that the AIM side force vanishes, the
+/// one assumption that closes the lateral balance: the identified side
+/// force is zero by construction and reported as such, while roll and yaw
+/// moments, lift and drag follow from consistent tyre forces.
 pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+    let side = |beta: f64| -> Option<(f64, (aim::Aim, aim_loads::Solved, f64, f64))> {
+        let r = per_sample_at(bike, &with_sideslip(p, beta))?;
+        Some((r.0.force_p.y, r))
+    };
+    let (mut b0, mut b1) = (0.0, 0.005);
+    let (mut f0, mut r0) = side(b0)?;
+    if f0.abs() < 1e-6 {
+        return Some(r0);
+    }
+    for _ in 0..8 {
+        let (f1, r1) = side(b1)?;
+        if f1.abs() < 1e-3 || (f1 - f0).abs() < 1e-12 {
+            return Some(r1);
+        }
+        let b2 = (b1 - f1 * (b1 - b0) / (f1 - f0)).clamp(-0.2, 0.2);
+        (b0, f0, r0) = (b1, f1, r1);
+        b1 = b2;
+    }
+    Some(r0)
+}
+
+/// AIM load of one prepared sample as prepared: the AIM load, the solved
+/// tyre forces, the dynamic pressure and the wheelbase.
+pub fn per_sample_at(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
     let m = &bike.model;
     let up = Vector3::z();
     let solved = aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &up)?;
@@ -141,7 +188,7 @@ pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Sol
 
 /// The six coefficient fits against lean (Appendix B) and the drag fit
 /// against speed (Eq. 6.1) over the final AIM segment.
-fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
+fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     let seg: Vec<&AimSample> = samples.iter().filter(|s| s.aim_segment).collect();
     let lean: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
     let mut out = Vec::new();
@@ -152,11 +199,26 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
                    x: &[f64],
                    y: Vec<f64>,
                    segment: &str|
-     -> Result<(), IdentifyError> {
-        let f = fit::fit(form, x, &y).map_err(|source| IdentifyError::Fit {
-            quantity: quantity.into(),
-            source,
-        })?;
+     -> bool {
+        let f = match fit::fit(form, x, &y) {
+            Ok(f) => f,
+            Err(e) => {
+                // Reported, not fatal: the other curves still stand.
+                out.push(FitReport {
+                    quantity: quantity.into(),
+                    against: against.into(),
+                    equation: equation.into(),
+                    form: form.formula(),
+                    coefficients: Vec::new(),
+                    bounds: Vec::new(),
+                    r2: f64::NAN,
+                    samples: x.len(),
+                    segment: segment.into(),
+                    failed: Some(e.to_string()),
+                });
+                return false;
+            }
+        };
         let names: Vec<String> = match form {
             Form::ExpPair => vec!["a".into(), "b".into(), "c".into()],
             Form::ExpSaturation => vec!["d".into(), "k".into(), "b".into()],
@@ -175,8 +237,9 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
             r2: f.r2,
             samples: f.n,
             segment: segment.into(),
+            failed: None,
         });
-        Ok(())
+        true
     };
     let final_seg = "final AIM segment: a > 0, v > 30 m/s, |chi| < 1.3";
     let by = |k: usize, moment: bool| -> Vec<f64> {
@@ -192,7 +255,7 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(0, false),
         final_seg,
-    )?;
+    );
     one(
         "c_Y",
         "lean angle, rad",
@@ -201,8 +264,8 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(1, false),
         final_seg,
-    )?;
-    one(
+    );
+    let lift_fitted = one(
         "c_L",
         "lean angle, rad",
         "B.3",
@@ -210,7 +273,20 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(2, false),
         final_seg,
-    )?;
+    );
+    // B.3 degenerates on a lift that hardly varies with lean (a ~ -c,
+    // b -> 0): then a quadratic in lean stands in, marked as such.
+    if !lift_fitted {
+        one(
+            "c_L",
+            "lean angle, rad",
+            "quadratic (B.3 degenerate)",
+            Form::Poly(2),
+            &lean,
+            by(2, false),
+            final_seg,
+        );
+    }
     one(
         "c_roll",
         "lean angle, rad",
@@ -219,7 +295,7 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(0, true),
         final_seg,
-    )?;
+    );
     one(
         "c_pitch",
         "lean angle, rad",
@@ -228,7 +304,7 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(1, true),
         final_seg,
-    )?;
+    );
     one(
         "c_yaw",
         "lean angle, rad",
@@ -237,7 +313,7 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &lean,
         by(2, true),
         final_seg,
-    )?;
+    );
     // Drag against speed at small lean (lean group 1), Eq. 6.1.
     let upright: Vec<&&AimSample> = seg.iter().filter(|s| s.lean_deg.abs() < 20.0).collect();
     let v: Vec<f64> = upright.iter().map(|s| s.v).collect();
@@ -250,8 +326,8 @@ fn fits(samples: &[AimSample]) -> Result<Vec<FitReport>, IdentifyError> {
         &v,
         cd,
         "final AIM segment with |lean| < 20 deg",
-    )?;
-    Ok(out)
+    );
+    out
 }
 
 /// Identifies the AIM loads of `tel`.
@@ -332,6 +408,6 @@ pub fn identify(
             steer_torque: solved.steer_torque,
         });
     }
-    let fits = fits(&samples)?;
+    let fits = fits(&samples);
     Ok(Identification { samples, fits })
 }

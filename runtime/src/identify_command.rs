@@ -83,7 +83,10 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         started.elapsed()
     );
     for fr in &id.fits {
-        let coeffs = fr.coefficient_texts();
+        let coeffs = match &fr.failed {
+            Some(why) => vec![format!("no fit: {why}")],
+            None => fr.coefficient_texts(),
+        };
         println!(
             "  {:8} vs {:16} Eq. {:4} R^2 {:.3}  {}",
             fr.quantity,

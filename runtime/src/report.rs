@@ -199,10 +199,14 @@ fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
 }
 
 fn fit_curve(f: &FitReport, lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    if f.failed.is_some() {
+        return Vec::new();
+    }
     let form = match f.equation.as_str() {
         "B.1" | "B.2" | "B.3" => Form::ExpPair,
         "6.1" => Form::ExpSaturation,
         "B.6" => Form::Poly(1),
+        e if e.starts_with("quadratic") => Form::Poly(2),
         _ => Form::Poly(3),
     };
     let c: Vec<f64> = f.coefficients.iter().map(|(_, v)| *v).collect();
@@ -397,7 +401,10 @@ pub fn index_html(
     );
     h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>R&sup2;</th><th>samples</th></tr>");
     for f in &id.fits {
-        let c = f.coefficient_texts();
+        let c = match &f.failed {
+            Some(why) => vec![format!("no fit: {why}")],
+            None => f.coefficient_texts(),
+        };
         let _ = write!(
             h,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{:.4}</td><td>{}</td></tr>",
