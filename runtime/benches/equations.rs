@@ -190,7 +190,7 @@ fn bench_race(c: &mut Criterion) {
 /// race lap; the target is one million samples per second.
 fn bench_aim(c: &mut Criterion) {
     use runtime::forces::internal::Inputs;
-    use runtime::identify::per_sample;
+    use runtime::identify::{per_sample, per_sample_at};
     use runtime::prep::Prepared;
     use runtime::race::Settings;
     use runtime::race::setup::Race;
@@ -223,15 +223,25 @@ fn bench_aim(c: &mut Criterion) {
     let bike = race.bike.clone();
     let mut g = c.benchmark_group("aim");
     g.throughput(criterion::Throughput::Elements(samples.len() as u64));
-    g.bench_function("per_sample_core_1000", |b| {
-        b.iter(|| {
-            samples
-                .iter()
-                .filter_map(|p| per_sample(&bike, black_box(p)))
-                .map(|(r, _, q, l)| runtime::aim::coefficients(&r, q, l).0[0])
-                .sum::<f64>()
-        })
-    });
+    type PerSample = fn(
+        &runtime::bike::Bike,
+        &Prepared,
+    ) -> Option<(runtime::aim::Aim, runtime::aim_loads::Solved, f64, f64)>;
+    let cases: [(&str, PerSample); 2] = [
+        ("per_sample_core_1000", per_sample_at),
+        ("per_sample_with_sideslip_solve_1000", per_sample),
+    ];
+    for (name, f) in cases {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                samples
+                    .iter()
+                    .filter_map(|p| f(&bike, black_box(p)))
+                    .map(|(r, _, q, l)| runtime::aim::coefficients(&r, q, l).0[0])
+                    .sum::<f64>()
+            })
+        });
+    }
     g.finish();
 }
 

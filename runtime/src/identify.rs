@@ -147,25 +147,37 @@ fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
 /// force is zero by construction and reported as such, while roll and yaw
 /// moments, lift and drag follow from consistent tyre forces.
 pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+    per_sample_from(bike, p, 0.0).map(|(r, _)| r)
+}
+
+/// The per-sample AIM load and sideslip angle of [`per_sample`], with the
+/// secant iteration started at `guess` (the previous sample's sideslip).
+pub fn per_sample_from(
+    bike: &Bike,
+    p: &Prepared,
+    guess: f64,
+) -> Option<((aim::Aim, aim_loads::Solved, f64, f64), f64)> {
     let side = |beta: f64| -> Option<(f64, (aim::Aim, aim_loads::Solved, f64, f64))> {
         let r = per_sample_at(bike, &with_sideslip(p, beta))?;
         Some((r.0.force_p.y, r))
     };
-    let (mut b0, mut b1) = (0.0, 0.005);
+    // 0.1 N of side force is ~1e-4 of a coefficient at 30 m/s.
+    let tolerance = 0.1;
+    let (mut b0, mut b1) = (guess, guess + 0.002);
     let (mut f0, mut r0) = side(b0)?;
-    if f0.abs() < 1e-6 {
-        return Some(r0);
+    if f0.abs() < tolerance {
+        return Some((r0, b0));
     }
     for _ in 0..8 {
         let (f1, r1) = side(b1)?;
-        if f1.abs() < 1e-3 || (f1 - f0).abs() < 1e-12 {
-            return Some(r1);
+        if f1.abs() < tolerance || (f1 - f0).abs() < 1e-12 {
+            return Some((r1, b1));
         }
         let b2 = (b1 - f1 * (b1 - b0) / (f1 - f0)).clamp(-0.2, 0.2);
         (b0, f0, r0) = (b1, f1, r1);
         b1 = b2;
     }
-    Some(r0)
+    Some((r0, b0))
 }
 
 /// AIM load of one prepared sample as prepared: the AIM load, the solved
@@ -373,10 +385,12 @@ pub fn identify(
     // chi = (dphi/dt) / (dv/dt) from the smoothed derivatives.
     let dphi = savitzky_golay(&lean, dt, prep::WINDOW_HALF, 3).d1;
     let mut samples = Vec::with_capacity(n);
+    let mut sideslip = 0.0;
     for (i, p) in prepared.iter().enumerate() {
-        let Some((r, solved, q_dyn, wheelbase)) = per_sample(bike, p) else {
+        let Some(((r, solved, q_dyn, wheelbase), beta)) = per_sample_from(bike, p, sideslip) else {
             continue;
         };
+        sideslip = beta;
         let chi = if p.a.abs() > 1e-3 {
             dphi[i] / p.a
         } else {
