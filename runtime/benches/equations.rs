@@ -223,10 +223,7 @@ fn bench_aim(c: &mut Criterion) {
     let bike = race.bike.clone();
     let mut g = c.benchmark_group("aim");
     g.throughput(criterion::Throughput::Elements(samples.len() as u64));
-    type PerSample = fn(
-        &runtime::bike::Bike,
-        &Prepared,
-    ) -> Option<(runtime::aim::Aim, runtime::aim_loads::Solved, f64, f64)>;
+    type PerSample = fn(&runtime::bike::Bike, &Prepared) -> Option<runtime::identify::SampleLoad>;
     let cases: [(&str, PerSample); 2] = [
         ("per_sample_core_1000", per_sample_at),
         ("per_sample_with_sideslip_solve_1000", per_sample),
@@ -237,7 +234,7 @@ fn bench_aim(c: &mut Criterion) {
                 samples
                     .iter()
                     .filter_map(|p| f(&bike, black_box(p)))
-                    .map(|(r, _, q, l)| runtime::aim::coefficients(&r, q, l).0[0])
+                    .map(|l| l.coefficients().0[0])
                     .sum::<f64>()
             })
         });

@@ -95,10 +95,10 @@ fn main() {
                 },
                 ..p.clone()
             };
-            let Some((r, _, q_dyn, l)) = per_sample(bike, &q) else {
+            let Some(load) = per_sample(bike, &q) else {
                 continue;
             };
-            got += runtime::aim::coefficients(&r, q_dyn, l).0[0];
+            got += load.coefficients().0[0];
             want += cd;
         }
         println!("only {name:22}: c_D {:+.1} %", 100.0 * (got / want - 1.0));
@@ -128,12 +128,12 @@ fn main() {
                 },
                 ..p.clone()
             };
-            let Some((r, solved, q_dyn, l)) = per_sample(bike, &q) else {
+            let Some(load) = per_sample(bike, &q) else {
                 continue;
             };
-            got += runtime::aim::coefficients(&r, q_dyn, l).0[0];
+            got += load.coefficients().0[0];
             want += cd;
-            fzv += solved.fz.1 - fz_v;
+            fzv += load.loads.fz.1 - fz_v;
             n += 1;
         }
         println!(

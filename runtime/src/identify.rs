@@ -115,6 +115,26 @@ pub enum IdentifyError {
     Prep(#[from] prep::PrepError),
 }
 
+/// The AIM load of one sample and what it was formed with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleLoad {
+    /// AIM force and moment.
+    pub aim: aim::Aim,
+    /// Tyre forces and steering torque of the load solve.
+    pub loads: aim_loads::Solved,
+    /// Dynamic pressure, Pa.
+    pub q_dyn: f64,
+    /// Wheelbase l_ref (Eq. 5.11), m.
+    pub wheelbase: f64,
+}
+
+impl SampleLoad {
+    /// Coefficients of Eq. 4.50 (forces, moments).
+    pub fn coefficients(&self) -> ([f64; 3], [f64; 3]) {
+        aim::coefficients(&self.aim, self.q_dyn.max(1e-9), self.wheelbase)
+    }
+}
+
 /// The prepared sample with the chassis turned by the sideslip angle
 /// `beta` about the vertical (heading = course - beta): the velocity keeps
 /// the course, the accelerometer's reading turns with the chassis.
@@ -146,20 +166,16 @@ fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
 /// one assumption that closes the lateral balance: the identified side
 /// force is zero by construction and reported as such, while roll and yaw
 /// moments, lift and drag follow from consistent tyre forces.
-pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<SampleLoad> {
     per_sample_from(bike, p, 0.0).map(|(r, _)| r)
 }
 
 /// The per-sample AIM load and sideslip angle of [`per_sample`], with the
 /// secant iteration started at `guess` (the previous sample's sideslip).
-pub fn per_sample_from(
-    bike: &Bike,
-    p: &Prepared,
-    guess: f64,
-) -> Option<((aim::Aim, aim_loads::Solved, f64, f64), f64)> {
-    let side = |beta: f64| -> Option<(f64, (aim::Aim, aim_loads::Solved, f64, f64))> {
+pub fn per_sample_from(bike: &Bike, p: &Prepared, guess: f64) -> Option<(SampleLoad, f64)> {
+    let side = |beta: f64| -> Option<(f64, SampleLoad)> {
         let r = per_sample_at(bike, &with_sideslip(p, beta))?;
-        Some((r.0.force_p.y, r))
+        Some((r.aim.force_p.y, r))
     };
     // 0.1 N of side force is ~1e-4 of a coefficient at 30 m/s.
     let tolerance = 0.1;
@@ -182,7 +198,7 @@ pub fn per_sample_from(
 
 /// AIM load of one prepared sample as prepared: the AIM load, the solved
 /// tyre forces, the dynamic pressure and the wheelbase.
-pub fn per_sample_at(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::Solved, f64, f64)> {
+pub fn per_sample_at(bike: &Bike, p: &Prepared) -> Option<SampleLoad> {
     let m = &bike.model;
     let up = Vector3::z();
     let solved = aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &up)?;
@@ -195,7 +211,12 @@ pub fn per_sample_at(bike: &Bike, p: &Prepared) -> Option<(aim::Aim, aim_loads::
     let q_dyn = 0.5 * bike.air.density() * v.norm_squared();
     // Eq. 5.11: the distance of the contact points.
     let wheelbase = (solved.contacts.1 - solved.contacts.0).norm();
-    Some((r, solved, q_dyn, wheelbase))
+    Some(SampleLoad {
+        aim: r,
+        loads: solved,
+        q_dyn,
+        wheelbase,
+    })
 }
 
 /// The six coefficient fits against lean (Appendix B) and the drag fit
@@ -387,7 +408,7 @@ pub fn identify(
     let mut samples = Vec::with_capacity(n);
     let mut sideslip = 0.0;
     for (i, p) in prepared.iter().enumerate() {
-        let Some(((r, solved, q_dyn, wheelbase), beta)) = per_sample_from(bike, p, sideslip) else {
+        let Some((load, beta)) = per_sample_from(bike, p, sideslip) else {
             continue;
         };
         sideslip = beta;
@@ -396,7 +417,7 @@ pub fn identify(
         } else {
             dphi[i] / 1e-3f64.copysign(p.a)
         };
-        let (cf, cm) = aim::coefficients(&r, q_dyn.max(1e-9), wheelbase);
+        let (cf, cm) = load.coefficients();
         samples.push(AimSample {
             t: p.t,
             lap: p.lap,
@@ -411,15 +432,15 @@ pub fn identify(
                 analysis::lean_group(p.lean)
             ),
             aim_segment: aim_segment(p.a, p.v, chi),
-            force_p: r.force_p.into(),
-            moment_p: r.moment_p.into(),
+            force_p: load.aim.force_p.into(),
+            moment_p: load.aim.moment_p.into(),
             c_force: cf,
             c_moment: cm,
-            q_dyn,
-            wheelbase,
-            fz: solved.fz,
-            fx: solved.fx,
-            steer_torque: solved.steer_torque,
+            q_dyn: load.q_dyn,
+            wheelbase: load.wheelbase,
+            fz: load.loads.fz,
+            fx: load.loads.fx,
+            steer_torque: load.loads.steer_torque,
         });
     }
     let fits = fits(&samples);

@@ -85,7 +85,7 @@ pub struct Summary {
     pub accel_max_100ms: f64,
     /// Largest deceleration over 0.1 s windows, m/s^2.
     pub decel_max_100ms: f64,
-    /// Largest rear drive slip, and the mean on full throttle above 200 km/h.
+    /// Largest rear drive slip.
     pub drive_slip_max: f64,
     /// Mean rear drive slip on full throttle above 200 km/h.
     pub drive_slip_straights: f64,
