@@ -170,10 +170,19 @@ pub fn solve(
     // for each wheel (plain iteration contracts by only ~0.5 per pass when
     // the tyres use much of their grip).
     let mut prev: Option<((f64, f64), (f64, f64))> = None;
+    // The internal rows of the columns at c_lat = 0 and the lateral parts,
+    // so that a pass only adds two scaled columns.
+    let base: [[f64; 5]; 5] =
+        std::array::from_fn(|r| std::array::from_fn(|k| column(k, (0.0, 0.0), INTERNAL[r])));
+    let lat: [(f64, f64); 5] =
+        std::array::from_fn(|r| (col_fy.0[INTERNAL[r]], col_fy.1[INTERNAL[r]]));
     for pass in 1..=50 {
         passes = pass;
-        let a: [[f64; 5]; 5] =
-            std::array::from_fn(|r| std::array::from_fn(|k| column(k, c_lat, INTERNAL[r])));
+        let mut a = base;
+        for r in 0..5 {
+            a[r][2] += c_lat.0 * lat[r].0;
+            a[r][3] += c_lat.1 * lat[r].1;
+        }
         u = solve5(a, b)?;
         let g = (
             ellipse(u[0], u[2], &bike.tyre_h) - c_lat.0,
