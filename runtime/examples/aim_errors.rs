@@ -2,16 +2,29 @@
 //! accuracy: one lap of Sepang with exact sensors, the upright drag
 //! coefficient of the AIM segment identified from (a) the true state,
 //! acceleration and inputs, (b)-(d) with the prepared state, acceleration or
-//! inputs substituted one at a time, (e) all prepared.
+//! inputs substituted one at a time, (e) all prepared. The preparation is
+//! `prep::prepare`, the first pass of `identify` (undeformed tyres in the
+//! closure), so the height term shows what the deflection pass corrects.
 //!
 //! Run: `cargo run --release -p runtime --example aim_errors`
 
+use runtime::forces::internal::Inputs;
 use runtime::gps::Reference;
 use runtime::identify::per_sample;
+use runtime::integrate::State;
 use runtime::prep::{self, Prepared, REQUIRED};
 use runtime::race::output::{Logging, record_race};
 use runtime::race::setup::Race;
 use runtime::telemetry::{ChannelMap, read_csv};
+
+/// What the simulator applied at one logged instant.
+struct Truth {
+    state: State,
+    zdot: [f64; 11],
+    inputs: Inputs,
+    c_d: f64,
+    fz_front: f64,
+}
 
 fn main() {
     let dir = std::env::temp_dir().join(format!("bike-aim-err-{}", std::process::id()));
@@ -26,7 +39,7 @@ fn main() {
         seed: 2,
         sensors: false,
     };
-    let mut truth = Vec::new();
+    let mut truth: Vec<Truth> = Vec::new();
     let rec = record_race(
         &mut race,
         1,
@@ -34,14 +47,13 @@ fn main() {
         &logging,
         &mut |s| {
             let a = s.loads.aero;
-            truth.push((
-                *s.state,
-                s.zdot,
-                s.command.inputs,
-                -a.force_p.x / a.q_dyn,
-                s.loads.tyre_v.fz,
-                s.loads.tyre_h.fz,
-            ));
+            truth.push(Truth {
+                state: *s.state,
+                zdot: s.zdot,
+                inputs: s.command.inputs,
+                c_d: -a.force_p.x / a.q_dyn,
+                fz_front: s.loads.tyre_v.fz,
+            });
         },
         &mut |_| {},
     )
@@ -51,13 +63,34 @@ fn main() {
     let tel = read_csv(&text, "t", &ChannelMap::default(), &REQUIRED).unwrap();
     let prepared = prep::prepare(&tel, &race.bike.model, &setup, &driveline).unwrap();
     let bike = &race.bike;
-    let cases: [(&str, [bool; 3]); 5] = [
-        ("truth", [false, false, false]),
-        ("prepared state", [true, false, false]),
-        ("prepared zdot", [false, true, false]),
-        ("prepared inputs", [false, false, true]),
-        ("all prepared", [true, true, true]),
-    ];
+    // Mean upright drag (identified, applied), front-load error and sample
+    // count over the AIM segment, for samples made by `mix` from the
+    // prepared sample and the truth.
+    let upright = |mix: &dyn Fn(&Prepared, &Truth) -> Prepared| {
+        let (mut got, mut want, mut fzv, mut n) = (0.0, 0.0, 0.0, 0);
+        for (p, t) in prepared
+            .iter()
+            .zip(&truth)
+            .skip(50)
+            .take(prepared.len() - 100)
+        {
+            if !(p.a > 0.0 && p.v > 30.0 && p.lean.abs() < 10f64.to_radians()) {
+                continue;
+            }
+            let Some(load) = per_sample(bike, &mix(p, t)) else {
+                continue;
+            };
+            got += load.coefficients().0[0];
+            want += t.c_d;
+            fzv += load.loads.fz.1 - t.fz_front;
+            n += 1;
+        }
+        (got / n as f64, want / n as f64, fzv / n as f64, n)
+    };
+    let true_inputs = |t: &Truth| Inputs {
+        steer_torque: 0.0,
+        ..t.inputs
+    };
     let parts: [(&str, std::ops::Range<usize>, std::ops::Range<usize>); 7] = [
         ("height y[2]", 2..3, 0..0),
         ("attitude y[3..7]", 3..7, 0..0),
@@ -68,80 +101,36 @@ fn main() {
         ("wheel spins z[9..11]", 0..0, 9..11),
     ];
     for (name, ys, zs) in parts {
-        let (mut got, mut want) = (0.0, 0.0);
-        for (i, p) in prepared
-            .iter()
-            .enumerate()
-            .skip(50)
-            .take(prepared.len() - 100)
-        {
-            if !(p.a > 0.0 && p.v > 30.0 && p.lean.abs() < 10f64.to_radians()) {
-                continue;
-            }
-            let (s, zd, u, cd, _, _) = &truth[i];
-            let mut st = *s;
-            for k in ys.clone() {
-                st.y[k] = p.state.y[k];
-            }
-            for k in zs.clone() {
-                st.z[k] = p.state.z[k];
-            }
-            let q = Prepared {
+        let (got, want, _, _) = upright(&|p, t| {
+            let mut st = t.state;
+            st.y[ys.clone()].copy_from_slice(&p.state.y[ys.clone()]);
+            st.z[zs.clone()].copy_from_slice(&p.state.z[zs.clone()]);
+            Prepared {
                 state: st,
-                zdot: *zd,
-                inputs: runtime::forces::internal::Inputs {
-                    steer_torque: 0.0,
-                    ..*u
-                },
+                zdot: t.zdot,
+                inputs: true_inputs(t),
                 ..p.clone()
-            };
-            let Some(load) = per_sample(bike, &q) else {
-                continue;
-            };
-            got += load.coefficients().0[0];
-            want += cd;
-        }
+            }
+        });
         println!("only {name:22}: c_D {:+.1} %", 100.0 * (got / want - 1.0));
     }
+    let cases: [(&str, [bool; 3]); 5] = [
+        ("truth", [false, false, false]),
+        ("prepared state", [true, false, false]),
+        ("prepared zdot", [false, true, false]),
+        ("prepared inputs", [false, false, true]),
+        ("all prepared", [true, true, true]),
+    ];
     for (name, [ps, pz, pi]) in cases {
-        let (mut got, mut want, mut fzv, mut n) = (0.0, 0.0, 0.0, 0);
-        for (i, p) in prepared
-            .iter()
-            .enumerate()
-            .skip(50)
-            .take(prepared.len() - 100)
-        {
-            if !(p.a > 0.0 && p.v > 30.0 && p.lean.abs() < 10f64.to_radians()) {
-                continue;
-            }
-            let (s, zd, u, cd, fz_v, _) = &truth[i];
-            let q = Prepared {
-                state: if ps { p.state } else { *s },
-                zdot: if pz { p.zdot } else { *zd },
-                inputs: if pi {
-                    p.inputs
-                } else {
-                    runtime::forces::internal::Inputs {
-                        steer_torque: 0.0,
-                        ..*u
-                    }
-                },
-                ..p.clone()
-            };
-            let Some(load) = per_sample(bike, &q) else {
-                continue;
-            };
-            got += load.coefficients().0[0];
-            want += cd;
-            fzv += load.loads.fz.1 - fz_v;
-            n += 1;
-        }
+        let (got, want, fzv, n) = upright(&|p, t| Prepared {
+            state: if ps { p.state } else { t.state },
+            zdot: if pz { p.zdot } else { t.zdot },
+            inputs: if pi { p.inputs } else { true_inputs(t) },
+            ..p.clone()
+        });
         println!(
-            "{name:16}: c_D {:.4} vs {:.4} ({:+.1} %), front load error {:+.1} N, {n} samples",
-            got / n as f64,
-            want / n as f64,
-            100.0 * (got / want - 1.0),
-            fzv / n as f64
+            "{name:16}: c_D {got:.4} vs {want:.4} ({:+.1} %), front load error {fzv:+.1} N, {n} samples",
+            100.0 * (got / want - 1.0)
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -56,6 +56,9 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     let bike = Bike::default_racebike();
     let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
         .map_err(|e| miette::Report::new(*e))?;
+    // The preparation uses the logger's constants (shock ratio, swingarm
+    // extension and length); its GPS reference is not needed (positions are
+    // taken about the first fix), so any will do.
     let setup = LoggerSetup::from_file(
         &f,
         &bike.model,

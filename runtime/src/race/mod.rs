@@ -16,7 +16,7 @@ pub mod rider;
 pub mod setup;
 
 use generated::racebike::{self, N_Z};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 use crate::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
 use crate::integrate::{State, StepError, kinetic_energy, potential_energy, rk4_step_traced};
@@ -165,17 +165,10 @@ pub struct Finished {
 
 /// The state at path coordinates `x` placed at `origin` with heading `heading`.
 pub fn place(x: &[f64; N_E], origin: &Vector3<f64>, heading: f64) -> State {
-    let mut s = state_at(x);
-    let turn = UnitQuaternion::from_euler_angles(0.0, 0.0, heading);
-    let p = turn * Vector3::new(s.y[0], s.y[1], s.y[2]) + origin;
-    let q = turn
-        * UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            s.y[3], s.y[4], s.y[5], s.y[6],
-        ));
-    let v = turn * Vector3::new(s.z[0], s.z[1], s.z[2]);
-    (s.y[0], s.y[1], s.y[2]) = (p.x, p.y, p.z);
-    (s.y[3], s.y[4], s.y[5], s.y[6]) = (q.w, q.i, q.j, q.k);
-    (s.z[0], s.z[1], s.z[2]) = (v.x, v.y, v.z);
+    let mut s = crate::rider::turned(&state_at(x), heading, &Vector3::zeros());
+    for k in 0..3 {
+        s.y[k] += origin[k];
+    }
     s
 }
 

@@ -52,6 +52,8 @@ pub struct RiderStyle {
     pub wheelie_share: f64,
     /// Share of the braking force on the front.
     pub front_brake_share: f64,
+    /// Share of the rear's friction the rider uses for braking.
+    pub rear_brake_share: f64,
     /// Shortest time between gear shifts, s.
     pub shift_time: f64,
     /// Time constant of throttle and brake application, s.
@@ -70,6 +72,7 @@ impl Default for RiderStyle {
             slip_limit: 0.10,
             wheelie_share: 0.1,
             front_brake_share: 0.9,
+            rear_brake_share: 0.3,
             shift_time: 0.25,
             lag: 0.05,
         }
@@ -106,21 +109,8 @@ pub struct Rider {
     pub driveline: Driveline,
     /// Riding style.
     pub style: RiderStyle,
-    /// Total mass plus the wheels' rotational equivalent, kg.
-    pub mass_eff: f64,
-    /// Static front load, N.
-    pub front_static: f64,
-    /// Share of the rear's friction the rider uses for braking (set by the
-    /// race setup from the tyre parameters, like the two limits below).
-    pub rear_brake_share: f64,
-    /// Longitudinal friction limit of the rear tyre, F_x,max / F_z.
-    pub fx_max: f64,
-    /// Lateral friction limit of the rear tyre, F_y,max / F_z.
-    pub fy_max: f64,
-    /// Wheelbase and CoG height of the static pose (load transfer), m.
-    pub wheelbase: f64,
-    /// CoG height, m.
-    pub cog_height: f64,
+    /// What the rider knows of the bike.
+    pub bike: BikeFacts,
     rng: StdRng,
     pace: f64,
     offset: f64,
@@ -131,9 +121,22 @@ pub struct Rider {
     smooth: (f64, f64, f64),
 }
 
-/// Wheel torque at `throttle`.
-fn drive_cap(d: &Driveline, omega: f64, gear: usize, throttle: f64) -> f64 {
-    d.wheel_torque(omega, gear, throttle)
+/// What the rider knows of the bike: mass, static load split and geometry,
+/// the rear tyre's friction limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BikeFacts {
+    /// Total mass plus the wheels' rotational equivalent, kg.
+    pub mass_eff: f64,
+    /// Static front load, N.
+    pub front_static: f64,
+    /// Wheelbase of the static pose (load transfer), m.
+    pub wheelbase: f64,
+    /// CoG height of the static pose, m.
+    pub cog_height: f64,
+    /// Longitudinal friction limit of the rear tyre, F_x,max / F_z.
+    pub fx_max: f64,
+    /// Lateral friction limit of the rear tyre, F_y,max / F_z.
+    pub fy_max: f64,
 }
 
 /// Linear interpolation of a periodic station table.
@@ -148,15 +151,13 @@ fn at_station(lap: &Lap, values: &[f64], s: f64) -> f64 {
 
 impl Rider {
     /// A rider for `line` with its plan, seeded for the lap-to-lap variation.
-    #[allow(clippy::too_many_arguments)] // each is a different part of the rider's world
     pub fn new(
         schedule: Schedule,
         line: Track,
         plan: Lap,
         driveline: Driveline,
         style: RiderStyle,
-        mass_eff: f64,
-        front_static: f64,
+        bike: BikeFacts,
         seed: u64,
     ) -> Rider {
         let mut r = Rider {
@@ -165,13 +166,7 @@ impl Rider {
             plan,
             driveline,
             style,
-            mass_eff,
-            front_static,
-            rear_brake_share: 0.3,
-            fx_max: 1.5,
-            fy_max: 1.6,
-            wheelbase: 1.3755,
-            cog_height: 0.595,
+            bike,
             rng: StdRng::seed_from_u64(seed),
             pace: 0.0,
             offset: 0.0,
@@ -226,7 +221,7 @@ impl Rider {
         // Resistances the rider overcomes: drag and rolling resistance now.
         let resist = -last.aero.force_i.dot(&Vector3::new(s.z[0], s.z[1], 0.0)) / v.max(1.0)
             + (last.tyre_h.my / last.contact_h.r_e + last.tyre_v.my / last.contact_v.r_e).abs();
-        let force = self.mass_eff * a_des + resist;
+        let force = self.bike.mass_eff * a_des + resist;
         let r = last.contact_h.r_e;
         let omega = last.contact_h.omega.max(1.0);
         // Gears: up at the shift light (engine speed from the wheel, which
@@ -255,11 +250,11 @@ impl Rider {
         // carries now (the rider's feel for the rear; traction control below
         // catches what gets past).
         let fz_r = last.tyre_h.fz;
-        let used_y = (last.tyre_h.fy.abs() / (self.fy_max * fz_r).max(1.0)).min(1.0);
+        let used_y = (last.tyre_h.fy.abs() / (self.bike.fy_max * fz_r).max(1.0)).min(1.0);
         // (The tyre's lateral force saturates smoothly, so the rider keeps a
         // quarter of it in reserve.)
         let reserve = (used_y / 0.75).min(1.0);
-        let drive_max = 0.8 * self.fx_max * fz_r * (1.0 - reserve * reserve).sqrt() * r;
+        let drive_max = 0.8 * self.bike.fx_max * fz_r * (1.0 - reserve * reserve).sqrt() * r;
         let want = want.min(drive_max.max(closed));
         let mut throttle = if wot > closed {
             ((want - closed) / (wot - closed)).clamp(0.0, 1.0)
@@ -282,17 +277,18 @@ impl Rider {
         // above its floor can give up through the load transfer
         // (dF_z,front = -dF_x h / l); a cap, not a cut, so that the pitch
         // does not oscillate against the throttle lag.
-        let floor = self.style.wheelie_share * self.front_static;
+        let floor = self.style.wheelie_share * self.bike.front_static;
         let f_now = last.tyre_h.fx.max(0.0);
-        let f_cap = f_now + (last.tyre_v.fz - floor) * self.wheelbase / self.cog_height;
+        let f_cap = f_now + (last.tyre_v.fz - floor) * self.bike.wheelbase / self.bike.cog_height;
         let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);
-        if drive_cap(d, omega, gear, throttle) > cap && wot > closed {
+        if d.wheel_torque(omega, gear, throttle) > cap && wot > closed {
             throttle = throttle.min(((cap - closed) / (wot - closed)).clamp(0.0, 1.0));
         }
         // Braking: engine braking and the rear brake together stay within
         // the rear's budget (the rider blips the throttle against the
         // slipper clutch when it is exceeded); the front takes the rest.
-        let rear_budget = self.rear_brake_share * free.max(0.3) * self.fx_max * last.tyre_h.fz * r;
+        let rear_budget =
+            self.style.rear_brake_share * free.max(0.3) * self.bike.fx_max * last.tyre_h.fz * r;
         let brake = (closed - want).max(0.0);
         if want < closed && -closed > rear_budget {
             throttle = ((-rear_budget - closed) / (wot - closed)).clamp(0.0, 1.0);
@@ -304,7 +300,7 @@ impl Rider {
         // Ease the front brake as the rear wheel unloads (stoppie): full
         // brake while the rear carries a quarter of the static front load or
         // more, none at a tenth.
-        let rear = last.tyre_h.fz / self.front_static;
+        let rear = last.tyre_h.fz / self.bike.front_static;
         t_front *= ((rear - 0.1) / 0.15).clamp(0.0, 1.0);
         // The rider feels a wheel starting to lock and eases that brake.
         let limit = self.style.slip_limit;

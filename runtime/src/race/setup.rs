@@ -4,7 +4,7 @@
 
 use model_spec::paramfile::ParamFile;
 
-use super::rider::{Rider, RiderStyle};
+use super::rider::{BikeFacts, Rider, RiderStyle};
 use super::{Finished, Settings, Snapshot, Stop};
 use crate::bike::{Bike, FORCES_FILE};
 use crate::forces::driveline::Driveline;
@@ -23,6 +23,10 @@ pub const GRIP_SHARE: f64 = 0.85;
 /// the steady lean there is ~57 deg (trims at 20-40 m/s), which leaves the
 /// transients below the 62 deg of Table 5.1's lean peaks.
 pub const LATERAL_CAP: f64 = 11.0;
+
+/// Static geometry of MODEL.md: wheelbase 1.3755 m, CoG 0.595 m above the
+/// ground, 48.6 % of the weight on the front.
+pub const STATIC_GEOMETRY: (f64, f64, f64) = (1.3755, 0.595, 0.486);
 
 /// Why a race cannot be set up.
 #[derive(Debug, thiserror::Error)]
@@ -113,24 +117,27 @@ impl Race {
             .zip(&schedule.limit)
             .map(|(v, a)| (*v, (a * GRIP_SHARE).min(LATERAL_CAP)))
             .collect();
-        // Static geometry of MODEL.md: wheelbase 1.3755 m, CoG 0.595 m, 48.6 % front.
-        let envelope =
-            Envelope::new(&bike, &driveline, decel, 1.3755, 0.595, 0.486).with_lateral_limit(table);
+        let (wheelbase, cog_height, front_share) = STATIC_GEOMETRY;
+        let envelope = Envelope::new(&bike, &driveline, decel, wheelbase, cog_height, front_share)
+            .with_lateral_limit(table);
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
-        let p = bike.model.params();
-        let weight = envelope.mass * p.g;
-        let mut rider = Rider::new(
+        let facts = BikeFacts {
+            mass_eff: envelope.mass_eff,
+            front_static: front_share * envelope.mass * bike.model.params().g,
+            wheelbase,
+            cog_height,
+            fx_max: bike.tyre_h.fx_max,
+            fy_max: bike.tyre_h.fy_max,
+        };
+        let rider = Rider::new(
             schedule,
             line,
             plan,
             driveline,
             RiderStyle::default(),
-            envelope.mass_eff,
-            0.486 * weight,
+            facts,
             seed,
         );
-        rider.fx_max = bike.tyre_h.fx_max;
-        rider.fy_max = bike.tyre_h.fy_max;
         Ok(Race {
             bike,
             track,
