@@ -1,5 +1,5 @@
 //! Rides laps of a circuit with the racing rider and prints, every `EVERY`
-//! metres of the race line, the speed against the rider's target, throttle,
+//! metres of the race line, the speed against the plan's, throttle,
 //! brake, wheel loads, slip and lateral error: where the lap time goes.
 //!
 //! Run: `cargo run --release -p runtime --example race_trace -- [TRACK] [LAPS]`
@@ -36,7 +36,6 @@ fn main() {
     let every = env("EVERY", 100.0);
     let quiet = std::env::var("QUIET").is_ok();
     let plan = race.rider.plan.clone();
-    let pace = race.rider.style.pace;
     let mut next = 0.0;
     let t1 = std::time::Instant::now();
     let r = race.run(
@@ -50,11 +49,11 @@ fn main() {
             next = (c.s_line / every).floor() * every + every;
             let i = ((c.s_line / (plan.s[1] - plan.s[0])) as usize) % plan.v.len();
             println!(
-                "t {:7.2} s {:6.0} v {:5.1} target {:5.1} thr {:.2} gear {} pF {:5.1} bar FzF {:5.0} FzR {:5.0} slipR {:6.3} n {:5.2}",
+                "t {:7.2} s {:6.0} v {:5.1} plan {:5.1} thr {:.2} gear {} pF {:5.1} bar FzF {:5.0} FzR {:5.0} slipR {:6.3} n {:5.2}",
                 s.time,
                 c.s_line,
                 s.state.z[0].hypot(s.state.z[1]) * 3.6,
-                pace * plan.v[i] * 3.6,
+                plan.v[i] * 3.6,
                 c.throttle,
                 c.gear,
                 c.p_brake.0 / 1e5,

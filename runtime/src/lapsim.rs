@@ -183,6 +183,12 @@ pub struct Lap {
     pub lean: Vec<f64>,
     /// Planned longitudinal acceleration, m/s^2.
     pub a_x: Vec<f64>,
+    /// Braking curve alone: the cornering limit and the backward (braking)
+    /// integration without the forward one, m/s. Above `v` on the straights,
+    /// equal to it where the plan brakes or corners at the limit.
+    pub v_brake: Vec<f64>,
+    /// Longitudinal acceleration along `v_brake`, m/s^2.
+    pub a_brake: Vec<f64>,
     /// Lap time, s.
     pub time: f64,
 }
@@ -204,6 +210,7 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
         .min_by(|&a, &b| v_corner[a].total_cmp(&v_corner[b]))
         .unwrap();
     let mut v = v_corner.clone();
+    let v_brake = backward(env, &curvature, v_corner, start, ds);
     // Forward: accelerate as hard as the envelope allows (twice round, to close the loop).
     for k in 0..2 * n {
         let i = (start + k) % n;
@@ -213,16 +220,14 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
         v[j] = v[j].min(v_next);
     }
     // Backward: brake as hard as the envelope allows.
-    for k in 0..2 * n {
-        let i = (start + n - (k % n)) % n;
-        let j = (i + n - 1) % n;
-        let a_y = v[i] * v[i] * curvature[i].abs();
-        let v_prev = (v[i] * v[i] + 2.0 * env.a_brake(v[i], a_y) * ds).sqrt();
-        v[j] = v[j].min(v_prev);
-    }
-    let a_x: Vec<f64> = (0..n)
-        .map(|i| (v[(i + 1) % n].powi(2) - v[i].powi(2)) / (2.0 * ds))
-        .collect();
+    let v = backward(env, &curvature, v, start, ds);
+    let accel = |v: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (v[(i + 1) % n].powi(2) - v[i].powi(2)) / (2.0 * ds))
+            .collect()
+    };
+    let a_x = accel(&v);
+    let a_brake = accel(&v_brake);
     // Right-hand corners (negative curvature) lean right (positive lean).
     let lean = (0..n)
         .map(|i| -env.lean(v[i] * v[i] * curvature[i]))
@@ -234,6 +239,21 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
         curvature,
         lean,
         a_x,
+        v_brake,
+        a_brake,
         time,
     }
+}
+
+/// The backward (braking) sweep of `v` from `start`, twice round the closed lap.
+fn backward(env: &Envelope, curvature: &[f64], mut v: Vec<f64>, start: usize, ds: f64) -> Vec<f64> {
+    let n = v.len();
+    for k in 0..2 * n {
+        let i = (start + n - (k % n)) % n;
+        let j = (i + n - 1) % n;
+        let a_y = v[i] * v[i] * curvature[i].abs();
+        let v_prev = (v[i] * v[i] + 2.0 * env.a_brake(v[i], a_y) * ds).sqrt();
+        v[j] = v[j].min(v_prev);
+    }
+    v
 }

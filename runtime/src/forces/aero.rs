@@ -9,7 +9,7 @@
 //! aerodynamics of plausible size: drag with the lean shape of the thesis's
 //! drag fit (Eq. B.1, normalised to upright) times a speed factor of the form
 //! of Eq. 6.1 (`d + k e^{b v}`), so the upright drag area falls from about
-//! 0.50 m^2 at 30 m/s to about 0.33 m^2 at top speed; small, smooth lift,
+//! 0.50 m^2 at 30 m/s to about 0.30 m^2 at top speed; small, smooth lift,
 //! side force and moments. [`AeroCoefficients::AppendixB`] applies the six
 //! AIM fits of Appendix B literally (they contain rider motion, Sec. 6.5).
 
@@ -137,12 +137,12 @@ impl DefaultAero {
 
 impl Default for DefaultAero {
     /// The values of `model-spec/racebike-forces.toml`: upright drag area
-    /// 0.50 m^2 at 30 m/s and 0.33 m^2 at 82 m/s (295 km/h), lift area
+    /// 0.50 m^2 at 30 m/s and 0.30 m^2 at 82 m/s (295 km/h), lift area
     /// 0.10 m^2, side force and moments a few per cent of drag.
     fn default() -> Self {
-        let (b, k) = Self::drag_curve(0.32, 0.50, 0.33);
+        let (b, k) = Self::drag_curve(0.29, 0.50, 0.30);
         DefaultAero {
-            cd_d: 0.32,
+            cd_d: 0.29,
             cd_k: k,
             cd_b: b,
             cl0: 0.10,

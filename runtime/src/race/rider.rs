@@ -14,7 +14,8 @@
 //!   says so; the front brake is eased when the rear lifts.
 //! - Gears: the gear with the most wheel torque at full throttle, at most
 //!   one shift per `shift_time`.
-//! - Variation: each lap the rider's pace (share of the planned speed) and
+//! - Variation: each lap the rider's pace (share of the planned braking
+//!   and cornering speeds; the straights are ridden flat out) and
 //!   a lateral offset of the line are drawn from a seeded normal
 //!   distribution, so laps differ as they do on track.
 
@@ -119,6 +120,7 @@ pub struct Rider {
     hint: Option<f64>,
     last_t: f64,
     smooth: (f64, f64, f64),
+    front_feel: f64,
 }
 
 /// What the rider knows of the bike: mass, static load split and geometry,
@@ -138,6 +140,9 @@ pub struct BikeFacts {
     /// Lateral friction limit of the rear tyre, F_y,max / F_z.
     pub fy_max: f64,
 }
+
+/// Time constant of the front load the rider's anti-wheelie acts on, s.
+const FRONT_FEEL: f64 = 0.1;
 
 /// Linear interpolation of a periodic station table.
 fn at_station(lap: &Lap, values: &[f64], s: f64) -> f64 {
@@ -175,6 +180,7 @@ impl Rider {
             hint: None,
             last_t: 0.0,
             smooth: (0.0, 0.0, 0.0),
+            front_feel: f64::NAN,
         };
         r.new_lap();
         r
@@ -188,9 +194,27 @@ impl Rider {
         self.offset = line.sample(&mut self.rng);
     }
 
+    /// Speed the rider aims for at station `s` and the acceleration along
+    /// that aim, (m/s, m/s^2). The pace scales the braking curve (braking
+    /// points and corner speeds) but not the straights: out of a corner the
+    /// rider goes flat out to the plan's speed, as riders do, and brakes
+    /// where the paced braking curve falls below it. The minimum of the two
+    /// curves is continuous, so the aim has no step at the braking point.
+    pub fn target(&self, s: f64) -> (f64, f64) {
+        let plan = &self.plan;
+        let v_flat = at_station(plan, &plan.v, s);
+        let v_paced = self.pace * at_station(plan, &plan.v_brake, s);
+        if v_flat <= v_paced {
+            (v_flat, at_station(plan, &plan.a_x, s))
+        } else {
+            let a = at_station(plan, &plan.a_brake, s);
+            (v_paced, self.pace * self.pace * a)
+        }
+    }
+
     /// Speed the rider aims for at station `s`, m/s.
     pub fn target_speed(&self, s: f64) -> f64 {
-        self.pace * at_station(&self.plan, &self.plan.v, s)
+        self.target(s).0
     }
 
     /// Engages `gear` (for the start).
@@ -201,6 +225,15 @@ impl Rider {
     /// The rider's command at time `t` for state `s`; `last` are the loads
     /// of the previous instant (slip and wheel loads the rider feels).
     pub fn command(&mut self, t: f64, s: &State, last: &Loads) -> Command {
+        let dt = (t - self.last_t).clamp(0.0, 1.0);
+        self.last_t = t;
+        // The front load as the rider feels it, through the bars and the
+        // pitch, not the tyre's wheel-hop ripple (first order, FRONT_FEEL s).
+        self.front_feel = if self.front_feel.is_finite() {
+            self.front_feel + (1.0 - (-dt / FRONT_FEEL).exp()) * (last.tyre_v.fz - self.front_feel)
+        } else {
+            last.tyre_v.fz
+        };
         let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
         self.hint = Some(s_line);
         let heading = self.line.heading(s_line);
@@ -215,8 +248,7 @@ impl Rider {
             .steer_torque(&x)
             .clamp(-self.style.steer_limit, self.style.steer_limit);
         // Speed: planned acceleration plus the error correction.
-        let v_ref = self.target_speed(s_line);
-        let a_plan = self.pace * self.pace * at_station(&self.plan, &self.plan.a_x, s_line);
+        let (v_ref, a_plan) = self.target(s_line);
         let a_des = a_plan + self.style.speed_gain * (v_ref - v);
         // Resistances the rider overcomes: drag and rolling resistance now.
         let resist = -last.aero.force_i.dot(&Vector3::new(s.z[0], s.z[1], 0.0)) / v.max(1.0)
@@ -279,7 +311,7 @@ impl Rider {
         // does not oscillate against the throttle lag.
         let floor = self.style.wheelie_share * self.bike.front_static;
         let f_now = last.tyre_h.fx.max(0.0);
-        let f_cap = f_now + (last.tyre_v.fz - floor) * self.bike.wheelbase / self.bike.cog_height;
+        let f_cap = f_now + (self.front_feel - floor) * self.bike.wheelbase / self.bike.cog_height;
         let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);
         if d.wheel_torque(omega, gear, throttle) > cap && wot > closed {
             throttle = throttle.min(((cap - closed) / (wot - closed)).clamp(0.0, 1.0));
@@ -309,8 +341,6 @@ impl Rider {
         t_rear *= ease(last.tyre_h.slip_x.min(0.0));
         // Hands and feet are not switches: throttle and brake torques follow
         // the wish with a first-order lag.
-        let dt = (t - self.last_t).clamp(0.0, 1.0);
-        self.last_t = t;
         let lag = 1.0 - (-dt / self.style.lag).exp();
         self.smooth.0 += lag * (throttle - self.smooth.0);
         self.smooth.1 += lag * (t_front - self.smooth.1);

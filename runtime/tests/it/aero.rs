@@ -53,7 +53,7 @@ fn default_drag_area_has_its_calibration_points() {
     let c = AeroCoefficients::Default(DefaultAero::default());
     let cd = |v: f64, phi: f64| aero::coefficients(&c, v, phi).0[0];
     assert!((cd(30.0, 0.0) - 0.50).abs() < 1e-12);
-    assert!((cd(82.0, 0.0) - 0.33).abs() < 1e-12);
+    assert!((cd(82.0, 0.0) - 0.30).abs() < 1e-12);
     assert!(
         cd(82.0, 0.0) < 0.3727,
         "below the thesis's small-lean minimum at top speed"
@@ -126,7 +126,9 @@ fn the_parameter_file_holds_the_defaults() {
         pressure: f.get("air_pressure", "Pa").unwrap(),
         wind: Vector3::zeros(),
     };
-    assert_eq!(air, Air::standard());
+    // The default race's air (Sepang race day), not the standard atmosphere.
+    assert!(air.temperature > Air::standard().temperature);
+    assert!((air.density() - 1.152).abs() < 1e-3, "{}", air.density());
     assert!(
         f.params.iter().all(|p| !p.source.is_empty()),
         "every default states where it comes from"

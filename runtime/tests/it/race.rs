@@ -59,11 +59,12 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         "drive slip {}",
         sm.drive_slip_straights
     );
-    // Table 5.1 has 282 km/h; Sepang's straights end near 257 km/h with the
-    // default drag and engine (the plan itself peaks at 263 km/h): this
-    // guards what is reached, the closing note records the gap.
+    // Table 5.1 has 282 km/h; Sepang's main straight ends near 268 km/h
+    // (the plan itself peaks at 273 km/h, the bike's terminal speed is
+    // 298 km/h): this guards what is reached, 2 km/h short of the issue's
+    // 270, and the closing note records the gap.
     assert!(
-        sm.top_speed_kmh > 250.0,
+        sm.top_speed_kmh > 265.0,
         "top speed {} km/h",
         sm.top_speed_kmh
     );
