@@ -57,9 +57,11 @@ pub struct Bike {
 /// Everything the forces were made of at one instant (for telemetry and truth).
 #[derive(Clone, Debug)]
 pub struct Loads {
-    /// Total generalized force besides q_app and q_gyro.
+    /// Total generalized force besides q_app and q_gyro (without gravity
+    /// from [`Bike::applied_loads`]).
     pub q: [f64; N_Z],
-    /// Its gravitational part (for energy balances).
+    /// Its gravitational part (for energy balances; zero from
+    /// [`Bike::applied_loads`]).
     pub q_grav: [f64; N_Z],
     /// Rear contact.
     pub contact_h: Contact,
@@ -104,11 +106,21 @@ impl Bike {
 
     /// All generalized forces at a state with the rider's inputs.
     pub fn loads(&self, s: &State, u: &Inputs, road: &dyn Road) -> Loads {
+        let mut l = self.applied_loads(s, u, road);
+        racebike::q_grav(&self.model, &s.y, &mut l.q_grav);
+        for j in 0..N_Z {
+            l.q[j] += l.q_grav[j];
+        }
+        l
+    }
+
+    /// [`Bike::loads`] without gravity (`q` holds tyres, aerodynamics and
+    /// the internal forces; `q_grav` is zero): for the integrator that
+    /// takes gravity from the fused dynamics (`integrate::Gravity::Added`).
+    pub fn applied_loads(&self, s: &State, u: &Inputs, road: &dyn Road) -> Loads {
         let m = &self.model;
         let (y, z) = (&s.y, &s.z);
-        let mut q_grav = [0.0; N_Z];
-        racebike::q_grav(m, y, &mut q_grav);
-        let mut q = q_grav;
+        let mut q = [0.0; N_Z];
         let wheel = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
             let (point, normal) = road.everywhere().unwrap_or_else(|| {
                 let mut c = [0.0; 3];
@@ -150,7 +162,7 @@ impl Bike {
         }
         Loads {
             q,
-            q_grav,
+            q_grav: [0.0; N_Z],
             contact_h: ch,
             contact_v: cv,
             tyre_h: fh,

@@ -1,6 +1,6 @@
 //! Forward integration of the equations of motion `M(y) zdot = q(y, z)`,
 //! `ydot = f(y, z)` with classical fixed-step RK4, the mass matrix solved by
-//! Cholesky and the quaternion renormalised after each step.
+//! Cholesky (`runtime::mass_solve`) and the quaternion renormalised after each step.
 
 use generated::racebike::{self, Model, N_Y, N_Z};
 
@@ -30,70 +30,53 @@ pub enum StepError {
     },
 }
 
-/// Solves `M x = b` in place for a symmetric positive definite M by
-/// Cholesky factorisation (M's lower triangle is overwritten by L, b by x);
-/// false when M is not positive definite. Written out for the fixed size:
-/// nalgebra's generic static Cholesky plus the copy into its matrix type
-/// took a quarter of a race's run time (perf, Sepang lap), this ~4x less.
-pub fn cholesky_solve(m: &mut [[f64; N_Z]; N_Z], b: &mut [f64; N_Z]) -> bool {
-    // Reciprocals of the diagonal of L: one division per column instead of one per entry.
-    let mut inv = [0.0; N_Z];
-    for j in 0..N_Z {
-        let mut d = m[j][j];
-        for k in 0..j {
-            d -= m[j][k] * m[j][k];
-        }
-        if !(d > 0.0) {
-            return false;
-        }
-        let ljj = d.sqrt();
-        inv[j] = 1.0 / ljj;
-        m[j][j] = ljj;
-        for i in j + 1..N_Z {
-            let mut v = m[i][j];
-            for k in 0..j {
-                v -= m[i][k] * m[j][k];
-            }
-            m[i][j] = v * inv[j];
-        }
-    }
-    // L y = b, then L^T x = y.
-    for i in 0..N_Z {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= m[i][k] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
-    for i in (0..N_Z).rev() {
-        let mut v = b[i];
-        for k in i + 1..N_Z {
-            v -= m[k][i] * b[k];
-        }
-        b[i] = v * inv[i];
-    }
-    true
-}
-
 /// Generalized accelerations with the given extra generalized force
 /// (`q_app + q_gyro + q_extra`).
 pub fn zdot(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<[f64; N_Z], StepError> {
+    accelerations(m, s, q_extra, Gravity::InForce, t)
+}
+
+/// Whether the force handed to the integrator holds gravity already.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gravity {
+    /// The force includes `q_grav`.
+    InForce,
+    /// The force excludes it; the integrator adds the `q_grav` that the
+    /// fused generated `dynamics` computes with M anyway (cheaper than a
+    /// separate `q_grav` call in every force evaluation).
+    Added,
+}
+
+fn accelerations(
+    m: &Model,
+    s: &State,
+    q_extra: &[f64; N_Z],
+    gravity: Gravity,
+    t: f64,
+) -> Result<[f64; N_Z], StepError> {
     let mut mm = [[0.0; N_Z]; N_Z];
     let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
     racebike::dynamics(m, &s.y, &s.z, &mut mm, &mut qa, &mut qg, &mut qw);
-    let mut q: [f64; N_Z] = std::array::from_fn(|i| qa[i] + qg[i] + q_extra[i]);
-    if !cholesky_solve(&mut mm, &mut q) {
+    let w = if gravity == Gravity::Added { 1.0 } else { 0.0 };
+    let mut q: [f64; N_Z] = std::array::from_fn(|i| qa[i] + qg[i] + q_extra[i] + w * qw[i]);
+    if !crate::mass_solve::solve(&mm, &mut q) {
         return Err(StepError::NotPositiveDefinite { t });
     }
     Ok(q)
 }
 
-fn derivative(m: &Model, s: &State, q_extra: &[f64; N_Z], t: f64) -> Result<State, StepError> {
+fn derivative(
+    m: &Model,
+    s: &State,
+    q_extra: &[f64; N_Z],
+    gravity: Gravity,
+    t: f64,
+) -> Result<State, StepError> {
     let mut yd = [0.0; N_Y];
     racebike::ydot(m, &s.y, &s.z, &mut yd);
     Ok(State {
         y: yd,
-        z: zdot(m, s, q_extra, t)?,
+        z: accelerations(m, s, q_extra, gravity, t)?,
     })
 }
 
@@ -134,14 +117,27 @@ pub fn rk4_step_traced(
     t: f64,
     q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
 ) -> Result<(State, State), StepError> {
+    rk4_step_gravity(m, s, h, t, Gravity::InForce, q)
+}
+
+/// [`rk4_step_traced`] with the force's gravity convention stated
+/// (`Gravity::Added`: `q` returns the non-gravitational forces only).
+pub fn rk4_step_gravity(
+    m: &Model,
+    s: &State,
+    h: f64,
+    t: f64,
+    gravity: Gravity,
+    q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
+) -> Result<(State, State), StepError> {
     let s2 = |h2: f64, k: &State| axpy(s, h2, k);
-    let k1 = derivative(m, s, &q(t, s), t)?;
+    let k1 = derivative(m, s, &q(t, s), gravity, t)?;
     let x2 = s2(h / 2.0, &k1);
-    let k2 = derivative(m, &x2, &q(t + h / 2.0, &x2), t + h / 2.0)?;
+    let k2 = derivative(m, &x2, &q(t + h / 2.0, &x2), gravity, t + h / 2.0)?;
     let x3 = s2(h / 2.0, &k2);
-    let k3 = derivative(m, &x3, &q(t + h / 2.0, &x3), t + h / 2.0)?;
+    let k3 = derivative(m, &x3, &q(t + h / 2.0, &x3), gravity, t + h / 2.0)?;
     let x4 = s2(h, &k3);
-    let k4 = derivative(m, &x4, &q(t + h, &x4), t + h)?;
+    let k4 = derivative(m, &x4, &q(t + h, &x4), gravity, t + h)?;
     let mut o = *s;
     for i in 0..N_Y {
         o.y[i] += h / 6.0 * (k1.y[i] + 2.0 * k2.y[i] + 2.0 * k3.y[i] + k4.y[i]);

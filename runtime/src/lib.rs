@@ -40,6 +40,7 @@ pub mod identify_command;
 pub mod integrate;
 pub mod lapsim;
 pub mod logger;
+pub mod mass_solve;
 pub mod prep;
 pub mod race;
 pub mod reference;

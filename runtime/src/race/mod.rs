@@ -19,7 +19,9 @@ use generated::racebike::{self, N_Z};
 use nalgebra::Vector3;
 
 use crate::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
-use crate::integrate::{State, StepError, kinetic_energy, potential_energy, rk4_step_traced};
+use crate::integrate::{
+    Gravity, State, StepError, kinetic_energy, potential_energy, rk4_step_gravity,
+};
 use crate::schedule::{N_E, state_at};
 use crate::track::Track;
 pub use rider::{Command, Rider, RiderStyle};
@@ -220,6 +222,7 @@ pub fn run(
     let mut prev_s_line = cmd.s_line;
     let mut track_hint = None;
     let (mut ts, mut tn) = (0.0, 0.0);
+    let (mut w_right, mut w_left) = (f64::INFINITY, f64::INFINITY);
     let mut step = 0usize;
     loop {
         let control = step % settings.control_every == 0;
@@ -242,6 +245,7 @@ pub fn run(
         if log {
             (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
             track_hint = Some(ts);
+            (w_right, w_left) = track.half_widths(ts);
         }
         let stop = |cause| Stop {
             time: t,
@@ -265,7 +269,6 @@ pub fn run(
         if nose_up < -settings.pitch_limit {
             return Err(stop(Cause::Stoppie(-nose_up)));
         }
-        let (w_right, w_left) = track.half_widths(ts);
         if tn > w_left + settings.off_track_margin {
             return Err(stop(Cause::OffTrack(tn - w_left)));
         }
@@ -278,9 +281,11 @@ pub fn run(
         let mut powers = [0.0; 4];
         let mut first = None;
         let inputs = cmd.inputs;
-        let (next, k1) = rk4_step_traced(m, &s, h, t, &mut |_, st| {
-            let l = bike.loads(st, &inputs, &road as &dyn Road);
-            powers[stage] = (0..N_Z).map(|i| st.z[i] * (l.q[i] - l.q_grav[i])).sum();
+        // The stage forces exclude gravity (the fused dynamics adds it), so
+        // their power is that of the non-gravitational forces directly.
+        let (next, k1) = rk4_step_gravity(m, &s, h, t, Gravity::Added, &mut |_, st| {
+            let l = bike.applied_loads(st, &inputs, &road as &dyn Road);
+            powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
             stage += 1;
             let q = l.q;
             if first.is_none() {

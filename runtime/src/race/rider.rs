@@ -236,8 +236,8 @@ impl Rider {
         };
         let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
         self.hint = Some(s_line);
-        let heading = self.line.heading(s_line);
-        let origin = self.line.position(s_line) + self.line.tripod(s_line).column(1) * self.offset;
+        let (position, heading, normal) = self.line.pose(s_line);
+        let origin = position + normal * self.offset;
         let origin = Vector3::new(origin.x, origin.y, 0.0);
         let v = s.z[0].hypot(s.z[1]);
         // Steering about the steady turn a preview ahead.

@@ -119,12 +119,30 @@ impl Track {
     pub fn curvature(&self, s: f64) -> f64 {
         let (_, x1, x2) = self.x.eval(s);
         let (_, y1, y2) = self.y.eval(s);
-        (x1 * y2 - y1 * x2) / (x1 * x1 + y1 * y1).powf(1.5)
+        let r2 = x1 * x1 + y1 * y1;
+        (x1 * y2 - y1 * x2) / (r2 * r2.sqrt())
     }
 
     /// Heading of the spine tangent, rad (atan2 of dy/ds, dx/ds).
     pub fn heading(&self, s: f64) -> f64 {
         self.y.eval(s).1.atan2(self.x.eval(s).1)
+    }
+
+    /// Position, heading and the tripod's left normal `p_e_y` at s in one
+    /// pass over the spline (what [`Track::position`], [`Track::heading`]
+    /// and [`Track::tripod`]'s second column give separately; the rider
+    /// needs all three every control step).
+    pub fn pose(&self, s: f64) -> (Vector3<f64>, f64, Vector3<f64>) {
+        let (px, dx, _) = self.x.eval(s);
+        let (py, dy, _) = self.y.eval(s);
+        let z = self.elevation.as_ref().map_or(0.0, |e| e.eval(s).0);
+        // Eq. 3.24's normal is horizontal whatever the elevation; only
+        // banking turns it.
+        let normal = match self.banking {
+            None => Vector3::new(-dy, dx, 0.0) / dx.hypot(dy),
+            Some(_) => self.tripod(s).column(1).into_owned(),
+        };
+        (Vector3::new(px, py, z), dy.atan2(dx), normal)
     }
 
     /// Half-widths (right, left) at s, m.

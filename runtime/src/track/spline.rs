@@ -11,6 +11,11 @@ pub struct PeriodicSpline {
     f: Vec<f64>,
     /// Second derivatives at the knots (m_N = m_0).
     m: Vec<f64>,
+    /// Interval lookup: entry k is the interval holding `t_0 + k w` with
+    /// `w = period / bucket.len()`, so `eval` finds its interval by a short
+    /// forward scan instead of a binary search (the race loop evaluates
+    /// the race line a dozen times per step).
+    bucket: Vec<u32>,
 }
 
 /// Solves the cyclic tridiagonal system `a_i x_{i-1} + b_i x_i + c_i x_{i+1} = d_i`
@@ -82,7 +87,18 @@ impl PeriodicSpline {
         let mut ff = f.to_vec();
         ff.push(f[0]);
         m.push(m[0]);
-        PeriodicSpline { t: tt, f: ff, m }
+        let bucket = (0..n)
+            .map(|k| {
+                let x = tt[0] + period * k as f64 / n as f64;
+                tt.partition_point(|&knot| knot <= x).clamp(1, n) as u32 - 1
+            })
+            .collect();
+        PeriodicSpline {
+            t: tt,
+            f: ff,
+            m,
+            bucket,
+        }
     }
 
     /// The period.
@@ -98,11 +114,19 @@ impl PeriodicSpline {
     /// Value, first and second derivative at `x` (wrapped into the period).
     pub fn eval(&self, x: f64) -> (f64, f64, f64) {
         let p = self.period();
-        let x = self.t[0] + (x - self.t[0]).rem_euclid(p);
-        let i = match self.t.binary_search_by(|k| k.total_cmp(&x)) {
-            Ok(i) => i.min(self.t.len() - 2),
-            Err(i) => i.saturating_sub(1).min(self.t.len() - 2),
-        };
+        // Wrap into the period (rem_euclid is a libm fmod call; a point on
+        // the track is almost always inside already).
+        let mut u = x - self.t[0];
+        if !(0.0..p).contains(&u) {
+            u -= (u / p).floor() * p;
+        }
+        let x = self.t[0] + u;
+        let last = self.t.len() - 2;
+        let k = ((x - self.t[0]) / p * self.bucket.len() as f64) as usize;
+        let mut i = self.bucket[k.min(self.bucket.len() - 1)] as usize;
+        while i < last && self.t[i + 1] <= x {
+            i += 1;
+        }
         let h = self.t[i + 1] - self.t[i];
         let (a, b) = ((self.t[i + 1] - x) / h, (x - self.t[i]) / h);
         let (m0, m1, f0, f1) = (self.m[i], self.m[i + 1], self.f[i], self.f[i + 1]);

@@ -18,6 +18,7 @@ mod identify;
 mod internal;
 mod lapsim;
 mod logger;
+mod mass_solve;
 mod race;
 mod smooth;
 mod stability;

@@ -116,6 +116,25 @@ fn banking_and_elevation_turn_and_lift_the_tripod() {
 }
 
 #[test]
+fn pose_is_position_heading_and_left_normal_in_one_pass() {
+    let flat = Track::new(&track::load("Sepang").unwrap()).unwrap();
+    let l = flat.length();
+    let banked = flat
+        .clone()
+        .with_banking(&[(0.0, 0.1), (l / 3.0, -0.05), (2.0 * l / 3.0, 0.0)])
+        .with_elevation(&[(0.0, 2.0), (l / 3.0, 8.0), (2.0 * l / 3.0, 1.0)]);
+    for t in [&flat, &banked] {
+        for k in 0..200 {
+            let s = -50.0 + k as f64 * 31.7;
+            let (p, heading, n) = t.pose(s);
+            assert!((p - t.position(s)).norm() < 1e-12, "position at {s}");
+            assert!((heading - t.heading(s)).abs() < 1e-14, "heading at {s}");
+            assert!((n - t.tripod(s).column(1)).norm() < 1e-12, "normal at {s}");
+        }
+    }
+}
+
+#[test]
 fn malformed_track_files_name_the_line_and_problem() {
     let cases: [(&str, &str); 6] = [
         (
