@@ -73,7 +73,7 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
-    write(&id, &averaging, &out, &file.display().to_string())?;
+    write_report(&id, &averaging, &out, &file.display().to_string())?;
     println!(
         "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
         averaging.laps_used.len(),
@@ -100,14 +100,21 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         );
     }
     println!(
-        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG)",
+        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG and PNG)",
         out.display()
     );
     Ok(())
 }
 
-/// Writes the report files (refusing to overwrite earlier ones).
-fn write(id: &Identification, averaging: &Averaging, out: &Path, source: &str) -> Result<()> {
+/// Writes the report files into `out` (coefficients.json, aim.csv, the
+/// figures as SVG and PNG, index.html), refusing to overwrite earlier ones;
+/// `source` names the telemetry in the report.
+pub fn write_report(
+    id: &Identification,
+    averaging: &Averaging,
+    out: &Path,
+    source: &str,
+) -> Result<()> {
     std::fs::create_dir_all(out)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
@@ -191,9 +198,32 @@ fn write(id: &Identification, averaging: &Averaging, out: &Path, source: &str) -
     }
     w.flush().into_diagnostic()?;
     let plots = crate::report::plots(id);
-    for (name, svg) in &plots {
+    // The PNGs rasterised on both cores (a figure of a few thousand dots
+    // takes ~0.1 s); written after, in order, so a failure names its file.
+    let pngs: Vec<Result<Vec<u8>, String>> = std::thread::scope(|scope| {
+        let half = plots.len().div_ceil(2);
+        let workers: Vec<_> = plots
+            .chunks(half.max(1))
+            .map(|chunk| {
+                scope.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|(_, svg)| crate::raster::png(svg))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("rasteriser thread"))
+            .collect()
+    });
+    for ((name, svg), png) in plots.iter().zip(pngs) {
         use std::io::Write as _;
         create(name)?.write_all(svg.as_bytes()).into_diagnostic()?;
+        let png_name = name.replace(".svg", ".png");
+        let png = png.map_err(|e| miette::miette!("{png_name}: {e}"))?;
+        create(&png_name)?.write_all(&png).into_diagnostic()?;
     }
     use std::io::Write as _;
     create("index.html")?

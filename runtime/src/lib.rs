@@ -43,6 +43,7 @@ pub mod logger;
 pub mod mass_solve;
 pub mod prep;
 pub mod race;
+pub mod raster;
 pub mod reference;
 pub mod report;
 pub mod representative;

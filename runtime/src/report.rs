@@ -5,7 +5,8 @@
 //! with their Appendix B fits, Fig. 6.5) and an `index.html` that shows
 //! them with the coefficient table. The SVG is written directly: the
 //! figures are scatter and line plots on linear axes, and the browser does
-//! the text layout (no font stack is needed to build or run).
+//! the text layout. `runtime::raster` makes the PNG copies from the same
+//! SVG text.
 
 use std::fmt::Write as _;
 

@@ -194,6 +194,101 @@ impl Telemetry {
     }
 }
 
+/// How the sample rows of one file are read: the required columns, their
+/// channels and the row width.
+struct Rows<'a> {
+    file: &'a str,
+    required: &'a [&'a str],
+    specs: &'a [&'a Channel],
+    cols: &'a [usize],
+    width: usize,
+}
+
+impl Rows<'_> {
+    fn check_length(&self, rec: &csv::ByteRecord, line: u64) -> Result<(), TelemetryError> {
+        if rec.len() != self.width {
+            return Err(TelemetryError::RowLength {
+                file: self.file.into(),
+                line,
+                found: rec.len(),
+                expected: self.width,
+            });
+        }
+        Ok(())
+    }
+
+    /// Appends one sample row's required values, converted and checked.
+    fn push(
+        &self,
+        rec: &csv::ByteRecord,
+        line: u64,
+        affine: &[(f64, f64)],
+        columns: &mut [Vec<f64>],
+    ) -> Result<(), TelemetryError> {
+        for (k, &i) in self.cols.iter().enumerate() {
+            let bad = |not_a_number| TelemetryError::BadValue {
+                file: self.file.into(),
+                line,
+                channel: self.required[k].into(),
+                text: String::from_utf8_lossy(rec.get(i).unwrap_or(b"").trim_ascii()).into_owned(),
+                not_a_number,
+            };
+            let v: f64 = parse_field(rec.get(i).unwrap_or(b"")).ok_or_else(|| bad(true))?;
+            if !v.is_finite() {
+                return Err(bad(false));
+            }
+            let v = affine[k].0 * v + affine[k].1;
+            let spec = self.specs[k];
+            if !(spec.min..=spec.max).contains(&v) {
+                return Err(TelemetryError::OutOfRange {
+                    file: self.file.into(),
+                    line,
+                    channel: self.required[k].into(),
+                    value: v,
+                    unit: spec.unit.into(),
+                    min: spec.min,
+                    max: spec.max,
+                });
+            }
+            columns[k].push(v);
+        }
+        Ok(())
+    }
+
+    /// The sample rows of `part`, whose first line is line `base` of the
+    /// file: the required columns and the file line of each row.
+    fn parse(
+        &self,
+        part: &str,
+        base: u64,
+        affine: &[(f64, f64)],
+    ) -> Result<(Vec<Vec<f64>>, Vec<u64>), TelemetryError> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(part.as_bytes());
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.cols.len()];
+        let mut lines = Vec::new();
+        for rec in rdr.byte_records() {
+            let rec = rec.map_err(|e| TelemetryError::Format {
+                file: self.file.into(),
+                message: e.to_string(),
+            })?;
+            let line = base + rec.position().map_or(1, |p| p.line()) - 1;
+            self.check_length(&rec, line)?;
+            self.push(&rec, line, affine, &mut columns)?;
+            lines.push(line);
+        }
+        Ok((columns, lines))
+    }
+}
+
+/// A CSV field as a number (surrounding blanks allowed); `None` when it is
+/// not one.
+fn parse_field(bytes: &[u8]) -> Option<f64> {
+    std::str::from_utf8(bytes.trim_ascii()).ok()?.parse().ok()
+}
+
 /// Reads logger CSV: names row, optional units row, samples. Every channel
 /// in `required` must be present (under its mapped name); values are
 /// converted to the channel's unit and checked (finite, plausible, time
@@ -204,18 +299,26 @@ pub fn read_csv(
     map: &ChannelMap,
     required: &[&str],
 ) -> Result<Telemetry, TelemetryError> {
+    // Byte records: only the required fields are checked as text and
+    // trimmed (UTF-8 validation and trimming of every field of every row
+    // was most of the read time of a race's 84 MB).
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
-    let mut records = rdr.records();
+    let mut records = rdr.byte_records();
+    let field = |rec: &csv::ByteRecord, i: usize| -> String {
+        String::from_utf8_lossy(rec.get(i).unwrap_or(b"").trim_ascii()).into_owned()
+    };
     let fmt = |e: csv::Error| TelemetryError::Format {
         file: file.into(),
         message: e.to_string(),
     };
     let header: Vec<String> = match records.next() {
-        Some(r) => r.map_err(fmt)?.iter().map(String::from).collect(),
+        Some(r) => {
+            let r = r.map_err(fmt)?;
+            (0..r.len()).map(|i| field(&r, i)).collect()
+        }
         None => {
             return Err(TelemetryError::Format {
                 file: file.into(),
@@ -247,35 +350,36 @@ pub fn read_csv(
         .map(|n| channels::find(n).expect("required channels are known channels"))
         .collect();
     let mut units: Vec<String> = specs.iter().map(|c| c.unit.to_string()).collect();
+    // Unit conversions are affine (scale, offset): resolved once per column
+    // after the units row, instead of parsing unit text per value.
+    let resolve = |units: &[String]| -> Vec<(f64, f64)> {
+        (0..units.len())
+            .map(|k| {
+                let at0 = channels::convert(0.0, &units[k], specs[k].unit).unwrap_or(0.0);
+                let at1 = channels::convert(1.0, &units[k], specs[k].unit).unwrap_or(1.0);
+                (at1 - at0, at0)
+            })
+            .collect()
+    };
+    let rows = Rows {
+        file,
+        required,
+        specs: &specs,
+        cols: &cols,
+        width: header.len(),
+    };
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); required.len()];
     let mut lines: Vec<u64> = Vec::new();
-    let mut first = true;
-    // Unit conversions are affine (scale, offset): resolved once per column
-    // below, after the units row, instead of parsing unit text per value.
-    let mut affine: Vec<(f64, f64)> = vec![(1.0, 0.0); required.len()];
-    let resolve = |units: &[String], affine: &mut Vec<(f64, f64)>| {
-        for k in 0..units.len() {
-            let at0 = channels::convert(0.0, &units[k], specs[k].unit).unwrap_or(0.0);
-            let at1 = channels::convert(1.0, &units[k], specs[k].unit).unwrap_or(1.0);
-            affine[k] = (at1 - at0, at0);
-        }
-    };
-    resolve(&units, &mut affine);
-    for rec in records {
+    // The second row: the units when its first required field is not a
+    // number, else the first sample.
+    let mut affine = resolve(&units);
+    if let Some(rec) = records.next() {
         let rec = rec.map_err(fmt)?;
         let line = rec.position().map_or(0, |p| p.line());
-        if rec.len() != header.len() {
-            return Err(TelemetryError::RowLength {
-                file: file.into(),
-                line,
-                found: rec.len(),
-                expected: header.len(),
-            });
-        }
-        // A second row whose first required field is not a number holds the units.
-        if first && rec.get(cols[0]).is_some_and(|f| f.parse::<f64>().is_err()) {
+        rows.check_length(&rec, line)?;
+        if parse_field(rec.get(cols[0]).unwrap_or(b"")).is_none() {
             for (k, &i) in cols.iter().enumerate() {
-                units[k] = rec.get(i).unwrap_or("").to_string();
+                units[k] = field(&rec, i);
                 if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
                     return Err(TelemetryError::Unit {
                         file: file.into(),
@@ -285,39 +389,39 @@ pub fn read_csv(
                     });
                 }
             }
-            first = false;
-            resolve(&units, &mut affine);
-            continue;
+            affine = resolve(&units);
+        } else {
+            rows.push(&rec, line, &affine, &mut columns)?;
+            lines.push(line);
         }
-        first = false;
-        for (k, &i) in cols.iter().enumerate() {
-            let text = rec.get(i).unwrap_or("");
-            let bad = |not_a_number| TelemetryError::BadValue {
-                file: file.into(),
-                line,
-                channel: required[k].into(),
-                text: text.into(),
-                not_a_number,
-            };
-            let v: f64 = text.parse().map_err(|_| bad(true))?;
-            if !v.is_finite() {
-                return Err(bad(false));
-            }
-            let v = affine[k].0 * v + affine[k].1;
-            if !(specs[k].min..=specs[k].max).contains(&v) {
-                return Err(TelemetryError::OutOfRange {
-                    file: file.into(),
-                    line,
-                    channel: required[k].into(),
-                    value: v,
-                    unit: specs[k].unit.into(),
-                    min: specs[k].min,
-                    max: specs[k].max,
-                });
-            }
-            columns[k].push(v);
+    }
+    // The samples: in two halves split at a line end, parsed on two
+    // threads (number parsing is most of the read time); the halves are
+    // joined in order and the first error in file order is reported.
+    drop(records);
+    let start = rdr.position().byte() as usize;
+    let rest = &text[start.min(text.len())..];
+    let base = text[..start.min(text.len())].matches('\n').count() as u64 + 1;
+    let mid = if rest.contains('"') {
+        // Quoted fields may hold line breaks: no split.
+        rest.len()
+    } else {
+        rest[rest.len() / 2..]
+            .find('\n')
+            .map_or(rest.len(), |i| rest.len() / 2 + i + 1)
+    };
+    let (first_half, second_half) = rest.split_at(mid);
+    let base_2 = base + first_half.matches('\n').count() as u64;
+    let (r1, r2) = std::thread::scope(|scope| {
+        let second = scope.spawn(|| rows.parse(second_half, base_2, &affine));
+        let first = rows.parse(first_half, base, &affine);
+        (first, second.join().expect("telemetry parser thread"))
+    });
+    for part in [r1?, r2?] {
+        for (c, p) in columns.iter_mut().zip(part.0) {
+            c.extend(p);
         }
-        lines.push(line);
+        lines.extend(part.1);
     }
     // Time base: strictly increasing, no gaps beyond 1.5 sampling steps.
     if let Some(t_col) = required.iter().position(|n| *n == "Time") {

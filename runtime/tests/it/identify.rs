@@ -40,9 +40,13 @@ fn simulated(
 #[test]
 fn prepared_states_and_identified_drag_follow_the_truth() {
     let mut truth = Vec::new();
+    let mut truth_moments = Vec::new();
     let (race, rec, tel, dir) = simulated("id", 2, 1, false, &mut |s| {
         let a = s.loads.aero;
         truth.push((s.time, *s.state, s.zdot, -a.force_p.x / a.q_dyn));
+        // Eq. 4.50 moment coefficients: A_x = 1 m^2, l_ref = the wheelbase.
+        let l = (s.loads.contact_v.point - s.loads.contact_h.point).norm();
+        truth_moments.push(a.moment_p / (a.q_dyn * l));
     });
     let (setup, driveline) = (rec.setup, rec.driveline);
     let prepared = prep::prepare(&tel, &race.bike.model, &setup, &driveline).unwrap();
@@ -109,6 +113,45 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
         "identified c_D {got} against {want}"
     );
     assert!(id.fits.len() >= 7, "six Appendix B curves and Eq. 6.1");
+    // Pitch (B.5) and yaw (B.6) moments with exact sensors: the same forms
+    // fitted to the identified and the applied coefficients over the AIM
+    // segment. (With the shipped sensor offsets they are not recovered:
+    // the fork rests on its top-out stop while the bike accelerates, where
+    // 0.5 mm of zero error is 200 N of front load; see the closing note.)
+    use runtime::fit::{self, Form};
+    let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
+    let x: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
+    let at_truth = |s: &identify::AimSample| {
+        truth
+            .binary_search_by(|x| x.0.total_cmp(&s.t))
+            .unwrap_or_else(|i| i.min(truth.len() - 1))
+    };
+    for (q, name, form, tol) in [
+        (1, "pitch", Form::Poly(3), 0.004),
+        (2, "yaw", Form::Poly(1), 0.003),
+    ] {
+        let yi: Vec<f64> = seg.iter().map(|s| s.c_moment[q]).collect();
+        let yt: Vec<f64> = seg.iter().map(|s| truth_moments[at_truth(s)][q]).collect();
+        let (fi, ft) = (
+            fit::fit(form, &x, &yi).unwrap(),
+            fit::fit(form, &x, &yt).unwrap(),
+        );
+        let at = |f: &fit::Fit, l: f64| form.eval(&f.coefficients, l);
+        let worst = [-0.8, -0.4, 0.0, 0.4, 0.8]
+            .iter()
+            .map(|&l| (at(&fi, l) - at(&ft, l)).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name} moment, exact sensors: identified/applied at -0.8, 0, 0.8 rad {:+.4}/{:+.4} {:+.4}/{:+.4} {:+.4}/{:+.4}",
+            at(&fi, -0.8),
+            at(&ft, -0.8),
+            at(&fi, 0.0),
+            at(&ft, 0.0),
+            at(&fi, 0.8),
+            at(&ft, 0.8)
+        );
+        assert!(worst < tol, "{name} moment off by {worst}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -127,6 +170,42 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
+    // The report: every figure as SVG and as a PNG of 1.5x its size.
+    let report = dir.join("aim");
+    runtime::identify_command::write_report(&id, &averaging, &report, "telemetry.csv").unwrap();
+    let mut figures = 0;
+    for entry in std::fs::read_dir(&report).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "svg") {
+            figures += 1;
+            let svg = std::fs::read_to_string(&path).unwrap();
+            let width: f64 = svg
+                .split("width=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            let png = std::fs::File::open(path.with_extension("png")).unwrap();
+            let info = png::Decoder::new(std::io::BufReader::new(png))
+                .read_info()
+                .unwrap();
+            assert_eq!(
+                info.info().width,
+                (width * 1.5).ceil() as u32,
+                "{}",
+                path.display()
+            );
+        }
+    }
+    assert!(figures >= 10, "{figures} figures");
+    for name in ["coefficients.json", "aim.csv", "index.html"] {
+        assert!(report.join(name).is_file(), "{name}");
+    }
+    // Nothing is overwritten: a second report into the same directory is refused.
+    assert!(runtime::identify_command::write_report(&id, &averaging, &report, "t").is_err());
     // The applied drag coefficient, averaged over the same laps and segments.
     let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
     let k = rdr

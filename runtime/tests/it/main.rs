@@ -20,6 +20,7 @@ mod lapsim;
 mod logger;
 mod mass_solve;
 mod race;
+mod raster;
 mod smooth;
 mod stability;
 mod static_pose;
