@@ -11,6 +11,36 @@ use runtime::race::output::{Logging, Recorded, record_race};
 use runtime::race::setup::Race;
 use runtime::telemetry::{ChannelMap, Telemetry, read_csv};
 
+/// Fits `form` to the identified `yi` and the applied `yt` coefficients at
+/// leans `x`, prints both at -0.8, 0 and 0.8 rad and returns the largest
+/// difference of the two curves over [-0.8, 0.8] rad (`None`: a fit failed).
+fn compare(name: &str, form: runtime::fit::Form, x: &[f64], yi: &[f64], yt: &[f64]) -> Option<f64> {
+    use runtime::fit;
+    let (fi, ft) = match (fit::fit(form, x, yi), fit::fit(form, x, yt)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (a, b) => {
+            eprintln!("{name}: {:?} {:?}", a.err(), b.err());
+            return None;
+        }
+    };
+    let at = |f: &fit::Fit, l: f64| form.eval(&f.coefficients, l);
+    eprintln!(
+        "{name}: identified/applied at lean -0.8, 0, 0.8 rad: {:+.4}/{:+.4} {:+.4}/{:+.4} {:+.4}/{:+.4}",
+        at(&fi, -0.8),
+        at(&ft, -0.8),
+        at(&fi, 0.0),
+        at(&ft, 0.0),
+        at(&fi, 0.8),
+        at(&ft, 0.8)
+    );
+    Some(
+        [-0.8, -0.4, 0.0, 0.4, 0.8]
+            .iter()
+            .map(|&l| (at(&fi, l) - at(&ft, l)).abs())
+            .fold(0.0, f64::max),
+    )
+}
+
 /// Races `laps` laps of Sepang with `seed` into a fresh temporary directory
 /// and reads the telemetry back.
 fn simulated(
@@ -132,24 +162,8 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     ] {
         let yi: Vec<f64> = seg.iter().map(|s| s.c_moment[q]).collect();
         let yt: Vec<f64> = seg.iter().map(|s| truth_moments[at_truth(s)][q]).collect();
-        let (fi, ft) = (
-            fit::fit(form, &x, &yi).unwrap(),
-            fit::fit(form, &x, &yt).unwrap(),
-        );
-        let at = |f: &fit::Fit, l: f64| form.eval(&f.coefficients, l);
-        let worst = [-0.8, -0.4, 0.0, 0.4, 0.8]
-            .iter()
-            .map(|&l| (at(&fi, l) - at(&ft, l)).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "{name} moment, exact sensors: identified/applied at -0.8, 0, 0.8 rad {:+.4}/{:+.4} {:+.4}/{:+.4} {:+.4}/{:+.4}",
-            at(&fi, -0.8),
-            at(&ft, -0.8),
-            at(&fi, 0.0),
-            at(&ft, 0.0),
-            at(&fi, 0.8),
-            at(&ft, 0.8)
-        );
+        let worst = compare(&format!("{name} moment, exact sensors"), form, &x, &yi, &yt)
+            .expect("both fits");
         assert!(worst < tol, "{name} moment off by {worst}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -267,33 +281,16 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             .iter()
             .map(|s| tr[(s.t / dt).round() as usize])
             .collect();
-        match (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
-            (Ok(fi), Ok(ft)) => {
-                let at = |f: &fit::Fit, l: f64| form.eval(&f.coefficients, l);
-                eprintln!(
-                    "{name}: identified/truth at lean -0.8, 0, 0.8 rad: {:+.3}/{:+.3} {:+.3}/{:+.3} {:+.3}/{:+.3}",
-                    at(&fi, -0.8),
-                    at(&ft, -0.8),
-                    at(&fi, 0.0),
-                    at(&ft, 0.0),
-                    at(&fi, 0.8),
-                    at(&ft, 0.8)
-                );
-                // Lift and roll moment follow the truth once the sideslip is
-                // solved (measured: lift 0.015 off at zero lean, roll
-                // moment 0.004 at 0.8 rad); side force, pitch and yaw
-                // moments are recorded above, not asserted (closing note).
-                let worst = [-0.8, 0.0, 0.8]
-                    .iter()
-                    .map(|&l| (at(&fi, l) - at(&ft, l)).abs())
-                    .fold(0.0, f64::max);
-                match name {
-                    "c_z" => assert!(worst < 0.04, "lift off by {worst}"),
-                    "c_mx" => assert!(worst < 0.01, "roll moment off by {worst}"),
-                    _ => {}
-                }
+        // Lift and roll moment follow the truth once the sideslip is
+        // solved (measured: lift 0.015 off at zero lean, roll moment 0.004
+        // at 0.8 rad); side force, pitch and yaw moments are recorded, not
+        // asserted (sensor offsets, closing note).
+        if let Some(worst) = compare(name, form, &x, &yi, &yt) {
+            match name {
+                "c_z" => assert!(worst < 0.04, "lift off by {worst}"),
+                "c_mx" => assert!(worst < 0.01, "roll moment off by {worst}"),
+                _ => {}
             }
-            (a, b) => eprintln!("{name}: {:?} {:?}", a.err(), b.err()),
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
