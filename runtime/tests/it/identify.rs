@@ -148,7 +148,7 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     // segment. (With the shipped sensor offsets they are not recovered:
     // the fork rests on its top-out stop while the bike accelerates, where
     // 0.5 mm of zero error is 200 N of front load; see the closing note.)
-    use runtime::fit::{self, Form};
+    use runtime::fit::Form;
     let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
     let x: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
     let at_truth = |s: &identify::AimSample| {
