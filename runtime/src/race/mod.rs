@@ -134,7 +134,7 @@ pub struct Snapshot<'a> {
     pub state: &'a State,
     /// Its generalized acceleration.
     pub zdot: [f64; N_Z],
-    /// Loads at the state with the rider's inputs.
+    /// Loads at the state with the rider's inputs, without gravity (`Bike::applied_loads`).
     pub loads: &'a Loads,
     /// The rider's command in force.
     pub command: &'a Command,

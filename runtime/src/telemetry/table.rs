@@ -406,8 +406,11 @@ pub fn read_csv(
         // Quoted fields may hold line breaks: no split.
         rest.len()
     } else {
-        rest[rest.len() / 2..]
-            .find('\n')
+        // Bytes, not chars: the middle may fall inside a multi-byte
+        // character; the byte after a line feed is always a boundary.
+        rest.as_bytes()[rest.len() / 2..]
+            .iter()
+            .position(|&b| b == b'\n')
             .map_or(rest.len(), |i| rest.len() / 2 + i + 1)
     };
     let (first_half, second_half) = rest.split_at(mid);

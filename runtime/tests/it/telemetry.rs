@@ -106,6 +106,56 @@ fn each_failure_kind_names_channel_line_and_problem() {
     );
 }
 
+/// A long file is parsed in two halves on two threads: rows, values and the
+/// line numbers of errors are those of the file, the first error in file
+/// order wins, and a multi-byte character at the split does not break it.
+#[test]
+fn a_long_file_reads_in_order_with_file_line_numbers() {
+    let row = |k: usize, v: &str| format!("{},{v},1,30\n", k as f64 * 0.01);
+    let file = |bad: &[(usize, &str)]| {
+        let mut t = String::from("Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n");
+        for k in 0..2000 {
+            let line = k + 3;
+            let v = bad
+                .iter()
+                .find(|(l, _)| *l == line)
+                .map_or(format!("{}", 100 + k % 7), |(_, v)| v.to_string());
+            t.push_str(&row(k, &v));
+        }
+        t
+    };
+    let tel = telemetry::read_csv(&file(&[]), "t.csv", &ChannelMap::default(), &REQ).unwrap();
+    let v = tel.column("vWhF").unwrap();
+    assert_eq!(v.len(), 2000);
+    assert!(
+        v.iter()
+            .enumerate()
+            .all(|(k, x)| (x - (100 + k % 7) as f64).abs() < 1e-12)
+    );
+    let t = tel.column("Time").unwrap();
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    let err = |bad: &[(usize, &str)]| {
+        telemetry::read_csv(&file(bad), "t.csv", &ChannelMap::default(), &REQ)
+            .unwrap_err()
+            .to_string()
+    };
+    // Second half, with a non-ASCII text.
+    let e = err(&[(1900, "f\u{e4}st")]);
+    assert!(
+        e.contains("t.csv:1900: channel vWhF: `f\u{e4}st` is not a number"),
+        "{e}"
+    );
+    // Both halves: the earlier one is reported.
+    let e = err(&[(120, "x"), (1900, "y")]);
+    assert!(e.contains("t.csv:120:"), "{e}");
+    // Non-ASCII characters around the middle of the file are not a split point.
+    let e = err(&[
+        (1000, "\u{b0}\u{b0}\u{b0}\u{b0}\u{b0}"),
+        (1001, "\u{b0}\u{b0}\u{b0}"),
+    ]);
+    assert!(e.contains("t.csv:1000:"), "{e}");
+}
+
 #[test]
 fn table_5_1_has_its_twenty_channels_with_units() {
     let names: Vec<&str> = telemetry::channels::TABLE_5_1
