@@ -19,7 +19,11 @@ use runtime::stability::{discretise, linearise, modes, straight_running};
 fn main() {
     let bike = Bike::default_racebike();
     for v in [20.0, 40.0, 60.0, 80.0] {
-        let (a, b) = linearise(&bike, &FlatRoad, &straight_running(&bike, &FlatRoad, v));
+        let (a, b) = linearise(
+            &bike,
+            &FlatRoad,
+            &straight_running(&bike, &FlatRoad, v).expect("the bike settles"),
+        );
         let b = DMatrix::from_column_slice(23, 1, b.as_slice());
         let (ad, bd) = discretise(&a, &b, 2e-3);
         // Penalise lean (e1), roll rate, yaw rate, steer angle and rate, lateral velocity.

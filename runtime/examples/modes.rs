@@ -47,7 +47,11 @@ fn main() {
             .expect("plausible inertias keep the wheels axisymmetric");
     }
     for v in [10.0, 20.0, 40.0, 60.0, 80.0] {
-        let (a, _) = linearise(&bike, &FlatRoad, &straight_running(&bike, &FlatRoad, v));
+        let (a, _) = linearise(
+            &bike,
+            &FlatRoad,
+            &straight_running(&bike, &FlatRoad, v).expect("the bike settles"),
+        );
         print!("v {v:>4}: ");
         for (re, im) in modes(&a).iter().take(7) {
             print!(

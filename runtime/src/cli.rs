@@ -56,6 +56,11 @@ pub enum Command {
         /// Seed of the rider's lap-to-lap variation and the sensor noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Aerodynamic loads: the shipped pure aerodynamics, or Appendix B's
+        /// six AIM fits applied literally (they contain the rider's motion,
+        /// Sec. 6.5).
+        #[arg(long, value_enum, default_value_t = Aero::Default)]
+        aero: Aero,
         /// Output directory (created; existing results are never overwritten).
         /// Default: `runs/<track>-<laps>laps-seed<seed>`, numbered `-2`, `-3`
         /// ... when that exists.
@@ -84,6 +89,15 @@ pub enum Command {
     },
 }
 
+/// Aerodynamic coefficients of `simulate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Aero {
+    /// Pure aerodynamics of plausible size (`model-spec/racebike-forces.toml`).
+    Default,
+    /// The six AIM fits of Appendix B (Eqs. B.1-B.6).
+    AppendixB,
+}
+
 fn load_spec(path: &Path) -> Result<model_spec::Spec> {
     model_spec::load(path).map_err(miette::Report::new)
 }
@@ -109,10 +123,15 @@ pub fn run(cli: Cli) -> Result<()> {
             track,
             laps,
             seed,
+            aero,
             out,
         } => {
             let out = out.unwrap_or_else(|| crate::race::command::fresh_dir(&track, laps, seed));
-            crate::race::command::simulate(&track, laps, seed, &out)
+            let aero = match aero {
+                Aero::Default => None,
+                Aero::AppendixB => Some(crate::forces::aero::AeroCoefficients::AppendixB),
+            };
+            crate::race::command::simulate(&track, laps, seed, aero, &out)
         }
     }
 }

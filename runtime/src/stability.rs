@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::bike::{Bike, Road};
 use crate::forces::internal::Inputs;
-use crate::integrate::{State, rk4_step_with, zdot};
+use crate::integrate::{State, StepError, rk4_step_with, zdot};
 
 /// The bike upright on a level road at z = 0, rolling straight along x at
 /// speed `v` with its wheels spinning freely, near its static pose
@@ -28,21 +28,22 @@ pub fn upright(bike: &Bike, v: f64) -> State {
 }
 
 /// Upright straight running at speed `v`: the state after the suspension
-/// and tyres have settled for 1.5 s with the speed held.
-pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> State {
+/// and tyres have settled for 1.5 s with the speed held; an error when the
+/// bike does not settle (loads that tip it over, such as Appendix B's AIM
+/// curves applied as aerodynamics).
+pub fn straight_running(bike: &Bike, road: &dyn Road, v: f64) -> Result<State, StepError> {
     let mut s = upright(bike, v);
     let u = Inputs::default();
     for k in 0..3000 {
         s = rk4_step_with(&bike.model, &s, 5e-4, k as f64 * 5e-4, &mut |_, st| {
             bike.loads(st, &u, road).q
-        })
-        .expect("settling stays finite");
+        })?;
         let f = v / s.z[0];
         s.z[0] = v;
         s.z[9] *= f;
         s.z[10] *= f;
     }
-    s
+    Ok(s)
 }
 
 /// The state derivative (ydot, zdot) with steering and drive torques `u`.

@@ -116,15 +116,15 @@ fn solve(bike: &Bike, mut u: Vec<f64>, v: f64, curvature: f64) -> Option<(Vec<f6
 
 /// The unknowns of straight running at speed `v`: the settled upright
 /// state and the drive torque that balances drag and rolling resistance.
-fn straight_guess(bike: &Bike, v: f64) -> Vec<f64> {
-    let s0 = crate::stability::straight_running(bike, &FlatRoad, v);
+fn straight_guess(bike: &Bike, v: f64) -> Option<Vec<f64>> {
+    let s0 = crate::stability::straight_running(bike, &FlatRoad, v).ok()?;
     let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
         s0.y[3], s0.y[4], s0.y[5], s0.y[6],
     ));
     let (_, pitch, _) = q.euler_angles();
     let l = bike.loads(&s0, &Inputs::default(), &FlatRoad);
     let resist = -l.aero.force_i.x + bike.tyre_h.f_rr * (l.tyre_h.fz + l.tyre_v.fz);
-    vec![
+    Some(vec![
         0.0,
         pitch,
         s0.y[2],
@@ -136,7 +136,7 @@ fn straight_guess(bike: &Bike, v: f64) -> Vec<f64> {
         s0.z[10],
         0.0,
         resist * l.contact_h.r_e,
-    ]
+    ])
 }
 
 fn trim_of(u: &[f64], v: f64, curvature: f64, residual: f64) -> Trim {
@@ -153,7 +153,7 @@ fn trim_of(u: &[f64], v: f64, curvature: f64, residual: f64) -> Trim {
 /// Straight running at speed `v` as a trim (drive torque balancing the
 /// resistances), by Newton from the settled upright state.
 pub fn straight(bike: &Bike, v: f64) -> Option<Trim> {
-    let (u, r) = solve(bike, straight_guess(bike, v), v, 0.0)?;
+    let (u, r) = solve(bike, straight_guess(bike, v)?, v, 0.0)?;
     Some(trim_of(&u, v, 0.0, r))
 }
 

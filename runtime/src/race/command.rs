@@ -46,7 +46,13 @@ pub fn next_free(base: PathBuf) -> PathBuf {
 }
 
 /// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json` into `out`.
-pub fn simulate(track: &str, laps: u32, seed: u64, out: &Path) -> Result<()> {
+pub fn simulate(
+    track: &str,
+    laps: u32,
+    seed: u64,
+    aero: Option<crate::forces::aero::AeroCoefficients>,
+    out: &Path,
+) -> Result<()> {
     if laps == 0 {
         return Err(miette!("--laps must be at least 1"));
     }
@@ -61,7 +67,7 @@ pub fn simulate(track: &str, laps: u32, seed: u64, out: &Path) -> Result<()> {
         ));
     }
     eprintln!("setting up: trims and regulators of the rider, lap plan on {track} ...");
-    let mut race = Race::new(track, seed).map_err(|e| miette!("{e}"))?;
+    let mut race = Race::with_aero(track, seed, aero).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(

@@ -79,13 +79,27 @@ impl Race {
     /// the race line of the built-in circuit of that name when there is one
     /// and the centre line otherwise; `seed` drives the rider's variation.
     pub fn new(name: &str, seed: u64) -> Result<Race, SetupError> {
+        Self::with_aero(name, seed, None)
+    }
+
+    /// [`Race::new`] with other aerodynamic coefficients than the shipped
+    /// default (`None`): the rider's trims, regulators and lap plan are
+    /// made with them, as a rider who knows the bike.
+    pub fn with_aero(
+        name: &str,
+        seed: u64,
+        aero: Option<crate::forces::aero::AeroCoefficients>,
+    ) -> Result<Race, SetupError> {
         let centre = track::load(name)?;
         let line = match track::race_line(name) {
             Ok(l) => l,
             Err(TrackError::Unknown { .. }) => centre.clone(),
             Err(e) => return Err(e.into()),
         };
-        let bike = Bike::default_racebike();
+        let mut bike = Bike::default_racebike();
+        if let Some(a) = aero {
+            bike.aero = a;
+        }
         let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)
             .map_err(SetupError::Schedule)?;
         Self::with(

@@ -173,6 +173,32 @@ fn codegen_reports_a_bad_spec_with_file_line_and_column() {
     assert!(!std::path::Path::new("/tmp/never/cart_pendulum.rs").exists());
 }
 
+/// Appendix B's AIM curves as aerodynamic loads (the option): the
+/// rider cannot be built on them, and the command says so instead of
+/// panicking or writing half a race.
+#[test]
+fn simulate_with_appendix_b_loads_stops_with_a_clear_error() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-apb-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (ok, _, err) = bike_aim(
+        &[
+            "simulate",
+            "--aero",
+            "appendix-b",
+            "--laps",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(!ok);
+    assert!(err.contains("rider schedule: trims at"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.join("telemetry.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn simulate_is_reproducible_and_refuses_bad_arguments() {
     let dir = std::env::temp_dir().join(format!("bike-aim-sim-{}", std::process::id()));

@@ -7,7 +7,11 @@ use runtime::bike::{Bike, FlatRoad};
 use runtime::stability::{linearise, modes, straight_running};
 
 fn oscillatory_growth(bike: &Bike, v: f64) -> f64 {
-    let (a, _) = linearise(bike, &FlatRoad, &straight_running(bike, &FlatRoad, v));
+    let (a, _) = linearise(
+        bike,
+        &FlatRoad,
+        &straight_running(bike, &FlatRoad, v).unwrap(),
+    );
     modes(&a)
         .into_iter()
         .filter(|m| m.1 > 1.0)
@@ -38,7 +42,7 @@ fn weave_is_unstable_with_the_thesis_inertias_and_stable_with_plausible_ones() {
     let (a, _) = linearise(
         &plausible,
         &FlatRoad,
-        &straight_running(&plausible, &FlatRoad, 60.0),
+        &straight_running(&plausible, &FlatRoad, 60.0).unwrap(),
     );
     let capsize = modes(&a)
         .into_iter()
