@@ -16,7 +16,7 @@ use crate::evaluator::{Compiled, Evaluator, Interpreted};
 #[command(name = "bike-aim", version, about)]
 pub struct Cli {
     /// What to do; without a command, races the built-in Moto2-like bike for
-    /// 21 laps of Sepang and identifies the AIM forces from its telemetry
+    /// 21 laps of Catalunya and identifies the AIM forces from its telemetry
     /// (`identify` without a telemetry file).
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -48,7 +48,7 @@ pub enum Command {
     /// telemetry.csv, truth.csv and summary.json.
     Simulate {
         /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
-        #[arg(long, default_value = "Sepang")]
+        #[arg(long, default_value = crate::race::setup::DEFAULT_TRACK)]
         track: String,
         /// Number of laps.
         #[arg(long, default_value_t = 21)]

@@ -233,6 +233,7 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
                    y: Vec<f64>,
                    segment: &str|
      -> bool {
+        // True when the fit exists and determines its coefficients.
         let f = match fit::fit(form, x, &y) {
             Ok(f) => f,
             Err(e) => {
@@ -272,7 +273,13 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
             segment: segment.into(),
             failed: None,
         });
-        true
+        // Determined: every 95 % bound within ten times its coefficient's
+        // size (a degenerate B.3 on nearly constant lift converges with
+        // bounds of +-1e4 on coefficients of ~3).
+        f.coefficients
+            .iter()
+            .zip(&f.bounds)
+            .all(|(c, (lo, hi))| 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9))
     };
     let final_seg = "final AIM segment: a > 0, v > 30 m/s, |chi| < 1.3";
     let by = |k: usize, moment: bool| -> Vec<f64> {
@@ -308,7 +315,8 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
         final_seg,
     );
     // B.3 degenerates on a lift that hardly varies with lean (a ~ -c,
-    // b -> 0): then a quadratic in lean stands in, marked as such.
+    // b -> 0; a singular Jacobian or bounds far wider than the
+    // coefficients): then a quadratic in lean stands in, marked as such.
     if !lift_fitted {
         one(
             "c_L",

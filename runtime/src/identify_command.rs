@@ -30,8 +30,9 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         ),
         None => {
             // The built-in default: race it first.
-            let race_dir = crate::race::command::fresh_dir("Sepang", 21, 1);
-            crate::race::command::simulate("Sepang", 21, 1, None, &race_dir)?;
+            let track = crate::race::setup::DEFAULT_TRACK;
+            let race_dir = crate::race::command::fresh_dir(track, 21, 1);
+            crate::race::command::simulate(track, 21, 1, None, &race_dir)?;
             let out = out
                 .map(Path::to_path_buf)
                 .unwrap_or_else(|| race_dir.join("aim"));

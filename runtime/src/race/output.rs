@@ -39,7 +39,14 @@ fn sensor(name: &str) -> Option<Sensor> {
         "vWhF" | "vWhR" => s(0.1, 0.01, 0.0),
         "aLean" => s(0.2, 0.01, 0.3),
         "cWheelFn" | "cWheelRn" => s(0.02, 0.01, 0.0),
-        "xSuspF" | "xSuspR" => s(0.2, 0.1, 0.5),
+        // Suspension potentiometers are zeroed at full extension (bike on
+        // stands, wheels hanging) before a session, as teams do: what is
+        // left is the repeatability of that zero, ~0.05 mm. At the top-out
+        // stop, where the accelerating bike's fork sits, 0.5 mm of zero
+        // error would be 200 N of front load: over four seeds it cost the
+        // identification up to 3.5 % of c_D(0), 0.25 of c_L and 0.16 of
+        // c_pitch (0.05 mm: 1.9 %, 0.044, 0.018).
+        "xSuspF" | "xSuspR" => s(0.2, 0.1, 0.05),
         "nEngine720" => s(10.0, 1.0, 0.0),
         "MRiderTrq" => s(0.5, 0.1, 0.0),
         "rThrottle1" => s(0.2, 0.1, 0.0),

@@ -126,9 +126,9 @@ fn the_parameter_file_holds_the_defaults() {
         pressure: f.get("air_pressure", "Pa").unwrap(),
         wind: Vector3::zeros(),
     };
-    // The default race's air (Sepang race day), not the standard atmosphere.
+    // The default race's air (Catalunya race day), not the standard atmosphere.
     assert!(air.temperature > Air::standard().temperature);
-    assert!((air.density() - 1.152).abs() < 1e-3, "{}", air.density());
+    assert!((air.density() - 1.1595).abs() < 1e-3, "{}", air.density());
     assert!(
         f.params.iter().all(|p| !p.source.is_empty()),
         "every default states where it comes from"

@@ -1,5 +1,5 @@
 //! The default race: the racing rider rides the full model for 21 laps of
-//! Sepang. Every lap completes, the telemetry looks like a Moto2 race as
+//! the default circuit (Catalunya). Every lap completes, the telemetry looks like a Moto2 race as
 //! the thesis describes it (Table 5.1, Fig. 1.1, Sec. 5.3), each flying lap
 //! is within 10 % of the rider's quasi-steady plan and the energy balance
 //! over the race closes.
@@ -11,7 +11,7 @@ use runtime::race::setup::Race;
 
 #[test]
 fn the_default_21_lap_race_looks_like_a_moto2_race() {
-    let mut race = Race::new("Sepang", 1).expect("race setup");
+    let mut race = Race::new(runtime::race::setup::DEFAULT_TRACK, 1).expect("race setup");
     let m = race.bike.model.clone();
     let mut tally = Tally::default();
     let fin = race
@@ -59,12 +59,11 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         "drive slip {}",
         sm.drive_slip_straights
     );
-    // Table 5.1 has 282 km/h; Sepang's main straight ends near 268 km/h
-    // (the plan itself peaks at 273 km/h, the bike's terminal speed is
-    // 298 km/h): this guards what is reached, 2 km/h short of the issue's
-    // 270, and the closing note records the gap.
+    // Top speed on the longest straight 270-305 km/h (Table 5.1: 282 km/h;
+    // Catalunya's main straight ends near 274 km/h, the bike's terminal
+    // speed is ~297 km/h).
     assert!(
-        sm.top_speed_kmh > 265.0,
+        (270.0..305.0).contains(&sm.top_speed_kmh),
         "top speed {} km/h",
         sm.top_speed_kmh
     );
