@@ -59,12 +59,15 @@ pub struct Solved {
 /// y_c, n) at the contact point: `J_vz^T e` for each axis (what
 /// `tyre::generalized` forms for a unit force, three at once).
 fn axes_columns(c: &Contact) -> [[f64; N_Z]; 3] {
-    std::array::from_fn(|a| {
-        let e = c.axes[a];
-        std::array::from_fn(|j| {
-            c.jacobian[0][j] * e.x + c.jacobian[1][j] * e.y + c.jacobian[2][j] * e.z
-        })
-    })
+    // Plain loops: nested `array::from_fn` closures were not inlined here
+    // (perf: 1.5 % of the per-sample cost in the closure call alone).
+    let mut out = [[0.0; N_Z]; 3];
+    for (col, e) in out.iter_mut().zip(&c.axes) {
+        for j in 0..N_Z {
+            col[j] = c.jacobian[0][j] * e.x + c.jacobian[1][j] * e.y + c.jacobian[2][j] * e.z;
+        }
+    }
+    out
 }
 
 /// Lateral force per unit load before the friction ellipse: camber thrust
@@ -145,9 +148,14 @@ pub fn solve(
     };
     let qi = internal::generalized(&bike.internal, y, z, &u0);
     let q_known: [f64; N_Z] = std::array::from_fn(|i| qw[i] + qi[i]);
-    let lhs: [f64; N_Z] = std::array::from_fn(|i| {
-        (0..N_Z).map(|j| mm[i][j] * zdot[j]).sum::<f64>() - qa[i] - qg[i] - q_known[i]
-    });
+    let mut lhs = [0.0; N_Z];
+    for i in 0..N_Z {
+        let mut v = -qa[i] - qg[i] - q_known[i];
+        for j in 0..N_Z {
+            v += mm[i][j] * zdot[j];
+        }
+        lhs[i] = v;
+    }
     let (gh, gv) = (
         lateral_per_load(&bike.tyre_h, &ch),
         lateral_per_load(&bike.tyre_v, &cv),
@@ -194,8 +202,12 @@ pub fn solve(
     // the matrix at c = 0. One elimination gives z0 = A0^-1 b and
     // Z = A0^-1 [a_H a_V]; then u(c) = z0 - Z w with the 2 x 2
     // (I + C V^T Z) w = C V^T z0 (Woodbury), so a pass costs a 2 x 2 solve.
-    let base: [[f64; 4]; 4] =
-        std::array::from_fn(|r| std::array::from_fn(|k| column(k, (0.0, 0.0), FORCE_ROWS[r])));
+    let mut base = [[0.0; 4]; 4];
+    for (r, row) in base.iter_mut().enumerate() {
+        for (k, a) in row.iter_mut().enumerate() {
+            *a = column(k, (0.0, 0.0), FORCE_ROWS[r]);
+        }
+    }
     let a_h: [f64; 4] = std::array::from_fn(|r| col_fy.0[FORCE_ROWS[r]]);
     let a_v: [f64; 4] = std::array::from_fn(|r| col_fy.1[FORCE_ROWS[r]]);
     let woodbury = solve_n(base, [b, a_h, a_v]);
@@ -262,12 +274,10 @@ pub fn solve(
         prev = Some((c_lat, g));
         c_lat = next;
     }
-    let cols: [[f64; N_Z]; 4] =
-        std::array::from_fn(|k| std::array::from_fn(|i| column(k, c_lat, i)));
     let mut q_act = q_known;
-    for (k, col) in cols.iter().enumerate() {
+    for (k, uk) in u.iter().enumerate() {
         for i in 0..N_Z {
-            q_act[i] += u[k] * col[i];
+            q_act[i] += uk * column(k, c_lat, i);
         }
     }
     // The steering row: what the tyres leave of it is the rider's torque.
