@@ -70,16 +70,11 @@ fn axes_columns(c: &Contact) -> [[f64; N_Z]; 3] {
     out
 }
 
-/// Lateral force per unit load before the friction ellipse: camber thrust
-/// and slip-angle force saturated at `fy_max` (as `tyre::forces` forms it).
+/// Lateral force per unit load before the friction ellipse, as the
+/// simulator's tyre forms it (`tyre::lateral_force` at unit load).
 fn lateral_per_load(p: &TyreParams, c: &Contact) -> f64 {
     let (_, sy) = tyre::slips(c.v_x, c.v_slip.1, c.omega, c.r_e, p.v_reg);
-    p.fy_max * (-(p.k_y * c.lean + p.c_alpha * sy.atan()) / p.fy_max).tanh()
-}
-
-/// Rolling-resistance moment per unit load, N m / N.
-fn rolling_per_load(p: &TyreParams, c: &Contact) -> f64 {
-    -p.f_rr * c.r_e * (c.omega * c.r_e / p.v_reg).tanh()
+    tyre::lateral_force(p, 1.0, c.lean, sy.atan())
 }
 
 /// `A X = B` for N x N A and `R` right-hand sides (the columns of B, given
@@ -160,9 +155,10 @@ pub fn solve(
         lateral_per_load(&bike.tyre_h, &ch),
         lateral_per_load(&bike.tyre_v, &cv),
     );
+    // Rolling-resistance moment per unit load, N m / N.
     let (rh, rv) = (
-        rolling_per_load(&bike.tyre_h, &ch),
-        rolling_per_load(&bike.tyre_v, &cv),
+        tyre::rolling_moment(&bike.tyre_h, 1.0, &ch),
+        tyre::rolling_moment(&bike.tyre_v, 1.0, &cv),
     );
     // Columns of the unknowns; the normal-load columns are the load's own
     // column plus c_lat g times the unit lateral column, so each pass of the
@@ -185,14 +181,7 @@ pub fn solve(
         2 => col_fz.0[i] + c_lat.0 * col_fy.0[i],
         _ => col_fz.1[i] + c_lat.1 * col_fy.1[i],
     };
-    let ellipse = |fx: f64, fz: f64, p: &TyreParams| {
-        let fx0 = p.fx_max * fz;
-        if fx0 > 0.0 {
-            (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
-        } else {
-            0.0
-        }
-    };
+    let ellipse = |fx: f64, fz: f64, p: &TyreParams| tyre::ellipse_factor(fx, p.fx_max * fz);
     // Fixed point c = ellipse(u(c)), by the secant method on g(c) = ellipse(u(c)) - c
     // for each wheel (plain iteration contracts by only ~0.5 per pass when
     // the tyres use much of their grip).

@@ -234,22 +234,24 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
                    segment: &str|
      -> bool {
         // True when the fit exists and determines its coefficients.
+        let mut report = FitReport {
+            quantity: quantity.into(),
+            against: against.into(),
+            equation: equation.into(),
+            form: form.formula(),
+            coefficients: Vec::new(),
+            bounds: Vec::new(),
+            r2: f64::NAN,
+            samples: x.len(),
+            segment: segment.into(),
+            failed: None,
+        };
         let f = match fit::fit(form, x, &y) {
             Ok(f) => f,
             Err(e) => {
                 // Reported, not fatal: the other curves still stand.
-                out.push(FitReport {
-                    quantity: quantity.into(),
-                    against: against.into(),
-                    equation: equation.into(),
-                    form: form.formula(),
-                    coefficients: Vec::new(),
-                    bounds: Vec::new(),
-                    r2: f64::NAN,
-                    samples: x.len(),
-                    segment: segment.into(),
-                    failed: Some(e.to_string()),
-                });
+                report.failed = Some(e.to_string());
+                out.push(report);
                 return false;
             }
         };
@@ -258,21 +260,14 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
             Form::ExpSaturation => vec!["d".into(), "k".into(), "b".into()],
             Form::Poly(n) => (1..=n + 1).map(|k| format!("p{k}")).collect(),
         };
-        out.push(FitReport {
-            quantity: quantity.into(),
-            against: against.into(),
-            equation: equation.into(),
-            form: form.formula(),
-            coefficients: names
-                .into_iter()
-                .zip(f.coefficients.iter().copied())
-                .collect(),
-            bounds: f.bounds.clone(),
-            r2: f.r2,
-            samples: f.n,
-            segment: segment.into(),
-            failed: None,
-        });
+        report.coefficients = names
+            .into_iter()
+            .zip(f.coefficients.iter().copied())
+            .collect();
+        report.bounds = f.bounds.clone();
+        report.r2 = f.r2;
+        report.samples = f.n;
+        out.push(report);
         // Determined: every 95 % bound within ten times its coefficient's
         // size (a degenerate B.3 on nearly constant lift converges with
         // bounds of +-1e4 on coefficients of ~3).

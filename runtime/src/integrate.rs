@@ -57,8 +57,12 @@ fn accelerations(
     let mut mm = [[0.0; N_Z]; N_Z];
     let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
     racebike::dynamics(m, &s.y, &s.z, &mut mm, &mut qa, &mut qg, &mut qw);
-    let w = if gravity == Gravity::Added { 1.0 } else { 0.0 };
-    let mut q: [f64; N_Z] = std::array::from_fn(|i| qa[i] + qg[i] + q_extra[i] + w * qw[i]);
+    let mut q: [f64; N_Z] = std::array::from_fn(|i| qa[i] + qg[i] + q_extra[i]);
+    if gravity == Gravity::Added {
+        for (qi, w) in q.iter_mut().zip(&qw) {
+            *qi += w;
+        }
+    }
     if !crate::mass_solve::solve(&mm, &mut q) {
         return Err(StepError::NotPositiveDefinite { t });
     }

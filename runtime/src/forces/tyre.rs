@@ -205,24 +205,9 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
     let slip_angle = sy.atan(); // Eq. 3.48
     let fx0 = p.fx_max * fz;
     let fx = tmsimple(p, sx, fz);
-    // Rolling resistance: the load acts ahead of the contact, a moment
-    // against the spin (Table 3.2's M_y), smooth through standstill.
-    let my = -p.f_rr * fz * c.r_e * (c.omega * c.r_e / p.v_reg).tanh();
-    // Lateral: camber thrust towards the lean side plus slip-angle force
-    // against the sliding direction, saturated smoothly at fy_max F_z.
-    let fy_lim = p.fy_max * fz;
-    let fy_lin = -fz * (p.k_y * c.lean + p.c_alpha * slip_angle);
-    let fy0 = if fy_lim > 0.0 {
-        fy_lim * (fy_lin / fy_lim).tanh()
-    } else {
-        0.0
-    };
-    // Friction ellipse, Eqs. 3.53-3.54.
-    let c_lat = if fx0 > 0.0 {
-        (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
-    } else {
-        0.0
-    };
+    let my = rolling_moment(p, fz, c);
+    let fy0 = lateral_force(p, fz, c.lean, slip_angle);
+    let c_lat = ellipse_factor(fx, fx0);
     TyreForces {
         fx,
         fy: c_lat * fy0,
@@ -230,6 +215,37 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
         my,
         slip_x: sx,
         slip_angle,
+    }
+}
+
+/// Rolling-resistance moment about the axle at load `fz` (Table 3.2's
+/// M_y): the load acts ahead of the contact, against the spin, smooth
+/// through standstill.
+pub fn rolling_moment(p: &TyreParams, fz: f64, c: &Contact) -> f64 {
+    -p.f_rr * fz * c.r_e * (c.omega * c.r_e / p.v_reg).tanh()
+}
+
+/// Lateral force before the friction ellipse at load `fz`: camber thrust
+/// towards the lean side plus slip-angle force against the sliding
+/// direction (Eq. 3.52), saturated smoothly at `fy_max fz`.
+pub fn lateral_force(p: &TyreParams, fz: f64, lean: f64, slip_angle: f64) -> f64 {
+    let fy_lim = p.fy_max * fz;
+    let fy_lin = -fz * (p.k_y * lean + p.c_alpha * slip_angle);
+    if fy_lim > 0.0 {
+        fy_lim * (fy_lin / fy_lim).tanh()
+    } else {
+        0.0
+    }
+}
+
+/// Share of the lateral force the friction ellipse leaves beside the
+/// longitudinal force `fx` of a tyre whose longitudinal limit is `fx0`
+/// (Eqs. 3.53-3.54); zero for an unloaded tyre.
+pub fn ellipse_factor(fx: f64, fx0: f64) -> f64 {
+    if fx0 > 0.0 {
+        (1.0 - (fx / fx0).powi(2)).max(0.0).sqrt()
+    } else {
+        0.0
     }
 }
 

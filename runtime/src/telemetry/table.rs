@@ -230,7 +230,7 @@ impl Rows<'_> {
                 file: self.file.into(),
                 line,
                 channel: self.required[k].into(),
-                text: String::from_utf8_lossy(rec.get(i).unwrap_or(b"").trim_ascii()).into_owned(),
+                text: field_text(rec, i),
                 not_a_number,
             };
             let v: f64 = parse_field(rec.get(i).unwrap_or(b"")).ok_or_else(|| bad(true))?;
@@ -283,6 +283,11 @@ impl Rows<'_> {
     }
 }
 
+/// Field `i` of a record as text, trimmed (for headers, units and messages).
+fn field_text(rec: &csv::ByteRecord, i: usize) -> String {
+    String::from_utf8_lossy(rec.get(i).unwrap_or(b"").trim_ascii()).into_owned()
+}
+
 /// A CSV field as a number (surrounding blanks allowed); `None` when it is
 /// not one.
 fn parse_field(bytes: &[u8]) -> Option<f64> {
@@ -307,9 +312,6 @@ pub fn read_csv(
         .flexible(true)
         .from_reader(text.as_bytes());
     let mut records = rdr.byte_records();
-    let field = |rec: &csv::ByteRecord, i: usize| -> String {
-        String::from_utf8_lossy(rec.get(i).unwrap_or(b"").trim_ascii()).into_owned()
-    };
     let fmt = |e: csv::Error| TelemetryError::Format {
         file: file.into(),
         message: e.to_string(),
@@ -317,7 +319,7 @@ pub fn read_csv(
     let header: Vec<String> = match records.next() {
         Some(r) => {
             let r = r.map_err(fmt)?;
-            (0..r.len()).map(|i| field(&r, i)).collect()
+            (0..r.len()).map(|i| field_text(&r, i)).collect()
         }
         None => {
             return Err(TelemetryError::Format {
@@ -379,7 +381,7 @@ pub fn read_csv(
         rows.check_length(&rec, line)?;
         if parse_field(rec.get(cols[0]).unwrap_or(b"")).is_none() {
             for (k, &i) in cols.iter().enumerate() {
-                units[k] = field(&rec, i);
+                units[k] = field_text(&rec, i);
                 if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
                     return Err(TelemetryError::Unit {
                         file: file.into(),

@@ -302,29 +302,25 @@ fn identify_names_the_channel_and_row_of_bad_telemetry() {
             .collect::<Vec<_>>()
             .join("\n")
     };
-    let bad_value = dir.join("bad_value.csv");
-    std::fs::write(&bad_value, csv(&rows, None)).unwrap();
-    let (ok, _, err) = bike_aim(
-        &[
-            "identify",
-            bad_value.to_str().unwrap(),
-            "--out",
-            dir.join("o1").to_str().unwrap(),
-        ],
-        "",
-    );
+    // Writes the CSV and identifies it into a fresh directory: (ok, stderr).
+    let identify = |name: &str, text: String| {
+        let file = dir.join(format!("{name}.csv"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.join(format!("{name}-aim"));
+        let (ok, _, err) = bike_aim(
+            &[
+                "identify",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            "",
+        );
+        (ok, err)
+    };
+    let (ok, err) = identify("bad_value", csv(&rows, None));
     assert!(!ok && err.contains("aLean") && err.contains(":4"), "{err}");
-    let missing = dir.join("missing.csv");
-    std::fs::write(&missing, csv(&rows, Some(lean))).unwrap();
-    let (ok, _, err) = bike_aim(
-        &[
-            "identify",
-            missing.to_str().unwrap(),
-            "--out",
-            dir.join("o2").to_str().unwrap(),
-        ],
-        "",
-    );
+    let (ok, err) = identify("missing", csv(&rows, Some(lean)));
     assert!(
         !ok && err.contains("missing channel") && err.contains("aLean"),
         "{err}"
