@@ -319,6 +319,8 @@ impl<'a> ModelBuilder<'a> {
             vec![y.clone()],
             vec![vector("q", "generalized forces, SI (N, N m)", q_grav.clone())],
         ));
+        let (zdot_in, inverse) = self.inverse_dynamics(g, &q_app, &q_gyro, &q_grav);
+        let q_grav_out = q_grav.clone();
         defs.push(self.def(
             "dynamics".into(),
             "M, q_app, q_gyro and q_grav in one pass, sharing all common subexpressions.".into(),
@@ -329,6 +331,16 @@ impl<'a> ModelBuilder<'a> {
                 vector("q_app", "apparent forces", q_app),
                 vector("q_gyro", "gyroscopic forces", q_gyro),
                 vector("q_grav", "gravity forces", q_grav),
+            ],
+        ));
+        defs.push(self.def(
+            "inverse_dynamics".into(),
+            "Inverse dynamics: the generalized forces M zdot - q_app - q_gyro - q_grav that all non-gravitational active forces must supply for the acceleration zdot, formed body by body (J^T m a + J_w^T T alpha) without the mass matrix; and q_grav itself.".into(),
+            "Sec. 4.5.6-4.5.7, Eq. 4.36 solved for the active forces; Sec. 4.6",
+            vec![y.clone(), z.clone(), zdot_in],
+            vec![
+                vector("q", "generalized forces, SI (N, N m)", inverse),
+                vector("q_grav", "gravity forces (as in q_grav), SI", q_grav_out),
             ],
         ));
         let ydot = self.ydot(g);
@@ -458,6 +470,79 @@ impl<'a> ModelBuilder<'a> {
             }
         }
         m
+    }
+
+    /// `M zdot - q_app - q_gyro - q_grav` with `zdot` a new input, the
+    /// inertia term body by body: with the CoG acceleration columns
+    /// `a_b = sum_j J_c,b[j] zdot_j` and `alpha_b = sum_j J_w,b[j] zdot_j`,
+    /// row i is `sum_b m_b J_c,b[i] . (a_b + a_0) + J_w,b[i] . T_b alpha_b`
+    /// (`a_0` the root's translational acceleration in root axes); the
+    /// root-translation rows are `m zdot_i + A_IR[i] . sum_b m_b a_b`. The
+    /// same numbers as [`Self::mass_matrix`] times zdot, at about a third
+    /// of the operations: M itself is never formed.
+    fn inverse_dynamics(
+        &self,
+        g: &mut Graph,
+        q_app: &[Id],
+        q_gyro: &[Id],
+        q_grav: &[Id],
+    ) -> (Input, Vec<Id>) {
+        let nz = self.kin.z.len();
+        let nt = self.n_trans();
+        let zdot: Vec<Id> = (0..nz).map(|i| g.new_var(format!("zdot{i}"))).collect();
+        let input = Input {
+            name: "zdot".into(),
+            doc: "time derivative of z, SI (same order and axes as z)".into(),
+            vars: zdot.clone(),
+        };
+        // Root acceleration in root axes: A_IR^T zdot[0..3].
+        let mut a0 = g.v_zero();
+        for j in 0..nt {
+            let row = self.kin.a_ir[j];
+            let t = g.v_scale(zdot[j], &row);
+            a0 = g.v_add(&a0, &t);
+        }
+        let per_body: Vec<(V3, V3, V3)> = self
+            .kin
+            .bodies
+            .iter()
+            .map(|bk| {
+                let a = combine(g, &bk.jc, &zdot);
+                let alpha = combine(g, &bk.jw_w, &zdot);
+                let t_alpha = g.mat_vec(&bk.inertia, &alpha);
+                let total = g.v_add(&a, &a0);
+                (a, total, t_alpha)
+            })
+            .collect();
+        let m_tot = self.total_mass(g);
+        let mut m_a = g.v_zero();
+        for (bk, (a, _, _)) in self.kin.bodies.iter().zip(&per_body) {
+            let t = g.v_scale(bk.mass, a);
+            m_a = g.v_add(&m_a, &t);
+        }
+        let q = (0..nz)
+            .map(|i| {
+                let inertia = if i < nt {
+                    let own = g.mul(m_tot, zdot[i]);
+                    let row = self.kin.a_ir[i];
+                    let rest = g.dot(&row, &m_a);
+                    g.add(own, rest)
+                } else {
+                    let mut terms = Vec::new();
+                    for (bk, (_, total, t_alpha)) in self.kin.bodies.iter().zip(&per_body) {
+                        if !g.v_is_zero(&bk.jc[i]) {
+                            let d = g.dot(&bk.jc[i], total);
+                            terms.push(g.mul(bk.mass, d));
+                        }
+                        terms.push(g.dot(&bk.jw_w[i], t_alpha));
+                    }
+                    g.sum(terms)
+                };
+                let forces = g.sum([q_app[i], q_gyro[i], q_grav[i]]);
+                g.sub(inertia, forces)
+            })
+            .collect();
+        (input, q)
     }
 
     /// Angular velocity in the working frame of the rotational terms.

@@ -187,43 +187,47 @@ fn bench_race(c: &mut Criterion) {
 }
 
 /// The per-sample AIM core of the identification (tyre-load solve, q_aim,
-/// extraction in patch axes, Eq. 4.50 coefficients) over 1,000 states of a
-/// race lap; the target is one million samples per second.
+/// extraction in patch axes, Eq. 4.50 coefficients); the target is
+/// one million samples per second. Cold: 1,000 states 0.1 s apart along a
+/// race lap, each solved from scratch. Lap at 100 Hz: every state of the
+/// lap in order, each sample's iterations started where the previous
+/// sample's ended, as `identify` runs them.
 fn bench_aim(c: &mut Criterion) {
     use runtime::forces::internal::Inputs;
-    use runtime::identify::{per_sample, per_sample_at};
+    use runtime::identify::{
+        WarmStart, per_sample, per_sample_at, per_sample_at_from, per_sample_from,
+    };
     use runtime::prep::Prepared;
     use runtime::race::Settings;
     use runtime::race::setup::Race;
     let mut race = Race::new("Sepang", 1).expect("race setup");
-    let mut samples = Vec::new();
+    let mut lap = Vec::new();
     race.run(
         1,
         &Settings::default(),
         &mut |s| {
-            if samples.len() < 1000 && (s.time * 100.0).round() as u64 % 10 == 0 {
-                samples.push(Prepared {
-                    t: s.time,
-                    lap: 1,
-                    lap_time: s.lap_time,
-                    state: *s.state,
-                    zdot: s.zdot,
-                    inputs: Inputs {
-                        steer_torque: 0.0,
-                        ..s.command.inputs
-                    },
-                    v: s.state.z[0].hypot(s.state.z[1]),
-                    a: 0.0,
-                    lean: 0.0,
-                });
-            }
+            lap.push(Prepared {
+                t: s.time,
+                lap: 1,
+                lap_time: s.lap_time,
+                state: *s.state,
+                zdot: s.zdot,
+                inputs: Inputs {
+                    steer_torque: 0.0,
+                    ..s.command.inputs
+                },
+                v: s.state.z[0].hypot(s.state.z[1]),
+                a: 0.0,
+                lean: 0.0,
+            });
         },
         &mut |_| {},
     )
     .expect("the lap completes");
+    let cold: Vec<Prepared> = lap.iter().step_by(10).take(1000).cloned().collect();
     let bike = race.bike.clone();
     let mut g = c.benchmark_group("aim");
-    g.throughput(criterion::Throughput::Elements(samples.len() as u64));
+    g.throughput(criterion::Throughput::Elements(cold.len() as u64));
     type PerSample = fn(&runtime::bike::Bike, &Prepared) -> Option<runtime::identify::SampleLoad>;
     let cases: [(&str, PerSample); 2] = [
         ("per_sample_core_1000", per_sample_at),
@@ -232,14 +236,38 @@ fn bench_aim(c: &mut Criterion) {
     for (name, f) in cases {
         g.bench_function(name, |b| {
             b.iter(|| {
-                samples
-                    .iter()
+                cold.iter()
                     .filter_map(|p| f(&bike, black_box(p)))
                     .map(|l| l.coefficients().0[0])
                     .sum::<f64>()
             })
         });
     }
+    g.throughput(criterion::Throughput::Elements(lap.len() as u64));
+    g.bench_function("per_sample_core_lap_100hz", |b| {
+        b.iter(|| {
+            let mut ellipse = None;
+            lap.iter()
+                .filter_map(|p| {
+                    let l = per_sample_at_from(&bike, black_box(p), ellipse)?;
+                    ellipse = Some(l.loads.ellipse);
+                    Some(l.coefficients().0[0])
+                })
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("per_sample_with_sideslip_solve_lap_100hz", |b| {
+        b.iter(|| {
+            let mut start = WarmStart::default();
+            lap.iter()
+                .filter_map(|p| {
+                    let (l, next) = per_sample_from(&bike, black_box(p), start)?;
+                    start = next;
+                    Some(l.coefficients().0[0])
+                })
+                .sum::<f64>()
+        })
+    });
     g.finish();
 }
 

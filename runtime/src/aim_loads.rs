@@ -15,8 +15,8 @@
 //! forms them (camber + slip angle, Eq. 3.52, saturated; friction ellipse
 //! Eqs. 3.53-3.54): per unit load `F_y / F_z = c_lat g(lean, alpha)`, and the
 //! ellipse factor `c_lat` depends on `F_x / F_z`, so `c_lat` is found by a
-//! secant iteration on the two factors, each pass a 2 x 2 solve (Woodbury
-//! update of one 4 x 4 elimination; 3-6 passes along a race lap). The
+//! Newton iteration on the two factors, each pass 2 x 2 solves (Woodbury
+//! update of one 4 x 4 elimination; 2-3 passes along a race lap). The
 //! rolling-resistance moment is `-f_rr r_e tanh(omega r_e / v_reg)` per unit
 //! load, also linear in `F_z`. The six chassis rows then give `q_aim`.
 
@@ -51,6 +51,9 @@ pub struct Solved {
     pub steer_torque: f64,
     /// Passes of the friction-ellipse iteration.
     pub passes: usize,
+    /// The friction-ellipse factors found (rear, front): the share of the
+    /// lateral force the longitudinal force leaves.
+    pub ellipse: (f64, f64),
     /// Rear and front contact points (with the state's deflection), inertial axes, m.
     pub contacts: (Vector3<f64>, Vector3<f64>),
 }
@@ -85,20 +88,35 @@ fn solve_n<const N: usize, const R: usize>(
     mut a: [[f64; N]; N],
     mut b: [[f64; N]; R],
 ) -> Option<[[f64; N]; R]> {
-    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut scale = 0.0f64;
+    for row in &a {
+        for v in row {
+            scale = scale.max(v.abs());
+        }
+    }
+    // Reciprocal pivots: one division per column instead of one per
+    // right-hand side and row (the divisions were a fifth of the cost).
+    let mut inv = [0.0; N];
     for k in 0..N {
-        let p = (k..N).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
+        let mut p = k;
+        for i in k + 1..N {
+            if a[i][k].abs() > a[p][k].abs() {
+                p = i;
+            }
+        }
         if !(a[p][k].abs() > 1e-13 * scale) {
             return None;
         }
-        a.swap(k, p);
-        for rhs in b.iter_mut() {
-            rhs.swap(k, p);
+        if p != k {
+            a.swap(k, p);
+            for rhs in b.iter_mut() {
+                rhs.swap(k, p);
+            }
         }
-        let inv = 1.0 / a[k][k];
+        inv[k] = 1.0 / a[k][k];
         for i in k + 1..N {
-            let f = a[i][k] * inv;
-            for j in k..N {
+            let f = a[i][k] * inv[k];
+            for j in k + 1..N {
                 a[i][j] -= f * a[k][j];
             }
             for rhs in b.iter_mut() {
@@ -106,14 +124,16 @@ fn solve_n<const N: usize, const R: usize>(
             }
         }
     }
-    let mut x = [[0.0; N]; R];
-    for (xr, rhs) in x.iter_mut().zip(&b) {
+    for rhs in b.iter_mut() {
         for i in (0..N).rev() {
-            let s: f64 = (i + 1..N).map(|j| a[i][j] * xr[j]).sum();
-            xr[i] = (rhs[i] - s) / a[i][i];
+            let mut s = rhs[i];
+            for j in i + 1..N {
+                s -= a[i][j] * rhs[j];
+            }
+            rhs[i] = s * inv[i];
         }
     }
-    Some(x)
+    Some(b)
 }
 
 /// Solves for the tyre forces and the steering torque at state `s` with
@@ -128,29 +148,37 @@ pub fn solve(
     known: &Inputs,
     normal: &Vector3<f64>,
 ) -> Option<Solved> {
+    solve_from(bike, s, zdot, known, normal, None)
+}
+
+/// [`solve`] with the friction-ellipse iteration started at the factors
+/// `start` (rear, front), e.g. [`Solved::ellipse`] of the previous sample;
+/// from (1, 1) without. The result is the same to round-off.
+pub fn solve_from(
+    bike: &Bike,
+    s: &State,
+    zdot: &[f64; N_Z],
+    known: &Inputs,
+    normal: &Vector3<f64>,
+    start: Option<(f64, f64)>,
+) -> Option<Solved> {
     let m = &bike.model;
     let (y, z) = (&s.y, &s.z);
     let at = Vector3::zeros();
     let ch = tyre::contact(m, y, z, Wheel::Rear, &bike.tyre_h, &at, normal);
     let cv = tyre::contact(m, y, z, Wheel::Front, &bike.tyre_v, &at, normal);
     // Left-hand side: inertia minus the apparent, gyroscopic and known forces.
-    let mut mm = [[0.0; N_Z]; N_Z];
-    let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
-    racebike::dynamics(m, y, z, &mut mm, &mut qa, &mut qg, &mut qw);
+    // M zdot - q_app - q_gyro - q_grav by the generated inverse dynamics
+    // (M is never formed).
+    let (mut inverse, mut qw) = ([0.0; N_Z], [0.0; N_Z]);
+    racebike::inverse_dynamics(m, y, z, zdot, &mut inverse, &mut qw);
     let u0 = Inputs {
         steer_torque: 0.0,
         ..*known
     };
     let qi = internal::generalized(&bike.internal, y, z, &u0);
     let q_known: [f64; N_Z] = std::array::from_fn(|i| qw[i] + qi[i]);
-    let mut lhs = [0.0; N_Z];
-    for i in 0..N_Z {
-        let mut v = -qa[i] - qg[i] - q_known[i];
-        for j in 0..N_Z {
-            v += mm[i][j] * zdot[j];
-        }
-        lhs[i] = v;
-    }
+    let lhs: [f64; N_Z] = std::array::from_fn(|i| inverse[i] - qi[i]);
     let (gh, gv) = (
         lateral_per_load(&bike.tyre_h, &ch),
         lateral_per_load(&bike.tyre_v, &cv),
@@ -174,23 +202,17 @@ pub fn solve(
         std::array::from_fn(|i| gv * jv[1][i]),
     );
     let b: [f64; 4] = std::array::from_fn(|r| lhs[FORCE_ROWS[r]]);
-    let (mut c_lat, mut u, mut passes) = ((1.0, 1.0), [0.0; 4], 0);
     let column = |k: usize, c_lat: (f64, f64), i: usize| match k {
         0 => col_fx.0[i],
         1 => col_fx.1[i],
         2 => col_fz.0[i] + c_lat.0 * col_fy.0[i],
         _ => col_fz.1[i] + c_lat.1 * col_fy.1[i],
     };
-    let ellipse = |fx: f64, fz: f64, p: &TyreParams| tyre::ellipse_factor(fx, p.fx_max * fz);
-    // Fixed point c = ellipse(u(c)), by the secant method on g(c) = ellipse(u(c)) - c
-    // for each wheel (plain iteration contracts by only ~0.5 per pass when
-    // the tyres use much of their grip).
-    let mut prev: Option<((f64, f64), (f64, f64))> = None;
     // A(c) = A0 + c_H a_H e_2^T + c_V a_V e_3^T: the ellipse factors only
     // scale the lateral parts of the two load columns, a rank-2 update of
     // the matrix at c = 0. One elimination gives z0 = A0^-1 b and
-    // Z = A0^-1 [a_H a_V]; then u(c) = z0 - Z w with the 2 x 2
-    // (I + C V^T Z) w = C V^T z0 (Woodbury), so a pass costs a 2 x 2 solve.
+    // Z = A0^-1 [a_H a_V]; then A(c)^-1 x = x0 - Z (I + C V^T Z)^-1 C V^T x0
+    // (Woodbury, V^T picks rows 2 and 3), so a pass costs 2 x 2 solves.
     let mut base = [[0.0; 4]; 4];
     for (r, row) in base.iter_mut().enumerate() {
         for (k, a) in row.iter_mut().enumerate() {
@@ -200,68 +222,117 @@ pub fn solve(
     let a_h: [f64; 4] = std::array::from_fn(|r| col_fy.0[FORCE_ROWS[r]]);
     let a_v: [f64; 4] = std::array::from_fn(|r| col_fy.1[FORCE_ROWS[r]]);
     let woodbury = solve_n(base, [b, a_h, a_v]);
-    let at_c = |c: (f64, f64)| -> Option<[f64; 4]> {
-        let [z0, z_h, z_v] = woodbury.as_ref()?;
-        // (I + C V^T Z) w = C V^T z0, V^T picks rows 2 and 3.
+    // A(c) itself, for when A0 or the 2 x 2 is singular (A(c) need not be).
+    let direct = |c: (f64, f64)| {
+        let mut a = base;
+        for r in 0..4 {
+            a[r][2] += c.0 * a_h[r];
+            a[r][3] += c.1 * a_v[r];
+        }
+        a
+    };
+    // (I + C V^T Z)^-1, or None when it is singular.
+    let small_inverse = |z: &[[f64; 4]; 3], c: (f64, f64)| -> Option<[[f64; 2]; 2]> {
         let m = [
-            [1.0 + c.0 * z_h[2], c.0 * z_v[2]],
-            [c.1 * z_h[3], 1.0 + c.1 * z_v[3]],
+            [1.0 + c.0 * z[1][2], c.0 * z[2][2]],
+            [c.1 * z[1][3], 1.0 + c.1 * z[2][3]],
         ];
-        let r = [c.0 * z0[2], c.1 * z0[3]];
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         if !(det.abs() > 1e-12) {
             return None;
         }
-        let w = [
-            (r[0] * m[1][1] - m[0][1] * r[1]) / det,
-            (m[0][0] * r[1] - m[1][0] * r[0]) / det,
-        ];
-        Some(std::array::from_fn(|k| {
-            z0[k] - z_h[k] * w[0] - z_v[k] * w[1]
-        }))
+        let inv = 1.0 / det;
+        Some([
+            [m[1][1] * inv, -m[0][1] * inv],
+            [-m[1][0] * inv, m[0][0] * inv],
+        ])
     };
+    // A(c)^-1 x from x0 = A0^-1 x.
+    let through = |z: &[[f64; 4]; 3], mi: &[[f64; 2]; 2], c: (f64, f64), x: &[f64; 4]| {
+        let r = [c.0 * x[2], c.1 * x[3]];
+        let w = [
+            mi[0][0] * r[0] + mi[0][1] * r[1],
+            mi[1][0] * r[0] + mi[1][1] * r[1],
+        ];
+        std::array::from_fn(|k| x[k] - z[1][k] * w[0] - z[2][k] * w[1])
+    };
+    // Ellipse factor of a tyre and its derivatives by F_x and F_z.
+    let ellipse = |fx: f64, fz: f64, p: &TyreParams| -> (f64, f64, f64) {
+        let e = tyre::ellipse_factor(fx, p.fx_max * fz);
+        if !(e > 1e-9) {
+            return (e, 0.0, 0.0);
+        }
+        let r = fx / (p.fx_max * fz);
+        (e, -r / (e * p.fx_max * fz), r * r / (e * fz))
+    };
+    // The fixed point c = ellipse(u(c)) by Newton's method on
+    // g(c) = ellipse(u(c)) - c, with du/dc_H = -u_2 A(c)^-1 a_H and
+    // du/dc_V = -u_3 A(c)^-1 a_V (2-4 passes from c = 1, 1-2 from the
+    // previous sample's factors; plain iteration contracts by only ~0.5
+    // per pass when the tyres use much of their grip, and it is the
+    // fallback when a Newton step does not reduce |g|).
+    let (mut c_lat, mut u, mut passes) = (start.unwrap_or((1.0, 1.0)), [0.0; 4], 0);
+    let mut last = f64::INFINITY;
+    let mut plain: Option<(f64, f64)> = None;
     for pass in 1..=50 {
         passes = pass;
-        u = match at_c(c_lat) {
-            Some(u) => u,
-            // A0 or the 2 x 2 singular (A(c) need not be): solve A(c) directly.
-            None => {
-                let mut a = base;
-                for r in 0..4 {
-                    a[r][2] += c_lat.0 * a_h[r];
-                    a[r][3] += c_lat.1 * a_v[r];
+        let fast = woodbury
+            .as_ref()
+            .and_then(|z| small_inverse(z, c_lat).map(|mi| (z, mi)));
+        let mut derivatives: Option<([f64; 4], [f64; 4])> = None;
+        u = match &fast {
+            Some((z, mi)) => through(z, mi, c_lat, &z[0]),
+            None => match solve_n(direct(c_lat), [b, a_h, a_v]) {
+                Some([x, y_h, y_v]) => {
+                    derivatives = Some((y_h, y_v));
+                    x
                 }
-                solve_n(a, [b])?[0]
-            }
+                None => return None,
+            },
         };
-        let g = (
-            ellipse(u[0], u[2], &bike.tyre_h) - c_lat.0,
-            ellipse(u[1], u[3], &bike.tyre_v) - c_lat.1,
-        );
-        // 1e-10 in the ellipse factor is 1e-10 of the lateral force.
-        if g.0.abs().max(g.1.abs()) < 1e-10 {
+        let (eh, dh_x, dh_z) = ellipse(u[0], u[2], &bike.tyre_h);
+        let (ev, dv_x, dv_z) = ellipse(u[1], u[3], &bike.tyre_v);
+        let g = (eh - c_lat.0, ev - c_lat.1);
+        let size = g.0.abs().max(g.1.abs());
+        // 1e-13 in the ellipse factor is 1e-13 of the lateral force (Newton
+        // converges quadratically: the last pass costs little).
+        if size < 1e-13 {
             break;
         }
-        let secant = |c: f64, gc: f64, cp: f64, gp: f64| {
-            let d = gc - gp;
-            if d.abs() > 1e-14 && (c - cp).abs() > 1e-14 {
-                (c - gc * (c - cp) / d).clamp(0.0, 1.0)
-            } else {
-                (c + gc).clamp(0.0, 1.0)
+        if size >= last {
+            // The Newton step did not help: go back and iterate plainly.
+            if let Some(c) = plain.take() {
+                c_lat = c;
+                last = f64::INFINITY;
+                continue;
             }
+        }
+        last = size;
+        plain = Some((
+            (c_lat.0 + g.0).clamp(0.0, 1.0),
+            (c_lat.1 + g.1).clamp(0.0, 1.0),
+        ));
+        let (y_h, y_v) = match &fast {
+            Some((z, mi)) => (through(z, mi, c_lat, &z[1]), through(z, mi, c_lat, &z[2])),
+            // The direct solve formed them (zero, a plain step, cannot occur).
+            None => derivatives.unwrap_or(([0.0; 4], [0.0; 4])),
         };
-        let next = match prev {
-            Some((cp, gp)) => (
-                secant(c_lat.0, g.0, cp.0, gp.0),
-                secant(c_lat.1, g.1, cp.1, gp.1),
-            ),
-            None => (
-                (c_lat.0 + g.0).clamp(0.0, 1.0),
-                (c_lat.1 + g.1).clamp(0.0, 1.0),
-            ),
+        // dg/dc = (de/du)(du/dc) - I.
+        let de_h = |y: &[f64; 4]| dh_x * y[0] + dh_z * y[2];
+        let de_v = |y: &[f64; 4]| dv_x * y[1] + dv_z * y[3];
+        let j = [
+            [-u[2] * de_h(&y_h) - 1.0, -u[3] * de_h(&y_v)],
+            [-u[2] * de_v(&y_h), -u[3] * de_v(&y_v) - 1.0],
+        ];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        c_lat = if det.abs() > 1e-12 {
+            (
+                (c_lat.0 - (g.0 * j[1][1] - j[0][1] * g.1) / det).clamp(0.0, 1.0),
+                (c_lat.1 - (j[0][0] * g.1 - j[1][0] * g.0) / det).clamp(0.0, 1.0),
+            )
+        } else {
+            plain.take().unwrap_or(c_lat)
         };
-        prev = Some((c_lat, g));
-        c_lat = next;
     }
     let mut q_act = q_known;
     for (k, uk) in u.iter().enumerate() {
@@ -281,6 +352,7 @@ pub fn solve(
         fz: (u[2], u[3]),
         steer_torque,
         passes,
+        ellipse: c_lat,
         contacts: (ch.point, cv.point),
     })
 }

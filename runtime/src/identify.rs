@@ -159,6 +159,17 @@ fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
     out
 }
 
+/// Where a sample's two iterations start: the sideslip secant and the
+/// tyre-load solve's friction-ellipse factors, taken from the previous
+/// sample (both change little in 10 ms).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WarmStart {
+    /// Sideslip angle, rad.
+    pub sideslip: f64,
+    /// Friction-ellipse factors (rear, front); `None`: start from (1, 1).
+    pub ellipse: Option<(f64, f64)>,
+}
+
 /// AIM load of one prepared sample with the sideslip the telemetry does not
 /// measure: the GPS gives the course, not the chassis heading, and the
 /// lateral tyre forces depend on the slip angles through it. The sideslip
@@ -167,41 +178,65 @@ fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
 /// force is zero by construction and reported as such, while roll and yaw
 /// moments, lift and drag follow from consistent tyre forces.
 pub fn per_sample(bike: &Bike, p: &Prepared) -> Option<SampleLoad> {
-    per_sample_from(bike, p, 0.0).map(|(r, _)| r)
+    per_sample_from(bike, p, WarmStart::default()).map(|(r, _)| r)
 }
 
-/// The per-sample AIM load and sideslip angle of [`per_sample`], with the
-/// secant iteration started at `guess` (the previous sample's sideslip).
-pub fn per_sample_from(bike: &Bike, p: &Prepared, guess: f64) -> Option<(SampleLoad, f64)> {
-    let side = |beta: f64| -> Option<(f64, SampleLoad)> {
-        let r = per_sample_at(bike, &with_sideslip(p, beta))?;
+/// The per-sample AIM load of [`per_sample`] with its iterations started
+/// at `start`, and where the next sample's should start.
+pub fn per_sample_from(
+    bike: &Bike,
+    p: &Prepared,
+    start: WarmStart,
+) -> Option<(SampleLoad, WarmStart)> {
+    let mut ellipse = start.ellipse;
+    let mut side = |beta: f64| -> Option<(f64, SampleLoad)> {
+        let r = per_sample_at_from(bike, &with_sideslip(p, beta), ellipse)?;
+        ellipse = Some(r.loads.ellipse);
         Some((r.aim.force_p.y, r))
     };
     // 0.1 N of side force is ~1e-4 of a coefficient at 30 m/s.
     let tolerance = 0.1;
+    let guess = start.sideslip;
     let (mut b0, mut b1) = (guess, guess + 0.002);
     let (mut f0, mut r0) = side(b0)?;
+    let done = |r: SampleLoad, beta: f64| {
+        let next = WarmStart {
+            sideslip: beta,
+            ellipse: Some(r.loads.ellipse),
+        };
+        Some((r, next))
+    };
     if f0.abs() < tolerance {
-        return Some((r0, b0));
+        return done(r0, b0);
     }
     for _ in 0..8 {
         let (f1, r1) = side(b1)?;
         if f1.abs() < tolerance || (f1 - f0).abs() < 1e-12 {
-            return Some((r1, b1));
+            return done(r1, b1);
         }
         let b2 = (b1 - f1 * (b1 - b0) / (f1 - f0)).clamp(-0.2, 0.2);
         (b0, f0, r0) = (b1, f1, r1);
         b1 = b2;
     }
-    Some((r0, b0))
+    done(r0, b0)
 }
 
 /// AIM load of one prepared sample as prepared: the AIM load, the solved
 /// tyre forces, the dynamic pressure and the wheelbase.
 pub fn per_sample_at(bike: &Bike, p: &Prepared) -> Option<SampleLoad> {
+    per_sample_at_from(bike, p, None)
+}
+
+/// [`per_sample_at`] with the friction-ellipse iteration started at
+/// `ellipse` (see [`aim_loads::solve_from`]).
+pub fn per_sample_at_from(
+    bike: &Bike,
+    p: &Prepared,
+    ellipse: Option<(f64, f64)>,
+) -> Option<SampleLoad> {
     let m = &bike.model;
     let up = Vector3::z();
-    let solved = aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &up)?;
+    let solved = aim_loads::solve_from(bike, &p.state, &p.zdot, &p.inputs, &up, ellipse)?;
     let mut a = [[0.0; 3]; 3];
     racebike::f_AIC(m, &p.state.y, &mut a);
     let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
@@ -379,18 +414,19 @@ pub fn identify(
     // follow from the prepared data. The second pass uses the first pass's
     // loads through the tyres' radial stiffness.
     let first = prep::prepare(tel, &bike.model, setup, driveline)?;
+    let mut ellipse = None;
     let deflections: Vec<(f64, f64)> = first
         .iter()
         .map(|p| {
-            aim_loads::solve(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z()).map_or(
-                (0.0, 0.0),
-                |s| {
-                    (
-                        s.fz.0.max(0.0) / bike.tyre_h.c_z,
-                        s.fz.1.max(0.0) / bike.tyre_v.c_z,
-                    )
-                },
-            )
+            let s =
+                aim_loads::solve_from(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z(), ellipse);
+            ellipse = s.as_ref().map(|s| s.ellipse);
+            s.map_or((0.0, 0.0), |s| {
+                (
+                    s.fz.0.max(0.0) / bike.tyre_h.c_z,
+                    s.fz.1.max(0.0) / bike.tyre_v.c_z,
+                )
+            })
         })
         .collect();
     let prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
@@ -409,12 +445,12 @@ pub fn identify(
     // chi = (dphi/dt) / (dv/dt) from the smoothed derivatives.
     let dphi = savitzky_golay(&lean, dt, prep::WINDOW_HALF, 3).d1;
     let mut samples = Vec::with_capacity(n);
-    let mut sideslip = 0.0;
+    let mut start = WarmStart::default();
     for (i, p) in prepared.iter().enumerate() {
-        let Some((load, beta)) = per_sample_from(bike, p, sideslip) else {
+        let Some((load, next)) = per_sample_from(bike, p, start) else {
             continue;
         };
-        sideslip = beta;
+        start = next;
         let chi = if p.a.abs() > 1e-3 {
             dphi[i] / p.a
         } else {

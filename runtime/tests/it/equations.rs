@@ -110,6 +110,22 @@ proptest! {
     }
 
     #[test]
+    fn inverse_dynamics_matches_the_literal_jourdain_sums_times_the_acceleration(
+        (y, z) in state(),
+        zdot in proptest::collection::vec(-20.0..20.0f64, 11),
+    ) {
+        // The generated body-by-body form never builds M; the reference
+        // builds M, q_app, q_gyro and q_grav from its own chain.
+        let spec = spec();
+        let d = reference::dynamics(&spec, &y, &z);
+        let want = &d.m * nalgebra::DVector::from_column_slice(&zdot) - &d.q_app - &d.q_gyro - &d.q_grav;
+        let (mut q, mut q_grav) = ([0.0; 11], [0.0; 11]);
+        racebike::inverse_dynamics(&Model::default(), &arr(&y), &arr(&z), &arr(&zdot), &mut q, &mut q_grav);
+        close(&q, want.as_slice(), 1e-10, "M zdot - q_app - q_gyro - q_grav");
+        close(&q_grav, d.q_grav.as_slice(), 1e-11, "q_grav");
+    }
+
+    #[test]
     fn mass_matrix_is_symmetric_positive_definite_with_the_total_mass_block((y, z) in state()) {
         let e = Compiled::default().evaluate(&y, &z);
         let m = DMatrix::from_fn(11, 11, |i, j| e.m[i][j]);
