@@ -97,6 +97,37 @@ pub struct Fit {
     pub rmse: f64,
     /// Number of samples.
     pub n: usize,
+    /// Covariance of the coefficients, `s^2 (J^T J)^-1`.
+    pub covariance: DMatrix<f64>,
+    /// The t quantile of the 95 % bounds (0.975, n - p degrees of freedom).
+    pub t_975: f64,
+}
+
+impl Fit {
+    /// The fitted curve at `x`.
+    pub fn eval(&self, x: f64) -> f64 {
+        self.form.eval(&self.coefficients, x)
+    }
+
+    /// 95 % confidence band of the fitted curve at `x`, (lower, upper):
+    /// `f(x) -/+ t sqrt(g^T C g)` with `g` the gradient of the form by its
+    /// coefficients and `C` their covariance, what MATLAB's
+    /// `predint(fit, x, 0.95, 'functional', 'off')` gives. It says where
+    /// the curve lies if the residuals are independent; it does not cover
+    /// errors common to all samples (sensor offsets, model assumptions).
+    pub fn band(&self, x: f64) -> (f64, f64) {
+        let p = self.coefficients.len();
+        let mut g = [0.0; MAX_P];
+        self.form.gradient(&self.coefficients, x, &mut g);
+        let mut var = 0.0;
+        for i in 0..p {
+            for j in 0..p {
+                var += g[i] * self.covariance[(i, j)] * g[j];
+            }
+        }
+        let (f, h) = (self.eval(x), self.t_975 * var.max(0.0).sqrt());
+        (f - h, f + h)
+    }
 }
 
 /// Why a fit failed.
@@ -294,5 +325,7 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
         r2: 1.0 - e / sst,
         rmse: s2.sqrt(),
         n,
+        covariance: cov,
+        t_975: t,
     })
 }

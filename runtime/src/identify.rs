@@ -85,6 +85,10 @@ pub struct FitReport {
     pub segment: String,
     /// Why the fit failed, when it did (the data do not determine the form).
     pub failed: Option<String>,
+    /// The fitted curve with its 95 % confidence band over the range of
+    /// the samples, 41 points `[x, lower, fit, upper]` (see
+    /// [`fit::Fit::band`]); empty when the fit failed.
+    pub band: Vec<[f64; 4]>,
 }
 
 impl FitReport {
@@ -280,6 +284,7 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
             samples: x.len(),
             segment: segment.into(),
             failed: None,
+            band: Vec::new(),
         };
         let f = match fit::fit(form, x, &y) {
             Ok(f) => f,
@@ -302,6 +307,18 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
         report.bounds = f.bounds.clone();
         report.r2 = f.r2;
         report.samples = f.n;
+        let (lo, hi) = x
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        report.band = (0..=40)
+            .map(|k| {
+                let v = lo + (hi - lo) * k as f64 / 40.0;
+                let (l, u) = f.band(v);
+                [v, l, f.eval(v), u]
+            })
+            .collect();
         out.push(report);
         // Determined: every 95 % bound within ten times its coefficient's
         // size (a degenerate B.3 on nearly constant lift converges with

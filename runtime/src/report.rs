@@ -10,7 +10,6 @@
 
 use std::fmt::Write as _;
 
-use crate::fit::Form;
 use crate::identify::{AimSample, FitReport, Identification};
 use crate::representative::Averaging;
 
@@ -134,7 +133,8 @@ pub fn svg_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) ->
         (mt + h - mb) / 2.0,
         esc(y_label)
     );
-    for (k, se) in series.iter().enumerate() {
+    let mut legend = 0;
+    for se in series {
         let ok: Vec<&(f64, f64)> = se
             .points
             .iter()
@@ -163,7 +163,13 @@ pub fn svg_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) ->
             }
             s.push_str("</g>");
         }
-        let ly = mt + 14.0 + 18.0 * k as f64;
+        // A series without a name shares the legend entry before it (the
+        // band's second edge).
+        if se.name.is_empty() {
+            continue;
+        }
+        let ly = mt + 14.0 + 18.0 * legend as f64;
+        legend += 1;
         let _ = write!(
             s,
             r#"<rect x="{:.1}" y="{:.1}" width="12" height="4" fill="{}"/><text x="{:.1}" y="{:.1}">{}</text>"#,
@@ -199,24 +205,29 @@ fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
     s.iter().step_by((s.len() / max.max(1)).max(1))
 }
 
-fn fit_curve(f: &FitReport, lo: f64, hi: f64) -> Vec<(f64, f64)> {
-    if f.failed.is_some() {
-        return Vec::new();
-    }
-    let form = match f.equation.as_str() {
-        "B.1" | "B.2" | "B.3" => Form::ExpPair,
-        "6.1" => Form::ExpSaturation,
-        "B.6" => Form::Poly(1),
-        e if e.starts_with("quadratic") => Form::Poly(2),
-        _ => Form::Poly(3),
-    };
-    let c: Vec<f64> = f.coefficients.iter().map(|(_, v)| *v).collect();
-    (0..=100)
-        .map(|i| {
-            let x = lo + (hi - lo) * i as f64 / 100.0;
-            (x, form.eval(&c, x))
-        })
-        .collect()
+/// The fitted curve and its 95 % confidence band as three series.
+fn fit_series(f: &FitReport, name: String) -> [Series; 3] {
+    let line = |k: usize| f.band.iter().map(|b| (b[0], b[k])).collect();
+    [
+        Series {
+            name,
+            points: line(2),
+            line: true,
+            colour: "#000",
+        },
+        Series {
+            name: "95 % band".into(),
+            points: line(1),
+            line: true,
+            colour: "#888",
+        },
+        Series {
+            name: String::new(),
+            points: line(3),
+            line: true,
+            colour: "#888",
+        },
+    ]
 }
 
 /// The plots as (file name, SVG).
@@ -305,15 +316,7 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
         })
         .collect();
     if let Some(f) = id.fits.iter().find(|f| f.equation == "6.1") {
-        let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, x| {
-            (m.0.min(x.v), m.1.max(x.v))
-        });
-        series.push(Series {
-            name: "Eq. 6.1 fit".into(),
-            points: fit_curve(f, lo, hi),
-            line: true,
-            colour: "#000",
-        });
+        series.extend(fit_series(f, "Eq. 6.1 fit (|lean| < 20 deg)".into()));
     }
     out.push((
         "drag_speed.svg".into(),
@@ -339,23 +342,24 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
             .iter()
             .map(|x| (x.lean_deg.to_radians(), value(x)))
             .collect();
-        let (lo, hi) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, p| {
-            (m.0.min(p.0), m.1.max(p.0))
-        });
-        let series = [
-            Series {
-                name: "samples".into(),
-                points: pts,
-                line: false,
-                colour: PALETTE[k],
-            },
-            Series {
-                name: format!("Eq. {} fit", f.equation),
-                points: fit_curve(f, lo, hi),
-                line: true,
-                colour: "#000",
-            },
-        ];
+        // A degenerate B.3 is drawn with its stand-in.
+        let drawn = if f.failed.is_some() {
+            id.fits
+                .iter()
+                .find(|g| g.quantity == f.quantity && g.failed.is_none() && g.against == f.against)
+                .unwrap_or(f)
+        } else {
+            f
+        };
+        let mut series = vec![Series {
+            name: "samples".into(),
+            points: pts,
+            line: false,
+            colour: PALETTE[k],
+        }];
+        if drawn.failed.is_none() {
+            series.extend(fit_series(drawn, format!("Eq. {} fit", drawn.equation)));
+        }
         out.push((
             format!("coefficient_{}.svg", f.quantity),
             svg_plot(
@@ -418,7 +422,7 @@ pub fn index_html(
             f.samples
         );
     }
-    h.push_str("</table><h2>Figures</h2>");
+    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them. They assume independent residuals: errors common to all samples are not in them, in particular sensor zero offsets and the sideslip closure (the side force is taken as zero, c_Y = 0, because the telemetry has no heading; on a simulated lap that closure alone moves c_L by ~0.015, c_roll by ~0.006 and c_pitch, c_yaw by ~0.002 at large lean).</p><h2>Figures</h2>");
     for (name, _) in plots {
         let _ = write!(h, "<img src=\"{name}\" alt=\"{name}\">");
     }

@@ -46,6 +46,18 @@ fn straight_line_bounds_equal_the_hand_formulas() {
     );
     let sst: f64 = y.iter().map(|v| (v - yb).powi(2)).sum();
     assert!((f.r2 - (1.0 - s * s * (n - 2.0) / sst)).abs() < 1e-12);
+    // The curve's band by hand: yhat -/+ t s sqrt(1/n + (x0 - xbar)^2 / Sxx),
+    // narrowest at xbar, inside and outside the data.
+    for x0 in [-2.0, 0.0, xb, 3.7, 8.0] {
+        let yhat = icpt + slope * x0;
+        let h = t * s * (1.0 / n + (x0 - xb).powi(2) / sxx).sqrt();
+        let (lo, hi) = f.band(x0);
+        assert!(
+            (lo - (yhat - h)).abs() < 1e-9 && (hi - (yhat + h)).abs() < 1e-9,
+            "band at {x0}: ({lo}, {hi}) against {} +- {h}",
+            yhat
+        );
+    }
 }
 
 #[test]
@@ -97,6 +109,19 @@ fn known_coefficients_are_recovered_within_their_bounds() {
             );
         }
         assert!(f.r2 > 0.9, "{}: R^2 {}", form.formula(), f.r2);
+        // The curve's band covers the true curve across the range, and is
+        // narrower than the noise (it is the curve's uncertainty, not the
+        // samples' spread).
+        for k in 0..=20 {
+            let v = lo + (hi - lo) * k as f64 / 20.0;
+            let (bl, bh) = f.band(v);
+            let c = form.eval(&truth, v);
+            assert!(
+                bl <= c && c <= bh && bh - bl < sigma,
+                "{}: true {c} at {v} outside the band ({bl}, {bh})",
+                form.formula()
+            );
+        }
         // Noise-free data are fitted exactly.
         let exact: Vec<f64> = x.iter().map(|&v| form.eval(&truth, v)).collect();
         let g = fit::fit(form, &x, &exact).unwrap();

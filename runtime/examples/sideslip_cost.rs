@@ -1,0 +1,112 @@
+//! What the sideslip closure costs the identification: the telemetry gives
+//! the course (GPS), not the chassis heading, and `identify` closes the
+//! lateral balance by choosing the sideslip so that the AIM side force
+//! vanishes (c_Y = 0 by assumption). Along one lap of Sepang, on the true
+//! trajectory (no sensors, no preparation), every sample leaned more than
+//! 0.5 rad above 30 m/s is identified (a) with the true heading and (b)
+//! with the sideslip solved; printed are the mean coefficient errors
+//! against what the simulator applied, the heading correction the closure
+//! makes and the sensitivity of c_Y to the heading.
+//!
+//! Run: `cargo run --release -p runtime --example sideslip_cost`
+
+use runtime::forces::internal::Inputs;
+use runtime::gps::Reference;
+use runtime::identify::{WarmStart, per_sample_at, per_sample_from};
+use runtime::prep::Prepared;
+use runtime::race::output::{Logging, record_race};
+use runtime::race::setup::Race;
+
+/// A true sample and the coefficients the simulator applied at it.
+struct Applied {
+    sample: Prepared,
+    force: [f64; 3],
+    moment: [f64; 3],
+    lean: f64,
+}
+
+fn main() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-sideslip-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut race = Race::new("Sepang", 2).expect("race setup");
+    let logging = Logging {
+        gps: Reference {
+            lat: 2.76,
+            lon: 101.74,
+            alt: 20.0,
+        },
+        seed: 2,
+        sensors: false,
+    };
+    let mut lap: Vec<Applied> = Vec::new();
+    record_race(
+        &mut race,
+        1,
+        &dir,
+        &logging,
+        &mut |s| {
+            let a = s.loads.aero;
+            let l = (s.loads.contact_v.point - s.loads.contact_h.point).norm();
+            let m = a.moment_p / (a.q_dyn * l);
+            lap.push(Applied {
+                sample: Prepared {
+                    t: s.time,
+                    lap: 1,
+                    lap_time: s.lap_time,
+                    state: *s.state,
+                    zdot: s.zdot,
+                    inputs: Inputs {
+                        steer_torque: 0.0,
+                        ..s.command.inputs
+                    },
+                    v: s.state.z[0].hypot(s.state.z[1]),
+                    a: 0.0,
+                    lean: 0.0,
+                },
+                force: [
+                    -a.force_p.x / a.q_dyn,
+                    a.force_p.y / a.q_dyn,
+                    a.force_p.z / a.q_dyn,
+                ],
+                moment: [m.x, m.y, m.z],
+                lean: s.loads.contact_h.lean,
+            });
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let bike = &race.bike;
+    let (mut err, mut heading, mut n) = ([[0.0f64; 6]; 2], 0.0, 0);
+    for x in lap.iter().step_by(5) {
+        if x.sample.v < 30.0 || x.lean.abs() < 0.5 {
+            continue;
+        }
+        let (Some(exact), Some((closed, start))) = (
+            per_sample_at(bike, &x.sample),
+            per_sample_from(bike, &x.sample, WarmStart::default()),
+        ) else {
+            continue;
+        };
+        for (e, load) in err.iter_mut().zip([exact, closed]) {
+            let (f, m) = load.coefficients();
+            for q in 0..3 {
+                e[q] += (f[q] - x.force[q]).abs();
+                e[3 + q] += (m[q] - x.moment[q]).abs();
+            }
+        }
+        heading += start.sideslip.abs();
+        n += 1;
+    }
+    let mean = |e: &[f64; 6]| e.map(|v| format!("{:.5}", v / n as f64)).join("  ");
+    println!(
+        "{n} samples, |lean| > 0.5 rad, v > 30 m/s: mean |error| of c_D c_Y c_L roll pitch yaw"
+    );
+    println!("  true heading          : {}", mean(&err[0]));
+    println!("  sideslip closure      : {}", mean(&err[1]));
+    let dh = (heading / n as f64).to_degrees();
+    println!(
+        "  heading correction {dh:.4} deg on average; c_Y moves {:.3} per degree of heading",
+        err[1][1] / n as f64 / dh
+    );
+}
