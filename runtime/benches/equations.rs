@@ -193,7 +193,6 @@ fn bench_race(c: &mut Criterion) {
 /// lap in order, each sample's iterations started where the previous
 /// sample's ended, as `identify` runs them.
 fn bench_aim(c: &mut Criterion) {
-    use runtime::forces::internal::Inputs;
     use runtime::identify::{
         WarmStart, per_sample, per_sample_at, per_sample_at_from, per_sample_from,
     };
@@ -206,20 +205,7 @@ fn bench_aim(c: &mut Criterion) {
         1,
         &Settings::default(),
         &mut |s| {
-            lap.push(Prepared {
-                t: s.time,
-                lap: 1,
-                lap_time: s.lap_time,
-                state: *s.state,
-                zdot: s.zdot,
-                inputs: Inputs {
-                    steer_torque: 0.0,
-                    ..s.command.inputs
-                },
-                v: s.state.z[0].hypot(s.state.z[1]),
-                a: 0.0,
-                lean: 0.0,
-            });
+            lap.push(Prepared::from_truth(s));
         },
         &mut |_| {},
     )

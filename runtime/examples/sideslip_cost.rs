@@ -10,7 +10,6 @@
 //!
 //! Run: `cargo run --release -p runtime --example sideslip_cost`
 
-use runtime::forces::internal::Inputs;
 use runtime::gps::Reference;
 use runtime::identify::{WarmStart, per_sample_at, per_sample_from};
 use runtime::prep::Prepared;
@@ -49,20 +48,7 @@ fn main() {
             let l = (s.loads.contact_v.point - s.loads.contact_h.point).norm();
             let m = a.moment_p / (a.q_dyn * l);
             lap.push(Applied {
-                sample: Prepared {
-                    t: s.time,
-                    lap: 1,
-                    lap_time: s.lap_time,
-                    state: *s.state,
-                    zdot: s.zdot,
-                    inputs: Inputs {
-                        steer_torque: 0.0,
-                        ..s.command.inputs
-                    },
-                    v: s.state.z[0].hypot(s.state.z[1]),
-                    a: 0.0,
-                    lean: 0.0,
-                },
+                sample: Prepared::from_truth(s),
                 force: [
                     -a.force_p.x / a.q_dyn,
                     a.force_p.y / a.q_dyn,

@@ -91,6 +91,29 @@ pub struct Prepared {
     pub lean: f64,
 }
 
+impl Prepared {
+    /// The simulator's true sample as the identification sees it: the true
+    /// state, acceleration, drive and brake torques, the steering torque
+    /// unknown (zero), the speed of C1 as the reference speed. For checks
+    /// that leave the data preparation out.
+    pub fn from_truth(s: &crate::race::Snapshot) -> Prepared {
+        Prepared {
+            t: s.time,
+            lap: s.lap,
+            lap_time: s.lap_time,
+            state: *s.state,
+            zdot: s.zdot,
+            inputs: Inputs {
+                steer_torque: 0.0,
+                ..s.command.inputs
+            },
+            v: s.state.z[0].hypot(s.state.z[1]),
+            a: 0.0,
+            lean: 0.0,
+        }
+    }
+}
+
 /// Why the data cannot be prepared.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PrepError {
