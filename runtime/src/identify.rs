@@ -109,6 +109,8 @@ pub struct Identification {
     pub samples: Vec<AimSample>,
     /// The fits.
     pub fits: Vec<FitReport>,
+    /// Sensor zero errors estimated from the data and taken off.
+    pub sensor_zeros: prep::SensorZeros,
 }
 
 /// Why telemetry cannot be identified.
@@ -446,12 +448,16 @@ pub fn identify(
             })
         })
         .collect();
-    let prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
+    let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
+    // The vertical accelerometer's zero, from the straights.
+    let zeros = prep::estimate_zeros(tel, &prepared, &bike.model);
+    prep::take_off_zeros(&mut prepared, &zeros);
     let n = prepared.len();
     if n < 2 {
         return Ok(Identification {
             samples: Vec::new(),
             fits: Vec::new(),
+            sensor_zeros: zeros,
         });
     }
     let dt = (prepared[n - 1].t - prepared[0].t) / (n - 1) as f64;
@@ -500,5 +506,9 @@ pub fn identify(
         });
     }
     let fits = fits(&samples);
-    Ok(Identification { samples, fits })
+    Ok(Identification {
+        samples,
+        fits,
+        sensor_zeros: zeros,
+    })
 }

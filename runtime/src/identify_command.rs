@@ -86,6 +86,15 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         file.display(),
         started.elapsed()
     );
+    let zeros = id.sensor_zeros;
+    if zeros.samples > 0 {
+        println!(
+            "  IMU_AccZ zero {:+.4} m/s^2 estimated on {} straight-line samples and taken off",
+            zeros.imu_acc_z, zeros.samples
+        );
+    } else {
+        println!("  IMU_AccZ zero not estimated (fewer than 200 straight-line samples)");
+    }
     for fr in &id.fits {
         let coeffs = match &fr.failed {
             Some(why) => vec![format!("no fit: {why}")],
@@ -131,6 +140,7 @@ pub fn write_report(
     };
     let report = serde_json::json!({
         "representative_lap": averaging,
+        "sensor_zeros": id.sensor_zeros,
         "fits": id.fits,
     });
     serde_json::to_writer_pretty(create("coefficients.json")?, &report).into_diagnostic()?;

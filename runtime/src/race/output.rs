@@ -105,6 +105,10 @@ pub struct Summary {
     pub work: f64,
     /// Integral of |power|, J.
     pub gross_work: f64,
+    /// The zero offset the sensor model put on each channel that has one,
+    /// logger units (ground truth for the identification's own zero
+    /// estimates; empty with the sensors off).
+    pub sensor_offsets: Vec<(String, f64)>,
 }
 
 /// Something that happened during the race.
@@ -263,6 +267,9 @@ impl Recorder {
                     0.0
                 };
                 self.offsets.push(off);
+                if self.sensors && sd > 0.0 {
+                    self.tally.summary.sensor_offsets.push((n.to_string(), off));
+                }
             }
             self.header_written = true;
         }

@@ -122,6 +122,15 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     assert!(dj < 1e-9, "the fork stroke is the measured one");
     // Identification: drag of the upright bike in the final AIM segment.
     let id = identify::identify(&tel, &race.bike, &setup, &driveline).unwrap();
+    // The vertical accelerometer's zero, estimated on the straights: ~0
+    // with exact sensors (the next test checks it against a real offset).
+    let zeros = id.sensor_zeros;
+    eprintln!(
+        "IMU_AccZ zero, exact sensors: {:+.4} m/s^2 over {} samples",
+        zeros.imu_acc_z, zeros.samples
+    );
+    assert!(zeros.samples > 1000, "{zeros:?}");
+    assert!(zeros.imu_acc_z.abs() < 0.01, "{zeros:?}");
     let (mut got, mut want, mut n) = (0.0, 0.0, 0);
     for s in id
         .samples
@@ -185,6 +194,21 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
+    // The vertical accelerometer's zero as estimated against the offset the
+    // sensor model put on it (seeds 1-4: estimates 0.006-0.009 m/s^2 above
+    // offsets of -0.155..+0.035).
+    let offset = rec
+        .summary
+        .sensor_offsets
+        .iter()
+        .find(|(n, _)| n == "IMU_AccZ")
+        .expect("the sensor model offsets IMU_AccZ")
+        .1;
+    eprintln!(
+        "IMU_AccZ zero: estimated {:+.4}, applied {offset:+.4} m/s^2",
+        id.sensor_zeros.imu_acc_z
+    );
+    assert!((id.sensor_zeros.imu_acc_z - offset).abs() < 0.015);
     // The report: every figure as SVG and as a PNG of 1.5x its size.
     let report = dir.join("aim");
     runtime::identify_command::write_report(&id, &averaging, &report, "telemetry.csv").unwrap();
@@ -283,15 +307,20 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             .map(|s| tr[(s.t / dt).round() as usize])
             .collect();
         // Tolerances from the spread over seeds 1-4 (4 laps, representative
-        // lap, shipped sensors; largest difference of the curves over
-        // -0.8..0.8 rad): lift 0.025-0.044, roll 0.003-0.011, pitch
-        // 0.005-0.018, yaw 0.005-0.010, against applied curves of 0.05-0.10,
-        // 0.008, 0.014-0.020 and 0.004. The side force is assumed zero (the
-        // sideslip is solved for it), so c_y is recorded, not asserted.
+        // lap, shipped sensors, the IMU_AccZ zero estimated; largest
+        // difference of the curves over -0.8..0.8 rad): lift 0.015-0.029,
+        // roll 0.0045-0.0082, pitch 0.006-0.020, yaw 0.005-0.011, against
+        // applied curves of 0.05-0.10, 0.008, 0.014-0.020 and 0.004, and
+        // 95 % bands of the identified curves of +-0.004, 0.0006, 0.002 and
+        // 0.001: the errors are systematic, 4-20 times the bands (the
+        // sideslip closure alone costs 0.015, 0.006, 0.0024 and 0.0024 at
+        // large lean: example sideslip_cost). The side force is assumed
+        // zero (the sideslip is solved for it), so c_y is recorded, not
+        // asserted.
         if let Some(worst) = compare(name, form, &x, &yi, &yt) {
             match name {
-                "c_z" => assert!(worst < 0.05, "lift off by {worst}"),
-                "c_mx" => assert!(worst < 0.015, "roll moment off by {worst}"),
+                "c_z" => assert!(worst < 0.035, "lift off by {worst}"),
+                "c_mx" => assert!(worst < 0.012, "roll moment off by {worst}"),
                 "c_my" => assert!(worst < 0.025, "pitch moment off by {worst}"),
                 "c_mz" => assert!(worst < 0.014, "yaw moment off by {worst}"),
                 _ => {}
