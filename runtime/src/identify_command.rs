@@ -86,14 +86,13 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         file.display(),
         started.elapsed()
     );
-    let zeros = id.sensor_zeros;
-    if zeros.samples > 0 {
-        println!(
+    let zeros = &id.sensor_zeros;
+    match &zeros.not_estimated {
+        None => println!(
             "  IMU_AccZ zero {:+.4} m/s^2 estimated on {} straight-line samples and taken off",
             zeros.imu_acc_z, zeros.samples
-        );
-    } else {
-        println!("  IMU_AccZ zero not estimated (fewer than 200 straight-line samples)");
+        ),
+        Some(why) => println!("  IMU_AccZ zero not estimated: {why}"),
     }
     for fr in &id.fits {
         let coeffs = match &fr.failed {

@@ -1,6 +1,16 @@
 //! Model data preparation (thesis Sec. 5.3, Fig. 5.7): from logged channels
-//! to the model's y, z and zdot per sample, on a level track.
+//! to the model's y, z and zdot per sample.
 //!
+//! - Frame: the road's own. The closure puts both tyres on a level plane,
+//!   so the attitude is the chassis's relative to the road and "up" is the
+//!   road normal; the accelerometer's specific force then carries gravity's
+//!   share along a slope by itself, and no road grade is needed (a race on
+//!   Sepang with +-5 m of elevation, grades to 1.7 %, identifies the same
+//!   upright drag as the level one: `tests/it/identify.rs`). The vertical
+//!   curvature of crests and dips (v^2 kappa, ~0.1 m/s^2 there) is measured
+//!   as acceleration like any other; only the accelerometer zero estimate
+//!   needs a level circuit ([`estimate_zeros`]). Banking is not covered:
+//!   aLean is taken as the lean to the road normal.
 //! - Orientation: `A_IC = R_z(psi) R_y(theta) R_x(phi)` (MODEL.md) with the
 //!   measured lean aLean as phi, the GPS course (direction of motion) as
 //!   psi, and the pitch theta from the kinematic closure.
@@ -42,7 +52,7 @@ use crate::telemetry::Telemetry;
 pub const WINDOW_HALF: usize = 12;
 
 /// Channels the preparation needs.
-pub const REQUIRED: [&str; 23] = [
+pub const REQUIRED: [&str; 24] = [
     "Time",
     "NLap",
     "NTime",
@@ -60,6 +70,7 @@ pub const REQUIRED: [&str; 23] = [
     "aSteer",
     "GPS_Latitude",
     "GPS_Longitude",
+    "GPS_Altitude",
     "IMU_AccX",
     "IMU_AccY",
     "IMU_AccZ",
@@ -115,13 +126,28 @@ impl Prepared {
 }
 
 /// Sensor zero errors estimated from the data and taken off the channels.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SensorZeros {
     /// Zero error of the vertical accelerometer IMU_AccZ, m/s^2.
     pub imu_acc_z: f64,
     /// Straight-line samples it was estimated on (0: not estimated).
     pub samples: usize,
+    /// Why it was not estimated, when it was not.
+    pub not_estimated: Option<String>,
 }
+
+impl SensorZeros {
+    fn skipped(why: String) -> SensorZeros {
+        SensorZeros {
+            not_estimated: Some(why),
+            ..Default::default()
+        }
+    }
+}
+
+/// Largest rise of the smoothed GPS altitude over the data (8 s windows)
+/// for which the circuit counts as level, m.
+pub const LEVEL_RISE: f64 = 2.0;
 
 /// Estimates the zero error of the vertical accelerometer on the straights
 /// of the prepared samples `prepared` of `tel` (prepared with the tyres'
@@ -143,13 +169,30 @@ pub struct SensorZeros {
 /// Not estimated (zero) when fewer than 200 samples qualify.
 pub fn estimate_zeros(tel: &Telemetry, prepared: &[Prepared], m: &Model) -> SensorZeros {
     let n = prepared.len();
-    let Some(f_z) = tel.column("IMU_AccZ") else {
-        return SensorZeros::default();
+    let (Some(f_z), Some(alt)) = (tel.column("IMU_AccZ"), tel.column("GPS_Altitude")) else {
+        return SensorZeros::skipped("IMU_AccZ or GPS_Altitude missing".into());
     };
-    if n < 2 * WINDOW_HALF + 1 || f_z.len() != n {
-        return SensorZeros::default();
+    if n < 2 * WINDOW_HALF + 1 || f_z.len() != n || alt.len() != n {
+        return SensorZeros::skipped("too few samples".into());
     }
     let dt = (prepared[n - 1].t - prepared[0].t) / (n - 1) as f64;
+    // Crests and dips on the straights read as zero error (a 15 m
+    // elevation swing over a lap of Sepang gave -0.36 m/s^2 with exact
+    // sensors), and the GPS altitude (1 m noise) cannot supply the road's
+    // curvature to the few hundredths needed: on a circuit that is not
+    // level, the zero is not estimated.
+    let smooth = savitzky_golay(alt, dt, (4.0 / dt).round() as usize, 2).value;
+    let (lo, hi) = smooth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+            (a.min(h), b.max(h))
+        });
+    if hi - lo > LEVEL_RISE {
+        return SensorZeros::skipped(format!(
+            "the circuit is not level (the GPS altitude rises by {:.1} m, more than {LEVEL_RISE} m): crests and dips would read as zero error",
+            hi - lo
+        ));
+    }
     let z_c: Vec<f64> = prepared.iter().map(|p| p.state.y[2]).collect();
     let z_ddot = savitzky_golay(&z_c, dt, WINDOW_HALF, 3).d2;
     let attitude: Vec<UnitQuaternion<f64>> = prepared
@@ -175,11 +218,12 @@ pub fn estimate_zeros(tel: &Telemetry, prepared: &[Prepared], m: &Model) -> Sens
         count += 1;
     }
     if count < 200 {
-        return SensorZeros::default();
+        return SensorZeros::skipped(format!("{count} straight-line samples, fewer than 200"));
     }
     SensorZeros {
         imu_acc_z: sum / count as f64,
         samples: count,
+        not_estimated: None,
     }
 }
 

@@ -204,7 +204,10 @@ pub fn run(
     snap: &mut dyn FnMut(&Snapshot),
     progress: &mut dyn FnMut(f64),
 ) -> Result<Finished, Stop> {
-    let road = FlatRoad;
+    // The level plane when the circuit is level (no projection per
+    // contact), else the track's surface with its elevation and banking.
+    let (flat, surface) = (FlatRoad, crate::track::TrackRoad::new(track));
+    let road: &dyn Road = if track.is_level() { &flat } else { &surface };
     let m = &bike.model;
     let h = settings.step;
     let mut s = rolling_start(rider);
@@ -212,7 +215,7 @@ pub fn run(
     let e0 = kinetic_energy(m, &s) + potential_energy(m, &s);
     // The loads the rider feels: those of the last step's first stage (one
     // step of latency, no extra evaluation).
-    let mut felt = bike.loads(&s, &Default::default(), &road);
+    let mut felt = bike.loads(&s, &Default::default(), road);
     let mut cmd = rider.command(0.0, &s, &felt);
     let log_every = (1.0 / (settings.log_rate * h)).round().max(1.0) as usize;
     let (mut t, mut lap, mut lap_start) = (0.0, 1u32, 0.0);
@@ -284,7 +287,7 @@ pub fn run(
         // The stage forces exclude gravity (the fused dynamics adds it), so
         // their power is that of the non-gravitational forces directly.
         let (next, k1) = rk4_step_gravity(m, &s, h, t, Gravity::Added, &mut |_, st| {
-            let l = bike.applied_loads(st, &inputs, &road as &dyn Road);
+            let l = bike.applied_loads(st, &inputs, road);
             powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
             stage += 1;
             let q = l.q;

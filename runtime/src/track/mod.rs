@@ -101,6 +101,11 @@ impl Track {
         self
     }
 
+    /// Whether the surface is the level plane z = 0 (no elevation, no banking).
+    pub fn is_level(&self) -> bool {
+        self.elevation.is_none() && self.banking.is_none()
+    }
+
     /// Length of the spine, m.
     pub fn length(&self) -> f64 {
         self.x.period()

@@ -41,19 +41,55 @@ fn compare(name: &str, form: runtime::fit::Form, x: &[f64], yi: &[f64], yt: &[f6
     )
 }
 
+/// Mean identified and applied drag coefficient over the upright (|lean| <
+/// 10 deg) samples of the final AIM segment, and their count; the applied
+/// one is `applied(i)` at the logged instant `times[i]` of the sample.
+fn upright_drag(
+    id: &identify::Identification,
+    times: &[f64],
+    applied: &dyn Fn(usize) -> f64,
+) -> (f64, f64, usize) {
+    let (mut got, mut want, mut n) = (0.0, 0.0, 0);
+    for s in id
+        .samples
+        .iter()
+        .filter(|s| s.aim_segment && s.lean_deg.abs() < 10.0)
+    {
+        let i = times
+            .binary_search_by(|t| t.total_cmp(&s.t))
+            .unwrap_or_else(|i| i.min(times.len() - 1));
+        got += s.c_force[0];
+        want += applied(i);
+        n += 1;
+    }
+    (got / n as f64, want / n as f64, n)
+}
+
 /// Races `laps` laps of Sepang with `seed` into a fresh temporary directory
-/// and reads the telemetry back.
+/// and reads the telemetry back; `hills` m is the amplitude of an
+/// elevation profile with three crests and dips per lap (0: level).
 fn simulated(
     name: &str,
     seed: u64,
     laps: u32,
     sensors: bool,
+    hills: f64,
     also: &mut dyn FnMut(&Snapshot),
 ) -> (Race, Recorded, Telemetry, std::path::PathBuf) {
     let dir = std::env::temp_dir().join(format!("bike-aim-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let mut race = Race::new("Sepang", seed).expect("race setup");
+    if hills > 0.0 {
+        let l = race.track.length();
+        let profile: Vec<(f64, f64)> = (0..60)
+            .map(|i| {
+                let s = l * i as f64 / 60.0;
+                (s, hills * (3.0 * std::f64::consts::TAU * s / l).sin())
+            })
+            .collect();
+        race.track = race.track.clone().with_elevation(&profile);
+    }
     let gps = Reference {
         lat: 2.76,
         lon: 101.74,
@@ -71,7 +107,7 @@ fn simulated(
 fn prepared_states_and_identified_drag_follow_the_truth() {
     let mut truth = Vec::new();
     let mut truth_moments = Vec::new();
-    let (race, rec, tel, dir) = simulated("id", 2, 1, false, &mut |s| {
+    let (race, rec, tel, dir) = simulated("id", 2, 1, false, 0.0, &mut |s| {
         let a = s.loads.aero;
         truth.push((s.time, *s.state, s.zdot, -a.force_p.x / a.q_dyn));
         // Eq. 4.50 moment coefficients: A_x = 1 m^2, l_ref = the wheelbase.
@@ -124,27 +160,15 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     let id = identify::identify(&tel, &race.bike, &setup, &driveline).unwrap();
     // The vertical accelerometer's zero, estimated on the straights: ~0
     // with exact sensors (the next test checks it against a real offset).
-    let zeros = id.sensor_zeros;
+    let zeros = &id.sensor_zeros;
     eprintln!(
         "IMU_AccZ zero, exact sensors: {:+.4} m/s^2 over {} samples",
         zeros.imu_acc_z, zeros.samples
     );
     assert!(zeros.samples > 1000, "{zeros:?}");
     assert!(zeros.imu_acc_z.abs() < 0.01, "{zeros:?}");
-    let (mut got, mut want, mut n) = (0.0, 0.0, 0);
-    for s in id
-        .samples
-        .iter()
-        .filter(|s| s.aim_segment && s.lean_deg.abs() < 10.0)
-    {
-        let i = truth
-            .binary_search_by(|x| x.0.total_cmp(&s.t))
-            .unwrap_or_else(|i| i.min(truth.len() - 1));
-        got += s.c_force[0];
-        want += truth[i].3;
-        n += 1;
-    }
-    let (got, want) = (got / n as f64, want / n as f64);
+    let times: Vec<f64> = truth.iter().map(|x| x.0).collect();
+    let (got, want, n) = upright_drag(&id, &times, &|i| truth[i].3);
     eprintln!("upright drag over {n} samples: identified {got:.4}, applied {want:.4}");
     assert!(n > 500, "{n} upright samples in the AIM segment");
     assert!(
@@ -189,7 +213,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     use runtime::analysis::average_laps;
     use runtime::fit::{self, Form};
     use runtime::representative::representative_lap;
-    let (race, rec, tel, dir) = simulated("rec", 4, 4, true, &mut |_| {});
+    let (race, rec, tel, dir) = simulated("rec", 4, 4, true, 0.0, &mut |_| {});
     let (setup, driveline) = (rec.setup, rec.driveline);
     let (lap, averaging) = representative_lap(&tel).unwrap();
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
@@ -327,5 +351,36 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             }
         }
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// On a circuit that is not level (Sepang with +-5 m of elevation, three
+/// crests and dips per lap, grades up to 1.7 %; exact sensors) the
+/// identification needs no road grade: the preparation works in the road's
+/// own frame, where the accelerometer's specific force carries gravity's
+/// share along the slope. The upright drag comes out as on the level road
+/// (+1.2 %), and the accelerometer zero, which crests and dips on the
+/// straights would bias, is not estimated, with the reason.
+#[test]
+fn a_hilly_circuit_identifies_like_a_level_one() {
+    let mut applied = Vec::new();
+    let (race, rec, tel, dir) = simulated("hills", 2, 1, false, 5.0, &mut |s| {
+        let a = s.loads.aero;
+        applied.push((s.time, -a.force_p.x / a.q_dyn));
+    });
+    let alt = tel.column("GPS_Altitude").unwrap();
+    let rise = alt.iter().fold(f64::NEG_INFINITY, |m, &h| m.max(h))
+        - alt.iter().fold(f64::INFINITY, |m, &h| m.min(h));
+    assert!(rise > 9.0, "the race climbs and descends ({rise} m)");
+    let id = identify::identify(&tel, &race.bike, &rec.setup, &rec.driveline).unwrap();
+    let why = id.sensor_zeros.not_estimated.clone().unwrap_or_default();
+    assert!(why.contains("not level"), "{:?}", id.sensor_zeros);
+    let times: Vec<f64> = applied.iter().map(|x| x.0).collect();
+    let (got, want, n) = upright_drag(&id, &times, &|i| applied[i].1);
+    eprintln!(
+        "upright drag on the hilly Sepang over {n} samples: identified {got:.4}, applied {want:.4}"
+    );
+    assert!(n > 500, "{n} upright samples");
+    assert!((got / want - 1.0).abs() < 0.02, "c_D {got} against {want}");
     let _ = std::fs::remove_dir_all(&dir);
 }
