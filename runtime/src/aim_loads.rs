@@ -16,7 +16,8 @@
 //! Eqs. 3.53-3.54): per unit load `F_y / F_z = c_lat g(lean, alpha)`, and the
 //! ellipse factor `c_lat` depends on `F_x / F_z`, so `c_lat` is found by a
 //! Newton iteration on the two factors, each pass 2 x 2 solves (Woodbury
-//! update of one 4 x 4 elimination; 2-3 passes along a race lap). The
+//! update of one 4 x 4 elimination; 3.8 passes on average along a race lap
+//! from (1, 1), fewer warm-started from the previous sample). The
 //! rolling-resistance moment is `-f_rr r_e tanh(omega r_e / v_reg)` per unit
 //! load, also linear in `F_z`. The six chassis rows then give `q_aim`.
 
@@ -267,8 +268,8 @@ pub fn solve_from(
     };
     // The fixed point c = ellipse(u(c)) by Newton's method on
     // g(c) = ellipse(u(c)) - c, with du/dc_H = -u_2 A(c)^-1 a_H and
-    // du/dc_V = -u_3 A(c)^-1 a_V (2-4 passes from c = 1, 1-2 from the
-    // previous sample's factors; plain iteration contracts by only ~0.5
+    // du/dc_V = -u_3 A(c)^-1 a_V (3.8 passes on average from c = 1, fewer
+    // from the previous sample's factors; plain iteration contracts by only ~0.5
     // per pass when the tyres use much of their grip, and it is the
     // fallback when a Newton step does not reduce |g|).
     let (mut c_lat, mut u, mut passes) = (start.unwrap_or((1.0, 1.0)), [0.0; 4], 0);
