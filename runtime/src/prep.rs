@@ -176,11 +176,12 @@ pub fn estimate_zeros(tel: &Telemetry, prepared: &[Prepared], m: &Model) -> Sens
         return SensorZeros::skipped("too few samples".into());
     }
     let dt = (prepared[n - 1].t - prepared[0].t) / (n - 1) as f64;
-    // Crests and dips on the straights read as zero error (a 15 m
-    // elevation swing over a lap of Sepang gave -0.36 m/s^2 with exact
-    // sensors), and the GPS altitude (1 m noise) cannot supply the road's
-    // curvature to the few hundredths needed: on a circuit that is not
-    // level, the zero is not estimated.
+    // Crests and dips on the straights read as zero error (Sepang with
+    // +-5 m and +-8 m of elevation, three crests per lap, exact sensors:
+    // -0.010 and -0.025 m/s^2 against the level road's estimate), and the
+    // GPS altitude (1 m noise) cannot supply the road's curvature to the
+    // few hundredths needed: on a circuit that is not level, the zero is
+    // not estimated.
     let smooth = savitzky_golay(alt, dt, (4.0 / dt).round() as usize, 2).value;
     let (lo, hi) = smooth
         .iter()
