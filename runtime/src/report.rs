@@ -205,27 +205,28 @@ fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
     s.iter().step_by((s.len() / max.max(1)).max(1))
 }
 
-/// The fitted curve and its 95 % confidence band as three series.
+/// The fitted curve and its 95 % confidence band as three series, the
+/// band's edges first so that the curve is drawn over them.
 fn fit_series(f: &FitReport, name: String) -> [Series; 3] {
     let line = |k: usize| f.band.iter().map(|b| (b[0], b[k])).collect();
     [
         Series {
-            name,
-            points: line(2),
-            line: true,
-            colour: "#000",
-        },
-        Series {
             name: "95 % band".into(),
             points: line(1),
             line: true,
-            colour: "#888",
+            colour: "#aaa",
         },
         Series {
             name: String::new(),
             points: line(3),
             line: true,
-            colour: "#888",
+            colour: "#aaa",
+        },
+        Series {
+            name,
+            points: line(2),
+            line: true,
+            colour: "#000",
         },
     ]
 }
@@ -316,12 +317,12 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
         })
         .collect();
     if let Some(f) = id.fits.iter().find(|f| f.equation == "6.1") {
-        series.extend(fit_series(f, "Eq. 6.1 fit (|lean| < 20 deg)".into()));
+        series.extend(fit_series(f, "Eq. 6.1 fit".into()));
     }
     out.push((
         "drag_speed.svg".into(),
         svg_plot(
-            "Drag coefficient against speed, final AIM segment (Fig. 6.2)",
+            "Drag coefficient vs speed (Fig. 6.2; fit: |lean| < 20 deg)",
             "speed, m/s",
             "c_D (A_x = 1 m^2)",
             &series,
