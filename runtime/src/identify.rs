@@ -20,6 +20,7 @@ use crate::logger::LoggerSetup;
 use crate::prep::{self, Prepared};
 use crate::smooth::savitzky_golay;
 use crate::telemetry::Telemetry;
+use crate::zeros::{self, SensorZeros};
 
 /// The identified AIM load of one sample.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -110,7 +111,7 @@ pub struct Identification {
     /// The fits.
     pub fits: Vec<FitReport>,
     /// Sensor zero errors estimated from the data and taken off.
-    pub sensor_zeros: prep::SensorZeros,
+    pub sensor_zeros: SensorZeros,
 }
 
 /// Why telemetry cannot be identified.
@@ -433,6 +434,11 @@ pub fn identify(
     // follow from the prepared data. The second pass uses the first pass's
     // loads through the tyres' radial stiffness.
     let first = prep::prepare(tel, &bike.model, setup, driveline)?;
+    // The steering angle's zero from the first pass's straights, taken off
+    // before the second pass (the closure and the slip angles use it).
+    let a_steer = zeros::steering(tel, &first);
+    let corrected = zeros::without_steering_zero(tel, &a_steer);
+    let tel = &corrected;
     let mut ellipse = None;
     let deflections: Vec<(f64, f64)> = first
         .iter()
@@ -450,8 +456,9 @@ pub fn identify(
         .collect();
     let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
     // The vertical accelerometer's zero, from the straights.
-    let zeros = prep::estimate_zeros(tel, &prepared, &bike.model);
-    prep::take_off_zeros(&mut prepared, &zeros);
+    let imu_acc_z = zeros::accelerometer_z(tel, &prepared, &bike.model);
+    zeros::take_off_accelerometer_z(&mut prepared, &imu_acc_z);
+    let zeros = SensorZeros { a_steer, imu_acc_z };
     let n = prepared.len();
     if n < 2 {
         return Ok(Identification {

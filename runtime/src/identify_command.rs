@@ -87,12 +87,17 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         started.elapsed()
     );
     let zeros = &id.sensor_zeros;
-    match &zeros.not_estimated {
-        None => println!(
-            "  IMU_AccZ zero {:+.4} m/s^2 estimated on {} straight-line samples and taken off",
-            zeros.imu_acc_z, zeros.samples
-        ),
-        Some(why) => println!("  IMU_AccZ zero not estimated: {why}"),
+    for (channel, unit, z) in [
+        ("aSteer", "deg", &zeros.a_steer),
+        ("IMU_AccZ", "m/s^2", &zeros.imu_acc_z),
+    ] {
+        match &z.not_estimated {
+            None => println!(
+                "  {channel} zero {:+.4} {unit} estimated on {} straight-line samples and taken off",
+                z.value, z.samples
+            ),
+            Some(why) => println!("  {channel} zero not estimated: {why}"),
+        }
     }
     for fr in &id.fits {
         let coeffs = match &fr.failed {

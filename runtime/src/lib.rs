@@ -54,3 +54,4 @@ pub mod stability;
 pub mod telemetry;
 pub mod track;
 pub mod trim;
+pub mod zeros;

@@ -9,7 +9,7 @@
 //!   upright drag as the level one: `tests/it/identify.rs`). The vertical
 //!   curvature of crests and dips (v^2 kappa, ~0.1 m/s^2 there) is measured
 //!   as acceleration like any other; only the accelerometer zero estimate
-//!   needs a level circuit ([`estimate_zeros`]). Banking is not covered:
+//!   needs a level circuit (`runtime::zeros`). Banking is not covered:
 //!   aLean is taken as the lean to the road normal.
 //! - Orientation: `A_IC = R_z(psi) R_y(theta) R_x(phi)` (MODEL.md) with the
 //!   measured lean aLean as phi, the GPS course (direction of motion) as
@@ -125,123 +125,6 @@ impl Prepared {
     }
 }
 
-/// Sensor zero errors estimated from the data and taken off the channels.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
-pub struct SensorZeros {
-    /// Zero error of the vertical accelerometer IMU_AccZ, m/s^2.
-    pub imu_acc_z: f64,
-    /// Straight-line samples it was estimated on (0: not estimated).
-    pub samples: usize,
-    /// Why it was not estimated, when it was not.
-    pub not_estimated: Option<String>,
-}
-
-impl SensorZeros {
-    fn skipped(why: String) -> SensorZeros {
-        SensorZeros {
-            not_estimated: Some(why),
-            ..Default::default()
-        }
-    }
-}
-
-/// Largest rise of the smoothed GPS altitude over the data (8 s windows)
-/// for which the circuit counts as level, m.
-pub const LEVEL_RISE: f64 = 2.0;
-
-/// Estimates the zero error of the vertical accelerometer on the straights
-/// of the prepared samples `prepared` of `tel` (prepared with the tyres'
-/// deflection: the undeformed closure's pitch error under acceleration,
-/// ~0.3 deg, would read as 0.03 m/s^2 of zero). Straights: upright (|lean|
-/// < 3 deg), course rate below 0.02 rad/s, above 20 m/s. There the specific
-/// force the chassis must feel follows from the wheel-speed derivative
-/// along the course, the closure's vertical acceleration and the attitude,
-/// and what the sensor reads beyond it is its zero: on a level road the
-/// vertical motion averages out, and a lean error changes the expected
-/// reading only in second order (cos 0.3 deg = 1 - 1.4e-5). Each 0.05 m/s^2
-/// of zero is 12 N of vertical force, 0.013 of c_L at 40 m/s.
-///
-/// The other two axes are left. Lateral: on a straight the expected
-/// reading is g sin(lean), so the lean sensor's zero enters to first order.
-/// Longitudinal: the same estimate reads 0.14 m/s^2 with exact sensors (the
-/// wheel-speed derivative and pitch do not give the chassis's longitudinal
-/// specific force to that accuracy), more than the zeros it would remove.
-/// Not estimated (zero) when fewer than 200 samples qualify.
-pub fn estimate_zeros(tel: &Telemetry, prepared: &[Prepared], m: &Model) -> SensorZeros {
-    let n = prepared.len();
-    let (Some(f_z), Some(alt)) = (tel.column("IMU_AccZ"), tel.column("GPS_Altitude")) else {
-        return SensorZeros::skipped("IMU_AccZ or GPS_Altitude missing".into());
-    };
-    if n < 2 * WINDOW_HALF + 1 || f_z.len() != n || alt.len() != n {
-        return SensorZeros::skipped("too few samples".into());
-    }
-    let dt = (prepared[n - 1].t - prepared[0].t) / (n - 1) as f64;
-    // Crests and dips on the straights read as zero error (Sepang with
-    // +-5 m and +-8 m of elevation, three crests per lap, exact sensors:
-    // -0.010 and -0.025 m/s^2 against the level road's estimate), and the
-    // GPS altitude (1 m noise) cannot supply the road's curvature to the
-    // few hundredths needed: on a circuit that is not level, the zero is
-    // not estimated.
-    let smooth = savitzky_golay(alt, dt, (4.0 / dt).round() as usize, 2).value;
-    let (lo, hi) = smooth
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
-            (a.min(h), b.max(h))
-        });
-    if hi - lo > LEVEL_RISE {
-        return SensorZeros::skipped(format!(
-            "the circuit is not level (the GPS altitude rises by {:.1} m, more than {LEVEL_RISE} m): crests and dips would read as zero error",
-            hi - lo
-        ));
-    }
-    let z_c: Vec<f64> = prepared.iter().map(|p| p.state.y[2]).collect();
-    let z_ddot = savitzky_golay(&z_c, dt, WINDOW_HALF, 3).d2;
-    let attitude: Vec<UnitQuaternion<f64>> = prepared
-        .iter()
-        .map(|p| {
-            let y = &p.state.y;
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(y[3], y[4], y[5], y[6]))
-        })
-        .collect();
-    let mut course: Vec<f64> = attitude.iter().map(|q| q.euler_angles().2).collect();
-    unwrap(&mut course);
-    let g = m.params().g;
-    let (mut sum, mut count) = (0.0, 0usize);
-    for i in 1..n - 1 {
-        let p = &prepared[i];
-        let course_rate = (course[i + 1] - course[i - 1]) / (2.0 * dt);
-        if !(p.lean.abs() < 3f64.to_radians() && course_rate.abs() < 0.02 && p.v > 20.0) {
-            continue;
-        }
-        let heading = Vector3::new(course[i].cos(), course[i].sin(), 0.0);
-        let a = heading * p.a + Vector3::new(0.0, 0.0, z_ddot[i] + g);
-        sum += f_z[i] - (attitude[i].inverse() * a).z;
-        count += 1;
-    }
-    if count < 200 {
-        return SensorZeros::skipped(format!("{count} straight-line samples, fewer than 200"));
-    }
-    SensorZeros {
-        imu_acc_z: sum / count as f64,
-        samples: count,
-        not_estimated: None,
-    }
-}
-
-/// Takes the accelerometer zero `zeros` off the prepared C1 accelerations
-/// (they are linear in the specific force: the zero acts along the chassis
-/// z axis).
-pub fn take_off_zeros(prepared: &mut [Prepared], zeros: &SensorZeros) {
-    for p in prepared.iter_mut() {
-        let y = &p.state.y;
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(y[3], y[4], y[5], y[6]));
-        let d = q * Vector3::new(0.0, 0.0, zeros.imu_acc_z);
-        for k in 0..3 {
-            p.zdot[k] -= d[k];
-        }
-    }
-}
-
 /// Why the data cannot be prepared.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PrepError {
@@ -319,7 +202,7 @@ pub fn closure(
 }
 
 /// Unwraps an angle sequence (no jumps of more than pi between samples).
-fn unwrap(a: &mut [f64]) {
+pub(crate) fn unwrap(a: &mut [f64]) {
     for i in 1..a.len() {
         let d = a[i] - a[i - 1];
         a[i] -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;

@@ -158,15 +158,16 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     assert!(dj < 1e-9, "the fork stroke is the measured one");
     // Identification: drag of the upright bike in the final AIM segment.
     let id = identify::identify(&tel, &race.bike, &setup, &driveline).unwrap();
-    // The vertical accelerometer's zero, estimated on the straights: ~0
-    // with exact sensors (the next test checks it against a real offset).
+    // The sensor zeros estimated on the straights: ~0 with exact sensors
+    // (the next test checks them against real offsets).
     let zeros = &id.sensor_zeros;
     eprintln!(
-        "IMU_AccZ zero, exact sensors: {:+.4} m/s^2 over {} samples",
-        zeros.imu_acc_z, zeros.samples
+        "zeros, exact sensors: aSteer {:+.4} deg, IMU_AccZ {:+.4} m/s^2 over {} samples",
+        zeros.a_steer.value, zeros.imu_acc_z.value, zeros.imu_acc_z.samples
     );
-    assert!(zeros.samples > 1000, "{zeros:?}");
-    assert!(zeros.imu_acc_z.abs() < 0.01, "{zeros:?}");
+    assert!(zeros.imu_acc_z.samples > 1000, "{zeros:?}");
+    assert!(zeros.imu_acc_z.value.abs() < 0.01, "{zeros:?}");
+    assert!(zeros.a_steer.value.abs() < 0.02, "{zeros:?}");
     let times: Vec<f64> = truth.iter().map(|x| x.0).collect();
     let (got, want, n) = upright_drag(&id, &times, &|i| truth[i].3);
     eprintln!("upright drag over {n} samples: identified {got:.4}, applied {want:.4}");
@@ -218,21 +219,29 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
-    // The vertical accelerometer's zero as estimated against the offset the
-    // sensor model put on it (seeds 1-4: estimates 0.006-0.009 m/s^2 above
-    // offsets of -0.155..+0.035).
-    let offset = rec
-        .summary
-        .sensor_offsets
-        .iter()
-        .find(|(n, _)| n == "IMU_AccZ")
-        .expect("the sensor model offsets IMU_AccZ")
-        .1;
+    // The zeros as estimated against the offsets the sensor model put on
+    // the channels (seeds 1-4: IMU_AccZ 0.006-0.009 m/s^2 above offsets of
+    // -0.155..+0.035; aSteer 0.02-0.044 deg below offsets of
+    // -0.143..-0.029, the simulated bike's own straight-line steer being
+    // -0.01 deg).
+    let offset = |channel: &str| {
+        rec.summary
+            .sensor_offsets
+            .iter()
+            .find(|(n, _)| n == channel)
+            .expect("the sensor model offsets the channel")
+            .1
+    };
+    let zeros = &id.sensor_zeros;
     eprintln!(
-        "IMU_AccZ zero: estimated {:+.4}, applied {offset:+.4} m/s^2",
-        id.sensor_zeros.imu_acc_z
+        "zeros: IMU_AccZ estimated {:+.4}, applied {:+.4} m/s^2; aSteer estimated {:+.4}, applied {:+.4} deg",
+        zeros.imu_acc_z.value,
+        offset("IMU_AccZ"),
+        zeros.a_steer.value,
+        offset("aSteer")
     );
-    assert!((id.sensor_zeros.imu_acc_z - offset).abs() < 0.015);
+    assert!((zeros.imu_acc_z.value - offset("IMU_AccZ")).abs() < 0.015);
+    assert!((zeros.a_steer.value - offset("aSteer")).abs() < 0.06);
     // The report: every figure as SVG and as a PNG of 1.5x its size.
     let report = dir.join("aim");
     runtime::identify_command::write_report(&id, &averaging, &report, "telemetry.csv").unwrap();
@@ -331,9 +340,10 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             .map(|s| tr[(s.t / dt).round() as usize])
             .collect();
         // Tolerances from the spread over seeds 1-4 (4 laps, representative
-        // lap, shipped sensors, the IMU_AccZ zero estimated; largest
-        // difference of the curves over -0.8..0.8 rad): lift 0.015-0.029,
-        // roll 0.0045-0.0082, pitch 0.006-0.020, yaw 0.005-0.011, against
+        // lap, shipped sensors, the aSteer and IMU_AccZ zeros estimated;
+        // largest difference of the curves over -0.8..0.8 rad): lift
+        // 0.014-0.029, roll 0.0045-0.0080, pitch 0.004-0.017, yaw
+        // 0.005-0.008, against
         // applied curves of 0.05-0.10, 0.008, 0.014-0.020 and 0.004, and
         // 95 % bands of the identified curves of +-0.004, 0.0006, 0.002 and
         // 0.001: the errors are systematic, 4-20 times the bands (the
@@ -345,8 +355,8 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             match name {
                 "c_z" => assert!(worst < 0.035, "lift off by {worst}"),
                 "c_mx" => assert!(worst < 0.012, "roll moment off by {worst}"),
-                "c_my" => assert!(worst < 0.025, "pitch moment off by {worst}"),
-                "c_mz" => assert!(worst < 0.014, "yaw moment off by {worst}"),
+                "c_my" => assert!(worst < 0.022, "pitch moment off by {worst}"),
+                "c_mz" => assert!(worst < 0.011, "yaw moment off by {worst}"),
                 _ => {}
             }
         }
@@ -373,7 +383,12 @@ fn a_hilly_circuit_identifies_like_a_level_one() {
         - alt.iter().fold(f64::INFINITY, |m, &h| m.min(h));
     assert!(rise > 9.0, "the race climbs and descends ({rise} m)");
     let id = identify::identify(&tel, &race.bike, &rec.setup, &rec.driveline).unwrap();
-    let why = id.sensor_zeros.not_estimated.clone().unwrap_or_default();
+    let why = id
+        .sensor_zeros
+        .imu_acc_z
+        .not_estimated
+        .clone()
+        .unwrap_or_default();
     assert!(why.contains("not level"), "{:?}", id.sensor_zeros);
     let times: Vec<f64> = applied.iter().map(|x| x.0).collect();
     let (got, want, n) = upright_drag(&id, &times, &|i| applied[i].1);
