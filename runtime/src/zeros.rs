@@ -1,13 +1,14 @@
 //! Sensor zero errors estimated from the data, as a team zeroes sensors on
 //! the straights: where the bike runs upright and straight (|lean| < 3
-//! deg, course rate below 0.02 rad/s, above 20 m/s), what some channels
-//! must read is known, and the mean of what they read beyond it is their
-//! zero. Two are estimated and taken off before the identification:
+//! deg, course rate below 0.01-0.02 rad/s: [`Straight`]), what some
+//! channels must read is known, and the mean of what they read beyond it
+//! is their zero. Two are estimated and taken off before the identification:
 //!
 //! - the steering angle aSteer: a symmetric bike runs straight with zero
-//!   mean steer (the simulated one with -0.01 deg). Each 0.1 deg of zero
-//!   turns the front tyre's slip angle by as much, ~20 N of front lateral
-//!   force and a few thousandths of c_yaw;
+//!   mean steer. The simulated one, with exact sensors, reads +0.005 deg on
+//!   Sepang's straights and -0.037 deg on Catalunya's: the limit of the
+//!   method. Each 0.1 deg of zero turns the front tyre's slip angle by as
+//!   much, ~20 N of front lateral force and a few thousandths of c_yaw;
 //! - the vertical accelerometer IMU_AccZ: the specific force the chassis
 //!   must feel follows from the wheel-speed derivative along the course,
 //!   the closure's vertical acceleration and the attitude. Each 0.05 m/s^2
@@ -93,9 +94,44 @@ fn course_and_attitude(prepared: &[Prepared]) -> (Vec<f64>, Vec<UnitQuaternion<f
     (course, attitude)
 }
 
-/// Indices of the straight-line samples: upright (|lean| < 3 deg), course
-/// rate below 0.02 rad/s, above 20 m/s.
-pub fn straights(prepared: &[Prepared], course: &[f64]) -> Vec<usize> {
+/// What counts as a straight: upright, not rolling, hardly turning, fast.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Straight {
+    /// Largest |lean|, rad.
+    pub lean: f64,
+    /// Largest |roll rate|, rad/s.
+    pub roll_rate: f64,
+    /// Largest |course rate|, rad/s.
+    pub course_rate: f64,
+    /// Least speed, m/s.
+    pub speed: f64,
+}
+
+/// The steering angle's straights: also not rolling (the ends of corner
+/// exits, where the rider steers the bike up, bias the steer), hardly
+/// turning and fast (slower, or in gentle curves, the steer of the curve
+/// itself reaches hundredths of a degree). Sepang seeds 1-4: estimates
+/// within 0.003-0.006 deg of the offsets (0.02-0.044 with the
+/// accelerometer's straights).
+pub const STEER_STRAIGHT: Straight = Straight {
+    lean: 3.0 * std::f64::consts::PI / 180.0,
+    roll_rate: 0.05,
+    course_rate: 0.01,
+    speed: 30.0,
+};
+
+/// The vertical accelerometer's straights: wider, for more samples (with
+/// the steering angle's the estimate is off by up to 0.016 m/s^2 instead
+/// of 0.009).
+pub const ACCELEROMETER_STRAIGHT: Straight = Straight {
+    lean: 3.0 * std::f64::consts::PI / 180.0,
+    roll_rate: f64::INFINITY,
+    course_rate: 0.02,
+    speed: 20.0,
+};
+
+/// Indices of the samples of `prepared` on a straight by `limits`.
+pub fn straights(prepared: &[Prepared], course: &[f64], limits: &Straight) -> Vec<usize> {
     let n = prepared.len();
     if n < 3 {
         return Vec::new();
@@ -105,7 +141,10 @@ pub fn straights(prepared: &[Prepared], course: &[f64]) -> Vec<usize> {
         .filter(|&i| {
             let p = &prepared[i];
             let course_rate = (course[i + 1] - course[i - 1]) / (2.0 * dt);
-            p.lean.abs() < 3f64.to_radians() && course_rate.abs() < 0.02 && p.v > 20.0
+            p.lean.abs() < limits.lean
+                && p.state.z[3].abs() < limits.roll_rate
+                && course_rate.abs() < limits.course_rate
+                && p.v > limits.speed
         })
         .collect()
 }
@@ -117,7 +156,7 @@ pub fn steering(tel: &Telemetry, prepared: &[Prepared]) -> Estimate {
         return Estimate::skipped("aSteer missing or of another length".into());
     };
     let (course, _) = course_and_attitude(prepared);
-    let on = straights(prepared, &course);
+    let on = straights(prepared, &course, &STEER_STRAIGHT);
     Estimate::mean(on.iter().map(|&i| steer[i]).sum(), on.len())
 }
 
@@ -156,7 +195,7 @@ pub fn accelerometer_z(tel: &Telemetry, prepared: &[Prepared], m: &Model) -> Est
     let z_ddot = savitzky_golay(&z_c, dt, WINDOW_HALF, 3).d2;
     let (course, attitude) = course_and_attitude(prepared);
     let g = m.params().g;
-    let on = straights(prepared, &course);
+    let on = straights(prepared, &course, &ACCELEROMETER_STRAIGHT);
     let sum: f64 = on
         .iter()
         .map(|&i| {

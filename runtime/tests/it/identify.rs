@@ -220,10 +220,10 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
     // The zeros as estimated against the offsets the sensor model put on
-    // the channels (seeds 1-4: IMU_AccZ 0.006-0.009 m/s^2 above offsets of
-    // -0.155..+0.035; aSteer 0.02-0.044 deg below offsets of
-    // -0.143..-0.029, the simulated bike's own straight-line steer being
-    // -0.01 deg).
+    // the channels (seeds 1-4: IMU_AccZ 0.004-0.016 m/s^2 above offsets of
+    // -0.155..+0.035; aSteer within 0.003-0.006 deg of offsets of
+    // -0.143..-0.029, the simulated bike's own straight-line steer on
+    // Sepang being +0.005 deg).
     let offset = |channel: &str| {
         rec.summary
             .sensor_offsets
@@ -241,7 +241,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         offset("aSteer")
     );
     assert!((zeros.imu_acc_z.value - offset("IMU_AccZ")).abs() < 0.015);
-    assert!((zeros.a_steer.value - offset("aSteer")).abs() < 0.06);
+    assert!((zeros.a_steer.value - offset("aSteer")).abs() < 0.02);
     // The report: every figure as SVG and as a PNG of 1.5x its size.
     let report = dir.join("aim");
     runtime::identify_command::write_report(&id, &averaging, &report, "telemetry.csv").unwrap();
@@ -342,8 +342,8 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         // Tolerances from the spread over seeds 1-4 (4 laps, representative
         // lap, shipped sensors, the aSteer and IMU_AccZ zeros estimated;
         // largest difference of the curves over -0.8..0.8 rad): lift
-        // 0.014-0.029, roll 0.0045-0.0080, pitch 0.004-0.017, yaw
-        // 0.005-0.008, against
+        // 0.014-0.029, roll 0.0044-0.0081, pitch 0.0016-0.0174, yaw
+        // 0.0034-0.0073, against
         // applied curves of 0.05-0.10, 0.008, 0.014-0.020 and 0.004, and
         // 95 % bands of the identified curves of +-0.004, 0.0006, 0.002 and
         // 0.001: the errors are systematic, 4-20 times the bands (the
@@ -356,7 +356,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
                 "c_z" => assert!(worst < 0.035, "lift off by {worst}"),
                 "c_mx" => assert!(worst < 0.012, "roll moment off by {worst}"),
                 "c_my" => assert!(worst < 0.022, "pitch moment off by {worst}"),
-                "c_mz" => assert!(worst < 0.011, "yaw moment off by {worst}"),
+                "c_mz" => assert!(worst < 0.010, "yaw moment off by {worst}"),
                 _ => {}
             }
         }
