@@ -346,7 +346,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         // 0.0034-0.0073, against
         // applied curves of 0.05-0.10, 0.008, 0.014-0.020 and 0.004, and
         // 95 % bands of the identified curves of +-0.004, 0.0006, 0.002 and
-        // 0.001: the errors are systematic, 4-20 times the bands (the
+        // 0.001: the errors are systematic, up to 14 times the bands (the
         // sideslip closure alone costs 0.015, 0.006, 0.0024 and 0.0024 at
         // large lean: example sideslip_cost). The side force is assumed
         // zero (the sideslip is solved for it), so c_y is recorded, not
