@@ -10,10 +10,9 @@
 //!
 //! Run: `cargo run --release -p runtime --example sideslip_cost`
 
-use runtime::gps::Reference;
 use runtime::identify::{WarmStart, per_sample_at, per_sample_from};
 use runtime::prep::Prepared;
-use runtime::race::output::{Logging, record_race};
+use runtime::race::Settings;
 use runtime::race::setup::Race;
 
 /// A true sample and the coefficients the simulator applied at it.
@@ -25,24 +24,11 @@ struct Applied {
 }
 
 fn main() {
-    let dir = std::env::temp_dir().join(format!("bike-aim-sideslip-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let mut race = Race::new("Sepang", 2).expect("race setup");
-    let logging = Logging {
-        gps: Reference {
-            lat: 2.76,
-            lon: 101.74,
-            alt: 20.0,
-        },
-        seed: 2,
-        sensors: false,
-    };
     let mut lap: Vec<Applied> = Vec::new();
-    record_race(
-        &mut race,
+    race.run(
         1,
-        &dir,
-        &logging,
+        &Settings::default(),
         &mut |s| {
             let a = s.loads.aero;
             let l = (s.loads.contact_v.point - s.loads.contact_h.point).norm();
@@ -60,8 +46,7 @@ fn main() {
         },
         &mut |_| {},
     )
-    .unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
+    .expect("the lap completes");
     let bike = &race.bike;
     let (mut err, mut heading, mut n) = ([[0.0f64; 6]; 2], 0.0, 0);
     for x in lap.iter().step_by(5) {

@@ -147,13 +147,7 @@ impl SampleLoad {
 /// the course, the accelerometer's reading turns with the chassis.
 fn with_sideslip(p: &Prepared, beta: f64) -> Prepared {
     let turn = nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.0, -beta);
-    let q = turn
-        * nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            p.state.y[3],
-            p.state.y[4],
-            p.state.y[5],
-            p.state.y[6],
-        ));
+    let q = turn * p.state.attitude();
     let mut out = p.clone();
     (
         out.state.y[3],

@@ -13,6 +13,15 @@ pub struct State {
     pub z: [f64; N_Z],
 }
 
+impl State {
+    /// The chassis attitude, the unit quaternion y[3..7] (e0, e1, e2, e3).
+    pub fn attitude(&self) -> nalgebra::UnitQuaternion<f64> {
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            self.y[3], self.y[4], self.y[5], self.y[6],
+        ))
+    }
+}
+
 /// Why a step could not be taken.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StepError {

@@ -82,13 +82,7 @@ pub const LEVEL_RISE: f64 = 2.0;
 
 /// Course (unwrapped yaw of the prepared attitude) and attitude per sample.
 fn course_and_attitude(prepared: &[Prepared]) -> (Vec<f64>, Vec<UnitQuaternion<f64>>) {
-    let attitude: Vec<UnitQuaternion<f64>> = prepared
-        .iter()
-        .map(|p| {
-            let y = &p.state.y;
-            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(y[3], y[4], y[5], y[6]))
-        })
-        .collect();
+    let attitude: Vec<UnitQuaternion<f64>> = prepared.iter().map(|p| p.state.attitude()).collect();
     let mut course: Vec<f64> = attitude.iter().map(|q| q.euler_angles().2).collect();
     unwrap(&mut course);
     (course, attitude)
@@ -224,9 +218,7 @@ pub fn without_steering_zero(tel: &Telemetry, zero: &Estimate) -> Telemetry {
 /// along the chassis z axis).
 pub fn take_off_accelerometer_z(prepared: &mut [Prepared], zero: &Estimate) {
     for p in prepared.iter_mut() {
-        let y = &p.state.y;
-        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(y[3], y[4], y[5], y[6]));
-        let d = q * Vector3::new(0.0, 0.0, zero.value);
+        let d = p.state.attitude() * Vector3::new(0.0, 0.0, zero.value);
         for k in 0..3 {
             p.zdot[k] -= d[k];
         }
