@@ -23,7 +23,7 @@ impl Graph {
         }
         for i in (0..=max).rev() {
             if need[i] {
-                for c in self.node(Id(i as u32)).children() {
+                for c in self.node(self.id_at(i)).children() {
                     need[c.index()] = true;
                 }
             }
@@ -34,7 +34,7 @@ impl Graph {
             if !need[i] {
                 continue;
             }
-            let id = Id(i as u32);
+            let id = self.id_at(i);
             let d = |t: &HashMap<Id, Id>, c: Id| t.get(&c).copied().unwrap_or(zero);
             let tan = match self.node(id) {
                 Node::Const(_) | Node::Param(_) => zero,

@@ -93,7 +93,7 @@ fn inline_plan(p: &Program) -> Vec<bool> {
     let uses = p.use_counts();
     let mut size = vec![1usize; p.n_temps];
     let mut inline = vec![false; p.n_temps];
-    for ins in &p.instrs {
+    for (dst, ins) in p.instrs.iter().enumerate() {
         let mut s = 1;
         for a in &ins.args {
             if let Operand::Temp(t) = a
@@ -102,8 +102,8 @@ fn inline_plan(p: &Program) -> Vec<bool> {
                 s += size[*t];
             }
         }
-        size[ins.dst] = s;
-        inline[ins.dst] = uses[ins.dst] == 1 && s <= INLINE_LIMIT;
+        size[dst] = s;
+        inline[dst] = uses[dst] == 1 && s <= INLINE_LIMIT;
     }
     inline
 }
@@ -145,12 +145,12 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
         inline: inline_plan(p),
     };
     let mut stmts = Vec::new();
-    for ins in &p.instrs {
-        if em.inline[ins.dst] {
+    for dst in 0..p.instrs.len() {
+        if em.inline[dst] {
             continue;
         }
-        let n = format_ident!("t{}", ins.dst);
-        let e = em.expr(ins.dst);
+        let n = format_ident!("t{}", dst);
+        let e = em.expr(dst);
         stmts.push(quote!(let #n: f64 = #e;));
     }
     for (o, out) in p.def.outputs.iter().enumerate() {
@@ -363,6 +363,7 @@ pub fn rust_source(model: &Generated) -> String {
     let bodies = &model.body_ids;
     let point_names: Vec<&str> = model.point_names.iter().map(|s| s.as_str()).collect();
     let npn = Literal::usize_unsuffixed(point_names.len());
+    let tables = tables(model);
     let file = quote! {
         /// Number of generalized coordinates (length of y).
         pub const N_Y: usize = #ny;
@@ -458,9 +459,12 @@ pub fn rust_source(model: &Generated) -> String {
 
         /// Named points, in the order of `POINT_POSITIONS` and `POINT_VELOCITIES`.
         pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
+
+        #tables
     };
-    // The functions are formatted on two threads (proc-macro2 tokens are not
-    // Send, so each thread builds, parses and prints its own share).
+    // The functions are formatted in two halves in parallel (proc-macro2
+    // tokens are not Send, so each half builds, parses and prints its own
+    // share).
     let programs: Vec<&Program> = model.programs.iter().collect();
     let total: usize = programs
         .iter()
@@ -475,23 +479,95 @@ pub fn rust_source(model: &Generated) -> String {
         })
         .map_or(programs.len(), |i| i + 1);
     let (first, second) = programs.split_at(split);
-    let (head, part1, part2) = std::thread::scope(|s| {
-        let t = s.spawn(|| format_items(first.iter().map(|p| function(g, p)).collect()));
-        let head = format_items(vec![file]);
-        let part2 = format_items(
-            second
-                .iter()
-                .map(|p| function(g, p))
-                .chain([groups(model)])
-                .collect(),
-        );
-        (head, t.join().expect("formatting thread"), part2)
-    });
+    let head = format_items(vec![file]);
+    let (part1, part2) = rayon::join(
+        || format_items(first.iter().map(|p| function(g, p)).collect()),
+        || {
+            format_items(
+                second
+                    .iter()
+                    .map(|p| function(g, p))
+                    .chain([groups(model)])
+                    .collect(),
+            )
+        },
+    );
     let mut out = model.header();
     out.push_str(&head);
     out.push_str(&part1);
     out.push_str(&part2);
     out
+}
+
+/// The structural tables: quaternion index, tyre contacts, M's diagonal
+/// block, and the static pose and body masses from the parameters.
+fn tables(model: &Generated) -> TokenStream {
+    let t = &model.tables;
+    let quaternion = match t.quaternion_at {
+        Some(i) => {
+            let i = Literal::usize_unsuffixed(i);
+            quote!(Some(#i))
+        }
+        None => quote!(None),
+    };
+    let value = |v: &crate::Value| match v {
+        crate::Value::Const(c) => lit(*c),
+        crate::Value::Param(n) => {
+            let n = format_ident!("{}", n);
+            quote!(p.#n)
+        }
+    };
+    let uses_params = |vs: &[crate::Value]| {
+        if vs.iter().any(|v| matches!(v, crate::Value::Param(_))) {
+            quote!(let p = &self.params;)
+        } else {
+            quote!()
+        }
+    };
+    let (pose, pose_p) = (
+        t.static_pose.iter().map(value).collect::<Vec<_>>(),
+        uses_params(&t.static_pose),
+    );
+    let (masses, masses_p) = (
+        t.body_masses.iter().map(value).collect::<Vec<_>>(),
+        uses_params(&t.body_masses),
+    );
+    let ny = Literal::usize_unsuffixed(t.static_pose.len());
+    let nb = Literal::usize_unsuffixed(t.body_masses.len());
+    let tyres = &t.tyre_names;
+    let nt = Literal::usize_unsuffixed(tyres.len());
+    let diag = t.m_diagonal.iter().map(|&i| Literal::usize_unsuffixed(i));
+    let rest = t.m_rest.iter().map(|&i| Literal::usize_unsuffixed(i));
+    let (nd, nr) = (
+        Literal::usize_unsuffixed(t.m_diagonal.len()),
+        Literal::usize_unsuffixed(t.m_rest.len()),
+    );
+    quote! {
+        /// Index in y of the root's unit quaternion (e0, e1, e2, e3), if the root floats.
+        pub const QUATERNION_AT: Option<usize> = #quaternion;
+        /// Tyre contact points, in spec order.
+        pub const TYRE_NAMES: [&str; #nt] = [#(#tyres),*];
+        /// Velocities whose block of M is structurally diagonal (uncoupled
+        /// among themselves), ascending: a mass solve eliminates them first.
+        pub const M_DIAGONAL: [usize; #nd] = [#(#diag),*];
+        /// The other velocities, ascending.
+        pub const M_REST: [usize; #nr] = [#(#rest),*];
+
+        impl Model {
+            /// The spec's static pose (each joint at its `static` value, the
+            /// root at the origin with the identity attitude).
+            pub fn static_pose(&self) -> [f64; #ny] {
+                #pose_p
+                [#(#pose),*]
+            }
+
+            /// Body masses in the order of [`BODIES`], kg.
+            pub fn body_masses(&self) -> [f64; #nb] {
+                #masses_p
+                [#(#masses),*]
+            }
+        }
+    }
 }
 
 /// Parses token streams of items and prints them with prettyplease.

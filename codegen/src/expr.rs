@@ -6,16 +6,25 @@
 //! so equal subexpressions are shared by construction; that is the common
 //! subexpression elimination of this crate.
 //!
+//! The invariant is guarded as egg guards it: [`Id`]'s field is private, so
+//! an id exists only for a node of its graph ([`Graph::id_at`] checks the
+//! bound), and interning asserts (debug builds) that the children precede
+//! the node.
+//!
 //! The builders ([`Graph::add`], [`Graph::mul`], ...) apply only local
-//! rewrites that are always cheap and exact in IEEE arithmetic up to the
-//! sign of zero: constant folding, identities with 0 and 1, moving negations
-//! outwards and cancelling `x - x`. There is no global `simplify`.
+//! rewrites that are always cheap: constant folding, identities with 0 and
+//! 1, moving negations outwards and cancelling `x - x`. They are exact for
+//! finite operands; they are not IEEE-exact when an operand is infinite or
+//! NaN (`0 * x -> 0` and `x - x -> 0` would be NaN there) and may change the
+//! sign of a zero result. The generated code assumes finite states and
+//! parameters (`Model::new` rejects non-finite ones). There is no global
+//! `simplify`.
 
 use std::collections::HashMap;
 
 /// Index of a node in a [`Graph`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
-pub struct Id(pub u32);
+pub struct Id(u32);
 
 impl Id {
     /// Position in the arena.
@@ -120,10 +129,21 @@ impl Graph {
         &self.param_names[p as usize]
     }
 
+    /// The id of the node at arena position `i` (a sweep in topological
+    /// order); panics when there is no such node.
+    pub fn id_at(&self, i: usize) -> Id {
+        assert!(i < self.nodes.len(), "node {i} of a graph of {}", self.nodes.len());
+        Id(i as u32)
+    }
+
     fn intern(&mut self, n: Node) -> Id {
         if let Some(&id) = self.lookup.get(&n) {
             return id;
         }
+        debug_assert!(
+            n.children().all(|c| c.index() < self.nodes.len()),
+            "children precede the node (topological order)"
+        );
         let id = Id(self.nodes.len() as u32);
         let po = match n {
             Node::Const(_) | Node::Param(_) => true,

@@ -61,6 +61,36 @@ pub struct Check {
     pub message: String,
 }
 
+/// A value of the static pose or a body mass as the generated code computes
+/// it: a constant, or a parameter (a field of `Params`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// A fixed number.
+    Const(f64),
+    /// The named parameter.
+    Param(String),
+}
+
+/// Facts of the model's structure the runtime needs as tables, so no Rust
+/// outside the generated code copies them from the spec.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tables {
+    /// Index in y of the first quaternion entry, if the root floats.
+    pub quaternion_at: Option<usize>,
+    /// Tyre contact point names, in spec order.
+    pub tyre_names: Vec<String>,
+    /// The spec's static pose, per entry of y.
+    pub static_pose: Vec<Value>,
+    /// Body masses, in body order.
+    pub body_masses: Vec<Value>,
+    /// Velocities whose block of M is structurally diagonal (each one
+    /// uncoupled from the others of the set), ascending; the set is maximal
+    /// in index order.
+    pub m_diagonal: Vec<usize>,
+    /// The other velocities, ascending.
+    pub m_rest: Vec<usize>,
+}
+
 /// A generated model.
 #[derive(Clone, Debug)]
 pub struct Generated {
@@ -84,6 +114,8 @@ pub struct Generated {
     pub body_ids: Vec<String>,
     /// Named points (not tyre contacts), in spec order.
     pub point_names: Vec<String>,
+    /// Structural tables (quaternion index, tyres, static pose, masses, M's blocks).
+    pub tables: Tables,
     /// Model name.
     pub model_name: String,
     /// How the spec was named when generating (goes into the header).
@@ -138,7 +170,9 @@ pub fn generate(spec: &Spec, source: &str) -> Generated {
             model_spec::Scalar::Zero => None,
         })
         .collect();
+    let tables = tables(spec, &graph, &programs);
     Generated {
+        tables,
         graph,
         programs,
         derive,
@@ -152,6 +186,50 @@ pub fn generate(spec: &Spec, source: &str) -> Generated {
         model_name: spec.name.clone(),
         source: source.to_string(),
         description: spec.description.clone(),
+    }
+}
+
+/// The structural tables of `spec`, M's blocks read off the lowered
+/// `mass_matrix` (structural zeros are the graph's zero node).
+fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
+    let scalar = |s: model_spec::Scalar| match s {
+        model_spec::Scalar::Zero => Value::Const(0.0),
+        model_spec::Scalar::Param(i) => Value::Param(spec.params[i].name.clone()),
+    };
+    let mut quaternion_at = None;
+    let mut static_pose = Vec::new();
+    for j in &spec.joints {
+        match j.kind {
+            model_spec::JointKind::Floating { .. } => {
+                quaternion_at = Some(static_pose.len() + 3);
+                let identity = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+                static_pose.extend(identity.map(Value::Const));
+            }
+            _ => static_pose.push(scalar(j.static_value)),
+        }
+    }
+    let nz = spec.rate_names().len();
+    let m = &programs
+        .iter()
+        .find(|p| p.def.name == "mass_matrix")
+        .expect("every model has a mass matrix")
+        .def
+        .outputs[0]
+        .entries;
+    let mut m_diagonal: Vec<usize> = Vec::new();
+    for i in 0..nz {
+        if m_diagonal.iter().all(|&j| graph.is_zero(m[i * nz + j])) {
+            m_diagonal.push(i);
+        }
+    }
+    let m_rest = (0..nz).filter(|i| !m_diagonal.contains(i)).collect();
+    Tables {
+        quaternion_at,
+        tyre_names: spec.tyres.iter().map(|t| t.name.clone()).collect(),
+        static_pose,
+        body_masses: spec.bodies.iter().map(|b| scalar(b.mass)).collect(),
+        m_diagonal,
+        m_rest,
     }
 }
 
@@ -177,7 +255,7 @@ impl Generated {
         .unwrap();
         writeln!(
             s,
-            "//   cargo run --release -p runtime --bin bike-aim -- codegen --spec {} --out DIR",
+            "//   cargo run --release -p bike-aim -- codegen --spec {} --out DIR",
             self.source
         )
         .unwrap();

@@ -127,15 +127,14 @@ pub enum Op {
     Sqrt,
 }
 
-/// `t{dst} = op(args)`.
+/// `t{i} = op(args)`, where `i` is the instruction's own index in
+/// [`Program::instrs`] (every instruction writes a fresh temporary).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Instr {
     /// Operation.
     pub op: Op,
     /// Operands (one for unary operations).
     pub args: Vec<Operand>,
-    /// Destination temporary.
-    pub dst: usize,
 }
 
 /// `output[index] = src`.
@@ -278,7 +277,7 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
         hoist.is_some() && g.is_param_only(id) && !g.node(id).is_atom()
     };
     for i in (0..max).rev() {
-        let id = Id(i as u32);
+        let id = g.id_at(i);
         if need[i] && !is_hoisted(id, &hoist) {
             for c in g.node(id).children() {
                 need[c.index()] = true;
@@ -292,7 +291,7 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
         if !need[i] {
             continue;
         }
-        let id = Id(i as u32);
+        let id = g.id_at(i);
         let node = g.node(id);
         let operand = match node {
             Node::Const(b) => Operand::Const(f64::from_bits(b)),
@@ -332,7 +331,6 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
                 instrs.push(Instr {
                     op,
                     args: args.iter().map(|a| slot[a]).collect(),
-                    dst,
                 });
                 Operand::Temp(dst)
             }
@@ -375,11 +373,22 @@ impl Program {
 
     /// Runs the program (the interpreter used by `bike-aim eval --spec`).
     ///
-    /// `outputs` must have one array per output, of the output's length;
-    /// entries not stored (structural zeros) are set to 0, the lower
-    /// triangle of symmetric outputs is mirrored.
-    pub fn eval(&self, inputs: &[&[f64]], params: &[f64], k: &[f64], outputs: &mut [Vec<f64>]) {
-        let mut t = vec![0.0; self.n_temps];
+    /// `outputs` must have one array per output (resized to the output's
+    /// length); entries not stored (structural zeros) are set to 0, the
+    /// lower triangle of symmetric outputs is mirrored. `temps` is scratch
+    /// for the temporaries: pass the same one on every call and nothing is
+    /// allocated after the first.
+    pub fn eval(
+        &self,
+        inputs: &[&[f64]],
+        params: &[f64],
+        k: &[f64],
+        temps: &mut Vec<f64>,
+        outputs: &mut [Vec<f64>],
+    ) {
+        // The caller's scratch: allocated once, reused on every call.
+        temps.resize(self.n_temps, 0.0);
+        let t = temps.as_mut_slice();
         let read = |t: &[f64], o: &Operand| match *o {
             Operand::Const(c) => c,
             Operand::Input(a, i) => inputs[a][i],
@@ -387,13 +396,13 @@ impl Program {
             Operand::Hoisted(h) => k[h],
             Operand::Temp(x) => t[x],
         };
-        for ins in &self.instrs {
-            let a = read(&t, &ins.args[0]);
-            t[ins.dst] = match ins.op {
-                Op::Add => a + read(&t, &ins.args[1]),
-                Op::Sub => a - read(&t, &ins.args[1]),
-                Op::Mul => a * read(&t, &ins.args[1]),
-                Op::Div => a / read(&t, &ins.args[1]),
+        for (dst, ins) in self.instrs.iter().enumerate() {
+            let a = read(t, &ins.args[0]);
+            t[dst] = match ins.op {
+                Op::Add => a + read(t, &ins.args[1]),
+                Op::Sub => a - read(t, &ins.args[1]),
+                Op::Mul => a * read(t, &ins.args[1]),
+                Op::Div => a / read(t, &ins.args[1]),
                 Op::Neg => -a,
                 Op::Sin => a.sin(),
                 Op::Cos => a.cos(),
@@ -405,7 +414,7 @@ impl Program {
             out.resize(self.def.outputs[o].shape.len(), 0.0);
         }
         for s in &self.stores {
-            outputs[s.output][s.index] = read(&t, &s.src);
+            outputs[s.output][s.index] = read(t, &s.src);
         }
         for (o, def) in self.def.outputs.iter().enumerate() {
             if let (true, Shape::Matrix(_, c)) = (def.symmetric, def.shape) {
@@ -451,7 +460,7 @@ impl Program {
         )
         .unwrap();
         let name = |o: &Operand| self.operand_text(g, o);
-        for i in &self.instrs {
+        for (dst, i) in self.instrs.iter().enumerate() {
             let rhs = match i.op {
                 Op::Add => format!("{} + {}", name(&i.args[0]), name(&i.args[1])),
                 Op::Sub => format!("{} - {}", name(&i.args[0]), name(&i.args[1])),
@@ -462,7 +471,7 @@ impl Program {
                 Op::Cos => format!("cos({})", name(&i.args[0])),
                 Op::Sqrt => format!("sqrt({})", name(&i.args[0])),
             };
-            writeln!(s, "  t{} = {rhs}", i.dst).unwrap();
+            writeln!(s, "  t{dst} = {rhs}").unwrap();
         }
         for st in &self.stores {
             let out = &self.def.outputs[st.output];

@@ -20,12 +20,17 @@ fn rust_snapshot_is_fresh() {
 }
 
 #[test]
-fn compiled_code_matches_spec_on_disk() {
-    // The compiled-in spec is the one on disk: build.rs reran after the last edit.
+fn compiled_code_is_the_spec_on_disk_regenerated() {
+    // The code build.rs wrote and the crate compiled, against the code the
+    // spec on disk generates now: fails when build.rs generated from
+    // another spec or with other settings than the snapshot path.
+    let compiled = include_str!(concat!(env!("OUT_DIR"), "/racebike.rs"));
     let on_disk = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../model-spec/racebike.toml"
     ))
     .unwrap();
-    assert_eq!(on_disk, generated::RACEBIKE_SPEC);
+    let spec = model_spec::parse(&on_disk, "model-spec/racebike.toml").expect("spec is valid");
+    let fresh = codegen::generate(&spec, "model-spec/racebike.toml").rust();
+    assert!(compiled == fresh, "generated code is stale: rebuild the generated crate");
 }

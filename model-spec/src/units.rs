@@ -4,7 +4,7 @@
 
 use std::fmt;
 
-/// Exponents of the base dimensions (kg, m, s, rad).
+/// Exponents of the base dimensions (kg, m, s, rad, K).
 ///
 /// Angles get their own base dimension although the radian is SI-dimensionless:
 /// that way a length used where an angle belongs is caught as an inconsistent

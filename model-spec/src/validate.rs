@@ -219,6 +219,14 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                 &k.span(),
                 "used as a field name in generated code",
             );
+        } else if name == "_" || RUST_KEYWORDS.contains(&name.as_str()) {
+            ctx.invalid(
+                format!(
+                    "parameter name `{name}` is reserved in Rust and cannot name a field of the generated `Params`"
+                ),
+                &k.span(),
+                "reserved word",
+            );
         }
         ctx.param_ix.insert(name.clone(), ctx.params.len());
         ctx.params.push(Param {
@@ -330,6 +338,31 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
                     .map(|t| (t.get_ref().name.get_ref().as_str(), t.get_ref().name.span())),
             ),
     );
+    // A point or tyre contact `P` generates `f_rPI` and `f_vPI`; body `B`'s
+    // CoG functions are `f_rB0I` and `f_vB0I`: a point called `B0` would
+    // generate the same function twice.
+    for (name, span) in raw
+        .points
+        .iter()
+        .map(|p| &p.get_ref().name)
+        .chain(raw.tyres.iter().map(|t| &t.get_ref().name))
+        .map(|n| (n.get_ref(), n.span()))
+    {
+        if let Some(b) = raw
+            .bodies
+            .iter()
+            .find(|b| format!("{}0", b.get_ref().id.get_ref()) == *name)
+        {
+            ctx.invalid(
+                format!(
+                    "point name `{name}` would generate `f_r{name}I`, which is already the CoG position of body `{}`",
+                    b.get_ref().id.get_ref()
+                ),
+                &span,
+                "clashes with a body's CoG (`<body>0`)",
+            );
+        }
+    }
     let mut points = Vec::new();
     for p in &raw.points {
         let rp = p.get_ref();
@@ -361,6 +394,18 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     );
     let mut joints = Vec::new();
     let mut coord_names: Vec<(String, Span)> = Vec::new();
+    // Body ids given twice (reported above): a joint naming one cannot say
+    // which body it means, so the tree checks leave it out.
+    let duplicated: std::collections::HashSet<&str> = raw
+        .bodies
+        .iter()
+        .enumerate()
+        .filter(|(i, b)| raw.bodies[..*i].iter().any(|o| o.get_ref().id == b.get_ref().id))
+        .map(|(_, b)| b.get_ref().id.get_ref().as_str())
+        .collect();
+    // Per joint: its place in the tree is unknown (an unknown or duplicated
+    // parent or child, reported where it is named).
+    let mut unresolved = Vec::new();
     for j in &raw.joints {
         let rj = j.get_ref();
         let parent = if rj.parent.get_ref() == "world" {
@@ -369,6 +414,12 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
             lookup_body(&mut ctx, &body_ix, &rj.parent, true)
         };
         let child = lookup_body(&mut ctx, &body_ix, &rj.child, false).unwrap_or(usize::MAX);
+        unresolved.push(
+            (rj.parent.get_ref() != "world" && parent.is_none())
+                || [rj.parent.get_ref(), rj.child.get_ref()]
+                    .iter()
+                    .any(|n| duplicated.contains(n.as_str())),
+        );
         let axis = rj.axis.as_ref().map(|a| {
             let v = a.get_ref();
             if v.len() != 3 {
@@ -561,7 +612,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     );
 
     // Tree structure.
-    let tree_order = check_tree(&mut ctx, raw, &bodies, &joints);
+    let tree_order = check_tree(&mut ctx, raw, &bodies, &joints, &unresolved);
 
     // Tyres.
     let mut tyres = Vec::new();
@@ -608,6 +659,16 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         tree_order,
     })
 }
+
+/// Rust's strict and reserved keywords (2024 edition): a parameter becomes a
+/// field of the generated `Params`, so none of these can name one.
+const RUST_KEYWORDS: [&str; 52] = [
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
+    "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
+    "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait",
+    "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do",
+    "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
+];
 
 fn is_ident(s: &str) -> bool {
     let mut c = s.chars();
@@ -680,13 +741,25 @@ fn check_inertia(
 }
 
 /// Checks that the joints form a tree rooted at the world; returns the joint
-/// indices parents-first.
-fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -> Vec<usize> {
+/// indices parents-first. Joints marked `unresolved` (an unknown or
+/// duplicated body, already reported) attach their child but are not
+/// judged: a follow-on "two roots" or "loop" would not be true.
+fn check_tree(
+    ctx: &mut Ctx,
+    raw: &RawSpec,
+    bodies: &[Body],
+    joints: &[Joint],
+    unresolved: &[bool],
+) -> Vec<usize> {
     let n = bodies.len();
     let mut parent_joint: Vec<Option<usize>> = vec![None; n];
     let mut root: Option<usize> = None;
     for (k, j) in joints.iter().enumerate() {
         if j.child == usize::MAX {
+            continue;
+        }
+        if unresolved[k] {
+            parent_joint[j.child].get_or_insert(k);
             continue;
         }
         if j.parent == Some(j.child) {
@@ -722,7 +795,7 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
             }
         }
     }
-    if root.is_none() && !joints.is_empty() {
+    if root.is_none() && !joints.is_empty() && !unresolved.iter().any(|&u| u) {
         let start = raw.joints.first().map(|j| j.span().start).unwrap_or(0);
         let end = raw.joints.last().map(|j| j.span().end).unwrap_or(0);
         ctx.problems.push(Problem::NoRoot {
@@ -746,6 +819,9 @@ fn check_tree(ctx: &mut Ctx, raw: &RawSpec, bodies: &[Body], joints: &[Joint]) -
         let mut seen = vec![false; n];
         let mut b = start;
         while let Some(k) = parent_joint[b] {
+            if unresolved[k] {
+                break;
+            }
             if seen[b] {
                 if !reported[b] {
                     let mut cyc = Vec::new();

@@ -77,6 +77,19 @@ pub struct Loads {
 
 /// The force-element parameters shipped with the racebike spec.
 pub const FORCES_FILE: &str = include_str!("../../model-spec/racebike-forces.toml");
+/// How diagnostics name [`FORCES_FILE`].
+pub const FORCES_LABEL: &str = "model-spec/racebike-forces.toml";
+
+/// [`FORCES_FILE`], parsed once per process (the bike, the rider, the
+/// logger and the identification all read it).
+pub fn shipped_forces() -> Result<&'static ParamFile, &'static model_spec::SpecError> {
+    static PARSED: std::sync::OnceLock<Result<ParamFile, Box<model_spec::SpecError>>> =
+        std::sync::OnceLock::new();
+    PARSED
+        .get_or_init(|| ParamFile::parse(FORCES_FILE, FORCES_LABEL))
+        .as_ref()
+        .map_err(|e| &**e)
+}
 
 impl Bike {
     /// The racebike with the parameters of `model-spec/racebike-forces.toml`.
@@ -99,9 +112,20 @@ impl Bike {
 
     /// The built-in racebike.
     pub fn default_racebike() -> Bike {
-        let f = ParamFile::parse(FORCES_FILE, "model-spec/racebike-forces.toml")
-            .expect("shipped parameter file is valid");
-        Bike::from_file(&f).expect("shipped parameter file is complete")
+        let f = shipped_forces().expect("shipped parameter file is valid (tested)");
+        Bike::from_file(f).expect("shipped parameter file is complete (tested)")
+    }
+
+    /// The static geometry of the bike's model (computed, not cached: a
+    /// few dozen generated evaluations).
+    pub fn static_geometry(&self) -> crate::geometry::StaticGeometry {
+        crate::geometry::StaticGeometry::of(&self.model)
+    }
+
+    /// Swingarm pivot to rear axle, m (what the logger's rear stroke is
+    /// converted with).
+    pub fn swingarm_length(&self) -> f64 {
+        self.static_geometry().swingarm_length
     }
 
     /// All generalized forces at a state with the rider's inputs.

@@ -1,8 +1,29 @@
 //! Forward integration of the equations of motion `M(y) zdot = q(y, z)`,
 //! `ydot = f(y, z)` with classical fixed-step RK4, the mass matrix solved by
-//! Cholesky (`runtime::mass_solve`) and the quaternion renormalised after each step.
+//! the blocked square-root-free L D L^T of [`crate::mass_solve`] and the
+//! quaternion renormalised after each step.
 
 use generated::racebike::{self, Model, N_Y, N_Z};
+
+/// Index in y of the chassis quaternion's first entry (e0), from the
+/// generated tables; a spec without a floating root does not compile here.
+pub const QUATERNION_AT: usize = match racebike::QUATERNION_AT {
+    Some(i) => i,
+    None => panic!("the racebike's root must float"),
+};
+/// The entries of y that hold the chassis quaternion (e0, e1, e2, e3).
+pub const QUATERNION: std::ops::Range<usize> = QUATERNION_AT..QUATERNION_AT + 4;
+
+/// The chassis attitude held in `y` (the quaternion need not be normalised).
+pub fn attitude_of(y: &[f64; N_Y]) -> nalgebra::UnitQuaternion<f64> {
+    let [w, i, j, k] = [0, 1, 2, 3].map(|e| y[QUATERNION_AT + e]);
+    nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, i, j, k))
+}
+
+/// Writes the chassis attitude `q` into `y`.
+pub fn set_attitude(y: &mut [f64; N_Y], q: &nalgebra::UnitQuaternion<f64>) {
+    y[QUATERNION].copy_from_slice(&[q.w, q.i, q.j, q.k]);
+}
 
 /// A state of the racebike.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,11 +35,9 @@ pub struct State {
 }
 
 impl State {
-    /// The chassis attitude, the unit quaternion y[3..7] (e0, e1, e2, e3).
+    /// The chassis attitude, the unit quaternion y[QUATERNION] (e0, e1, e2, e3).
     pub fn attitude(&self) -> nalgebra::UnitQuaternion<f64> {
-        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            self.y[3], self.y[4], self.y[5], self.y[6],
-        ))
+        attitude_of(&self.y)
     }
 }
 
@@ -158,8 +177,8 @@ pub fn rk4_step_gravity(
     for i in 0..N_Z {
         o.z[i] += h / 6.0 * (k1.z[i] + 2.0 * k2.z[i] + 2.0 * k3.z[i] + k4.z[i]);
     }
-    let n = o.y[3..7].iter().map(|e| e * e).sum::<f64>().sqrt();
-    for e in &mut o.y[3..7] {
+    let n = o.y[QUATERNION].iter().map(|e| e * e).sum::<f64>().sqrt();
+    for e in &mut o.y[QUATERNION] {
         *e /= n;
     }
     if o.y.iter().chain(o.z.iter()).any(|v| !v.is_finite()) {

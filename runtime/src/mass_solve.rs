@@ -5,20 +5,25 @@
 //! factorisation: the three translational velocities of C1 (chassis axes:
 //! `m I`) and the two wheel spins (each wheel symmetric about its axle:
 //! `Theta_yy`, coupled to the chassis, swingarm and steering rates only)
-//! are uncoupled among themselves. Eliminating those five first leaves a
-//! 6x6 Schur complement for the chassis rates, swingarm, steering and fork,
-//! so the factorisation's serial chain (one division per column in the
-//! square-root-free L D L^T form) is 6 long instead of 11 (the chain, not the flops, bounds an 11x11 factorisation
-//! at this size). Whether the block is diagonal is checked on every call
-//! (ten comparisons); a spec that couples them (an unbalanced wheel) takes
-//! the full factorisation instead.
+//! are uncoupled among themselves. The generator reads that block off the
+//! symbolic M (`racebike::M_DIAGONAL`, structural zeros) and this module
+//! takes it from there. Eliminating those five first leaves a 6x6 Schur
+//! complement for the chassis rates, swingarm, steering and fork, so the
+//! factorisation's serial chain (one division per column in the
+//! square-root-free L D L^T form) is 6 long instead of 11 (the chain, not
+//! the flops, bounds an 11x11 factorisation at this size). The block is
+//! still checked on every call (ten comparisons, a guard on the table);
+//! a matrix that couples them takes the full factorisation instead.
 
-use generated::racebike::N_Z;
+use generated::racebike::{self, N_Z};
 
-/// Velocities whose block of M is diagonal: u, v, w of C1 and the wheel spins.
-const PIVOTS: [usize; 5] = [0, 1, 2, 9, 10];
-/// The rest: chassis rates, swingarm, steering, fork.
-const REST: [usize; 6] = [3, 4, 5, 6, 7, 8];
+/// Velocities whose block of M is structurally diagonal, from the generated
+/// tables (for the racebike u, v, w of C1 and the wheel spins).
+const PIVOTS: [usize; NP] = racebike::M_DIAGONAL;
+/// The rest (chassis rates, swingarm, steering, fork).
+const REST: [usize; NR] = racebike::M_REST;
+const NP: usize = racebike::M_DIAGONAL.len();
+const NR: usize = racebike::M_REST.len();
 
 /// Solves `m x = b` in place (`b` becomes x) for a symmetric positive
 /// definite `m`, eliminating the diagonal block of [`PIVOTS`] first when it
@@ -29,7 +34,7 @@ pub fn solve(m: &[[f64; N_Z]; N_Z], b: &mut [f64; N_Z]) -> bool {
         let mut full = *m;
         return cholesky_solve(&mut full, b);
     }
-    let mut inv = [0.0; 5];
+    let mut inv = [0.0; NP];
     for (k, &i) in PIVOTS.iter().enumerate() {
         if !(m[i][i] > 0.0) {
             return false;
@@ -37,10 +42,10 @@ pub fn solve(m: &[[f64; N_Z]; N_Z], b: &mut [f64; N_Z]) -> bool {
         inv[k] = 1.0 / m[i][i];
     }
     // Schur complement S = M_rr - M_rp diag(1/p) M_pr and c = b_r - M_rp b_p / p.
-    let mut s = [[0.0; 6]; 6];
-    let mut c = [0.0; 6];
+    let mut s = [[0.0; NR]; NR];
+    let mut c = [0.0; NR];
     for (a, &r) in REST.iter().enumerate() {
-        let w: [f64; 5] = std::array::from_fn(|k| m[r][PIVOTS[k]] * inv[k]);
+        let w: [f64; NP] = std::array::from_fn(|k| m[r][PIVOTS[k]] * inv[k]);
         for (bb, &q) in REST.iter().enumerate().take(a + 1) {
             let mut v = m[r][q];
             for (k, &p) in PIVOTS.iter().enumerate() {

@@ -1,12 +1,12 @@
 //! The generated equations against the independent numeric route of
-//! `runtime::reference` (nalgebra chain composition, dual-number
+//! `reference` (nalgebra chain composition, dual-number
 //! derivatives, literal Jourdain sums), at random states.
 
 use generated::racebike::{self, Model};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-use runtime::evaluator::{Compiled, Evaluator, Interpreted};
-use runtime::reference;
+use runtime::evaluator::{Compiled, Evaluator};
+use reference;
 
 use crate::common::{close, spec, state};
 
@@ -153,14 +153,6 @@ proptest! {
             .sum();
         prop_assert!((t_m - t_b).abs() <= 1e-11 * t_b.max(1.0), "{t_m} vs {t_b}");
         prop_assert!((e.kinetic_energy - t_b).abs() <= 1e-11 * t_b.max(1.0));
-    }
-
-    #[test]
-    fn compiled_code_equals_the_interpreted_programs((y, z) in state()) {
-        // The emitted Rust and the lowered instruction list are the same program.
-        let a = Compiled::default().evaluate(&y, &z);
-        let b = Interpreted::new(&spec()).evaluate(&y, &z);
-        prop_assert_eq!(a, b);
     }
 
     #[test]

@@ -82,3 +82,26 @@ fn an_indefinite_matrix_is_refused() {
     m2[9][9] = -0.4;
     assert!(!mass_solve::solve(&m2, &mut x));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_generated_diagonal_block_is_diagonal_and_maximal((y, _z) in crate::common::state()) {
+        use generated::racebike::{M_DIAGONAL, M_REST};
+        let yy: [f64; 12] = y.clone().try_into().unwrap();
+        let mut m = [[0.0; 11]; 11];
+        racebike::mass_matrix(&Model::default(), &yy, &mut m);
+        for (k, &i) in M_DIAGONAL.iter().enumerate() {
+            for &j in &M_DIAGONAL[k + 1..] {
+                prop_assert_eq!(m[i][j], 0.0);
+            }
+        }
+        // Every other velocity couples to a member before it (the block is
+        // grown greedily in index order, so it is maximal in that order).
+        for &r in &M_REST {
+            prop_assert!(M_DIAGONAL.iter().any(|&i| i < r && m[i][r] != 0.0), "{}", r);
+        }
+        prop_assert_eq!(M_DIAGONAL.len() + M_REST.len(), 11);
+    }
+}

@@ -1,0 +1,242 @@
+//! The `bike-aim` command line: the default job (race the built-in
+//! Moto2-like bike 21 laps of the default circuit, then identify the AIM
+//! forces from its telemetry), `simulate`, `identify`, `summary`, `codegen`
+//! and `eval`; library errors become miette diagnostics here.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use miette::{IntoDiagnostic, Result, WrapErr};
+
+use runtime::evaluator::{Compiled, Evaluator};
+
+use crate::interpreted::Interpreted;
+
+/// bike-aim: model a racebike as a multibody system, derive its equations of
+/// motion symbolically and evaluate them.
+#[derive(Debug, Parser)]
+#[command(name = "bike-aim", version, about)]
+pub struct Cli {
+    /// What to do; without a command, races the built-in Moto2-like bike for
+    /// 21 laps of Catalunya and identifies the AIM forces from its telemetry
+    /// (`identify` without a telemetry file).
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Generate the model and print what was generated: functions,
+    /// operation counts, M and q_grav at the static pose, named points.
+    Summary {
+        /// Spec to generate (default: the built-in racebike).
+        #[arg(long)]
+        spec: Option<PathBuf>,
+    },
+    /// Write the generated equations as one standalone, dependency-free Rust file.
+    Codegen {
+        /// The model spec (TOML).
+        #[arg(long)]
+        spec: PathBuf,
+        /// Output directory; the file is `<model name>.rs` inside it.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the instruction listing `<model name>.listing.txt`.
+        #[arg(long)]
+        listing: bool,
+    },
+    /// Race the built-in Moto2-like bike round a circuit and write
+    /// telemetry.csv, truth.csv and summary.json.
+    Simulate {
+        /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
+        #[arg(long, default_value = sim::race::setup::DEFAULT_TRACK)]
+        track: String,
+        /// Number of laps.
+        #[arg(long, default_value_t = 21)]
+        laps: u32,
+        /// Seed of the rider's lap-to-lap variation and the sensor noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Aerodynamic loads: the shipped pure aerodynamics, or Appendix B's
+        /// six AIM fits applied literally (they contain the rider's motion,
+        /// Sec. 6.5).
+        #[arg(long, value_enum, default_value_t = Aero::Default)]
+        aero: Aero,
+        /// Output directory (created; existing results are never overwritten).
+        /// Default: `runs/<track>-<laps>laps-seed<seed>`, numbered `-2`, `-3`
+        /// ... when that exists.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Identify the AIM forces and coefficient curves from race telemetry
+    /// (without TELEMETRY: race the default 21 laps first, then identify).
+    Identify {
+        /// Telemetry CSV (Table 5.1 channel names, optional units row, GPS and IMU).
+        telemetry: Option<PathBuf>,
+        /// Channel map (TOML `[channels]` bike-aim name = "column") for other naming schemes.
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Output directory (default: next to the telemetry, `<name>-aim`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
+    Eval {
+        /// JSON file with the states; standard input when absent or `-`.
+        file: Option<PathBuf>,
+        /// Evaluate this spec (interpreted) instead of the compiled racebike.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+    },
+}
+
+/// Aerodynamic coefficients of `simulate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Aero {
+    /// Pure aerodynamics of plausible size (`model-spec/racebike-forces.toml`).
+    Default,
+    /// The six AIM fits of Appendix B (Eqs. B.1-B.6).
+    AppendixB,
+}
+
+fn load_spec(path: &Path) -> Result<model_spec::Spec> {
+    model_spec::load(path).map_err(miette::Report::new)
+}
+
+/// Runs the CLI.
+pub fn run(cli: Cli) -> Result<()> {
+    // The default job: race the built-in 21 laps, then identify them.
+    let default_job = Command::Identify {
+        telemetry: None,
+        map: None,
+        out: None,
+    };
+    match cli.command.unwrap_or(default_job) {
+        Command::Summary { spec } => summary(spec.as_deref()),
+        Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
+        Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
+        Command::Identify {
+            telemetry,
+            map,
+            out,
+        } => crate::commands::identify::run(telemetry.as_deref(), map.as_deref(), out.as_deref()),
+        Command::Simulate {
+            track,
+            laps,
+            seed,
+            aero,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| crate::commands::simulate::fresh_dir(&track, laps, seed));
+            let aero = match aero {
+                Aero::Default => None,
+                Aero::AppendixB => Some(runtime::forces::aero::AeroCoefficients::AppendixB),
+            };
+            crate::commands::simulate::simulate(&track, laps, seed, aero, &out)
+        }
+    }
+}
+
+fn summary(spec_path: Option<&Path>) -> Result<()> {
+    let (spec, label) = match spec_path {
+        Some(p) => (load_spec(p)?, p.display().to_string()),
+        None => (
+            model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
+                .map_err(|e| miette::Report::new(*e))?,
+            "model-spec/racebike.toml (built in)".to_string(),
+        ),
+    };
+    let t0 = Instant::now();
+    let model = codegen::generate(&spec, &label);
+    let t_gen = t0.elapsed();
+    let src = model.rust();
+    let t_all = t0.elapsed();
+    println!("bike-aim: model `{}` from {}", model.model_name, label);
+    println!(
+        "  {} bodies, y: {} coordinates, z: {} velocities, {} parameters",
+        model.body_ids.len(),
+        model.y_names.len(),
+        model.z_names.len(),
+        model.params.len()
+    );
+    println!(
+        "  derived in {:.1} ms, emitted {} lines of Rust in {:.1} ms more ({} DAG nodes)",
+        t_gen.as_secs_f64() * 1e3,
+        src.lines().count(),
+        (t_all - t_gen).as_secs_f64() * 1e3,
+        model.graph.len()
+    );
+    println!("\nGenerated functions and their cost after CSE:");
+    print!("{}", model.summary());
+    let ev = Interpreted::from_generated(model, &spec);
+    let y = spec.static_pose();
+    let z = vec![0.0; spec.n_z()];
+    let e = ev.evaluate(&y, &z);
+    println!("\nStatic pose y0 = {:?}", y);
+    println!("Mass matrix M(y0) (SI):");
+    let names = &ev.model.z_names;
+    print!("{:>11}", "");
+    for n in names {
+        print!("{n:>11}");
+    }
+    println!();
+    for (i, row) in e.m.iter().enumerate() {
+        print!("{:>11}", names[i]);
+        for v in row {
+            print!("{v:>11.4}");
+        }
+        println!();
+    }
+    println!("q_grav(y0) = {:.3?}", e.q_grav);
+    for (name, r, _) in &e.points {
+        println!("r_{name}(y0) = [{:.4}, {:.4}, {:.4}] m", r[0], r[1], r[2]);
+    }
+    Ok(())
+}
+
+fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
+    let spec = load_spec(spec_path)?;
+    let model = codegen::generate(&spec, &spec_path.display().to_string());
+    std::fs::create_dir_all(out)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
+    let file = out.join(format!("{}.rs", model.model_name));
+    std::fs::write(&file, model.rust())
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot write {}", file.display()))?;
+    eprintln!("wrote {}", file.display());
+    if listing {
+        let l = out.join(format!("{}.listing.txt", model.model_name));
+        std::fs::write(&l, model.listing())
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot write {}", l.display()))?;
+        eprintln!("wrote {}", l.display());
+    }
+    Ok(())
+}
+
+fn eval(file: Option<&Path>, spec_path: Option<&Path>) -> Result<()> {
+    let text = match file {
+        Some(p) if p != Path::new("-") => std::fs::read_to_string(p)
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot read {}", p.display()))?,
+        _ => {
+            let mut s = String::new();
+            std::io::stdin()
+                .read_to_string(&mut s)
+                .into_diagnostic()
+                .wrap_err("cannot read standard input")?;
+            s
+        }
+    };
+    let ev: Box<dyn Evaluator> = match spec_path {
+        Some(p) => Box::new(Interpreted::new(&load_spec(p)?)),
+        None => Box::new(Compiled::default()),
+    };
+    let out = crate::eval::run(&text, ev.as_ref()).into_diagnostic()?;
+    println!("{}", serde_json::to_string_pretty(&out).into_diagnostic()?);
+    Ok(())
+}

@@ -1,0 +1,127 @@
+//! The `bike-aim identify` job: telemetry in (or the default race when none
+//! is given), `coefficients.json` and `aim.csv` out.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use miette::{IntoDiagnostic, Result, WrapErr, miette};
+
+use identify::prep::REQUIRED;
+use identify::representative::representative_lap;
+use runtime::bike::{Bike, shipped_forces};
+use runtime::forces::driveline::Driveline;
+use telemetry::gps::Reference;
+use telemetry::logger::LoggerSetup;
+use telemetry::{ChannelMap, read_csv};
+
+/// Identifies `telemetry` (with an optional channel map) into `out`.
+pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> Result<()> {
+    let (file, out) = match telemetry {
+        Some(f) => (
+            f.to_path_buf(),
+            out.map(Path::to_path_buf).unwrap_or_else(|| {
+                crate::commands::simulate::next_free(PathBuf::from(format!(
+                    "{}-aim",
+                    f.with_extension("").display()
+                )))
+            }),
+        ),
+        None => {
+            // The built-in default: race it first.
+            let track = sim::race::setup::DEFAULT_TRACK;
+            let race_dir = crate::commands::simulate::fresh_dir(track, 21, 1);
+            crate::commands::simulate::simulate(track, 21, 1, None, &race_dir)?;
+            let out = out
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| race_dir.join("aim"));
+            (race_dir.join("telemetry.csv"), out)
+        }
+    };
+    let started = Instant::now();
+    let text = std::fs::read_to_string(&file)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot read {}", file.display()))?;
+    let channel_map = match map {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .into_diagnostic()
+                .wrap_err_with(|| format!("cannot read {}", p.display()))?;
+            ChannelMap::from_toml(&t, &p.display().to_string()).map_err(|e| miette!("{e}"))?
+        }
+        None => ChannelMap::default(),
+    };
+    let tel = read_csv(&text, &file.display().to_string(), &channel_map, &REQUIRED)
+        .map_err(|e| miette!("{e}"))?;
+    let bike = Bike::default_racebike();
+    let f = shipped_forces().map_err(|e| miette!("{e}"))?;
+    // The preparation uses the logger's constants (shock ratio, swingarm
+    // extension and length); its GPS reference is not needed (positions are
+    // taken about the first fix), so any will do.
+    let setup = LoggerSetup::from_file(
+        f,
+        bike.swingarm_length(),
+        Reference {
+            lat: 0.0,
+            lon: 0.0,
+            alt: 0.0,
+        },
+    )
+    .map_err(|e| miette!("{e}"))?;
+    let driveline = Driveline::from_file(f).map_err(|e| miette!("{e}"))?;
+    let (lap, averaging) =
+        representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
+    let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
+    report::write_report(&id, &averaging, &out, &file.display().to_string())
+        .map_err(|e| miette!("{e}"))?;
+    println!(
+        "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
+        averaging.laps_used.len(),
+        averaging.laps_left_out.len(),
+        averaging.laps_left_out,
+        averaging.segments,
+        id.samples.len(),
+        id.samples.iter().filter(|s| s.aim_segment).count(),
+        file.display(),
+        started.elapsed()
+    );
+    if !id.load_failures.is_empty() {
+        println!(
+            "  {} samples left out: the tyre-load solve found no loads (first at t = {:.2} s)",
+            id.load_failures.len(),
+            id.load_failures[0]
+        );
+    }
+    let zeros = &id.sensor_zeros;
+    for (channel, unit, z) in [
+        ("aSteer", "deg", &zeros.a_steer),
+        ("IMU_AccZ", "m/s^2", &zeros.imu_acc_z),
+    ] {
+        match &z.not_estimated {
+            None => println!(
+                "  {channel} zero {:+.4} {unit} estimated on {} straight-line samples and taken off",
+                z.value, z.samples
+            ),
+            Some(why) => println!("  {channel} zero not estimated: {why}"),
+        }
+    }
+    for fr in &id.fits {
+        let coeffs = match &fr.failed {
+            Some(why) => vec![format!("no fit: {why}")],
+            None => fr.coefficient_texts(),
+        };
+        println!(
+            "  {:8} vs {:16} Eq. {:4} R^2 {:.3}  {}",
+            fr.quantity,
+            fr.against,
+            fr.equation,
+            fr.r2,
+            coeffs.join(", ")
+        );
+    }
+    println!(
+        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG and PNG)",
+        out.display()
+    );
+    Ok(())
+}
+

@@ -1,0 +1,114 @@
+//! Any spec through the instruction interpreter of its lowered programs
+//! (`bike-aim eval --spec`): the run-time use of `codegen`, which only the
+//! binary may make.
+
+use std::collections::HashMap;
+
+use runtime::evaluator::{Evaluation, Evaluator};
+
+/// Any spec, through the instruction interpreter of its lowered programs.
+#[derive(Clone, Debug)]
+pub struct Interpreted {
+    /// The generated model.
+    pub model: codegen::Generated,
+    params: Vec<f64>,
+    k: Vec<f64>,
+    by_name: HashMap<String, usize>,
+    quaternion: Option<usize>,
+    /// The interpreter's scratch, reused across calls.
+    temps: std::cell::RefCell<Vec<f64>>,
+}
+
+impl Interpreted {
+    /// Generates `spec` and precomputes its parameter-only table.
+    pub fn new(spec: &model_spec::Spec) -> Self {
+        Self::from_generated(codegen::generate(spec, "(interpreted)"), spec)
+    }
+
+    /// Wraps a model already generated from `spec`.
+    pub fn from_generated(model: codegen::Generated, spec: &model_spec::Spec) -> Self {
+        let params: Vec<f64> = spec.params.iter().map(|p| p.value).collect();
+        let mut out = vec![Vec::new()];
+        model.derive.eval(&[], &params, &[], &mut Vec::new(), &mut out);
+        let by_name = model
+            .programs
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (p.def.name.clone(), i))
+            .collect();
+        let quaternion = model.tables.quaternion_at;
+        Interpreted {
+            model,
+            params,
+            k: out.pop().unwrap(),
+            by_name,
+            quaternion,
+            temps: Default::default(),
+        }
+    }
+
+    /// Runs the program `name` on the given inputs; returns its outputs.
+    pub fn run(&self, name: &str, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let p = &self.model.programs[self.by_name[name]];
+        let mut out = vec![Vec::new(); p.def.outputs.len()];
+        let mut temps = self.temps.take();
+        p.eval(inputs, &self.params, &self.k, &mut temps, &mut out);
+        self.temps.replace(temps);
+        out
+    }
+
+    fn group(&self, group: &str, inputs: &[&[f64]]) -> Vec<[f64; 3]> {
+        self.model
+            .programs
+            .iter()
+            .filter(|p| p.def.group.as_deref() == Some(group))
+            .map(|p| {
+                let o = self.run(&p.def.name, inputs);
+                [o[0][0], o[0][1], o[0][2]]
+            })
+            .collect()
+    }
+}
+
+impl Evaluator for Interpreted {
+    fn n_y(&self) -> usize {
+        self.model.y_names.len()
+    }
+
+    fn n_z(&self) -> usize {
+        self.model.z_names.len()
+    }
+
+    fn quaternion_at(&self) -> Option<usize> {
+        self.quaternion
+    }
+
+    fn evaluate(&self, y: &[f64], z: &[f64]) -> Evaluation {
+        let d = self.run("dynamics", &[y, z]);
+        let nz = z.len();
+        let pos = self.group("POINT_POSITIONS", &[y]);
+        let vel = self.group("POINT_VELOCITIES", &[y, z]);
+        Evaluation {
+            y: y.to_vec(),
+            z: z.to_vec(),
+            m: d[0].chunks(nz).map(|r| r.to_vec()).collect(),
+            q_app: d[1].clone(),
+            q_gyro: d[2].clone(),
+            q_grav: d[3].clone(),
+            bodies: self.model.body_ids.clone(),
+            r_cog: self.group("COG_POSITIONS", &[y]),
+            v_cog: self.group("COG_VELOCITIES", &[y, z]),
+            omega: self.group("BODY_OMEGAS", &[y, z]),
+            points: self
+                .model
+                .point_names
+                .iter()
+                .cloned()
+                .zip(pos.into_iter().zip(vel))
+                .map(|(n, (r, v))| (n, r, v))
+                .collect(),
+            kinetic_energy: self.run("kinetic_energy", &[y, z])[0][0],
+            ydot: self.run("ydot", &[y, z])[0].clone(),
+        }
+    }
+}

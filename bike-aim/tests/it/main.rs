@@ -1,0 +1,9 @@
+//! Integration tests of the `bike-aim` binary: the commands as a user runs
+//! them, the interpreter path, and a second model through it.
+
+mod architecture;
+mod cli;
+mod common;
+mod generality;
+mod interpreted;
+mod report;

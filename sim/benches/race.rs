@@ -1,0 +1,66 @@
+//! Criterion benchmarks of the forward simulation: all force elements, one
+//! RK4 step with them, and a whole flying lap of Sepang with the racing
+//! rider at the default step against the 1 ms accuracy reference.
+//!
+//! Run: `cargo bench -p sim --bench race`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn bench_simulation(c: &mut Criterion) {
+    use runtime::bike::{Bike, FlatRoad};
+    use runtime::forces::internal::Inputs;
+    use runtime::integrate::rk4_step_with;
+    let bike = Bike::default_racebike();
+    let s0 =
+        sim::stability::straight_running(&bike, &FlatRoad, 50.0).expect("the bike settles");
+    let u = Inputs::default();
+    let mut g = c.benchmark_group("simulation");
+    g.bench_function("loads_all_force_elements", |b| {
+        b.iter(|| black_box(bike.loads(black_box(&s0), &u, &FlatRoad)))
+    });
+    g.bench_function("rk4_step_all_force_elements", |b| {
+        b.iter(|| {
+            rk4_step_with(&bike.model, black_box(&s0), 5e-4, 0.0, &mut |_, st| {
+                bike.loads(st, &u, &FlatRoad).q
+            })
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+/// A whole flying lap of Sepang with the racing rider (the issue's
+/// 1,000x-real-time target: a 160 s lap in 0.16 s), against the same lap
+/// at the 1 ms step of the accuracy reference in the same run.
+fn bench_race(c: &mut Criterion) {
+    use sim::race::Settings;
+    use sim::race::setup::Race;
+    let race = Race::new("Sepang", 1).expect("race setup");
+    let mut g = c.benchmark_group("race");
+    g.sample_size(10);
+    for (name, settings) in [
+        ("sepang_lap_h5ms", Settings::default()),
+        (
+            "sepang_lap_h1ms",
+            Settings {
+                step: 1e-3,
+                control_every: 5,
+                ..Settings::default()
+            },
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut r = race.clone();
+                r.run(1, &settings, &mut |_| {}, &mut |_| {})
+                    .expect("the lap completes")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_simulation, bench_race);
+criterion_main!(benches);

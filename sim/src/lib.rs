@@ -1,0 +1,17 @@
+//! # sim
+//!
+//! The race simulator, the identification's test bench: the quasi-steady
+//! lap plan ([`lapsim`]), steady-turn trims ([`trim`]), linear stability
+//! ([`stability`]), the circle-holding rider ([`rider`]), the racing
+//! rider's gain schedule ([`schedule`]), the race loop with its racing
+//! rider, set-up and recorder ([`race`]) and what the logger's sensors read
+//! ([`sensors`]). Built on the engine (`runtime`); writes `telemetry`.
+#![warn(missing_docs)]
+
+pub mod lapsim;
+pub mod race;
+pub mod rider;
+pub mod schedule;
+pub mod sensors;
+pub mod stability;
+pub mod trim;

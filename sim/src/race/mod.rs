@@ -1,0 +1,332 @@
+//! The race: the racing rider rides the full model round a circuit for a
+//! number of laps with fixed-step RK4, and the loop watches for what ends a
+//! race early (capsize, wheelie or stoppie beyond a limit, leaving the
+//! track, a non-finite state), reporting time, track position and cause.
+//!
+//! Every `1 / log_rate` seconds the loop hands a [`Snapshot`] (state, its
+//! acceleration, the loads, the rider's command, lap bookkeeping) to the
+//! caller, who writes telemetry and truth from it; nothing is kept in memory
+//! per sample. The work of all non-gravitational forces is integrated with
+//! the same RK4 stages as the state, so `T + V - W` is a first integral of
+//! the augmented system and its drift measures the integration error.
+
+pub mod output;
+pub mod rider;
+pub mod setup;
+
+use generated::racebike::{self, N_Z};
+use nalgebra::Vector3;
+
+use runtime::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
+use runtime::integrate::{
+    Gravity, State, StepError, kinetic_energy, potential_energy, rk4_step_gravity,
+};
+use crate::schedule::{N_E, state_at};
+use runtime::track::Track;
+pub use rider::{Command, Rider, RiderStyle};
+
+/// Integration and logging settings.
+///
+/// The default step of 5 ms sits inside RK4's stability limit
+/// (|lambda h| < 2.78 on the real axis) for every fast mode of the bike at
+/// racing speed: tyre radial spring on the unsprung masses ~120 rad/s
+/// (|lambda h| = 0.6), fork and shock end stops ~160 rad/s (0.8), fork
+/// damping on the front unsprung mass ~100 1/s (0.5) and the slip-damped
+/// wheel spin, whose rate falls with speed as ~4,200 / v 1/s (1.4 at the
+/// 15 m/s of the slowest hairpins; it would limit h below ~8 m/s, which the
+/// rolling start never reaches). Accuracy: the lap time is the same to the
+/// millisecond as at 1 ms with the same control period, and the energy
+/// balance closes to ~1e-5 of the gross work or better.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// RK4 step, s.
+    pub step: f64,
+    /// Steps per rider command (the rider's control period is `step * control_every`).
+    pub control_every: usize,
+    /// Snapshots per second.
+    pub log_rate: f64,
+    /// Lean beyond which the bike has capsized, rad.
+    pub capsize_lean: f64,
+    /// Pitch (either way) beyond which a wheelie or stoppie ends the race, rad.
+    pub pitch_limit: f64,
+    /// Margin beyond the track edge (C1 horizontal position) that counts as off track, m.
+    pub off_track_margin: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            step: 5e-3,
+            control_every: 1,
+            log_rate: 100.0,
+            capsize_lean: 70f64.to_radians(),
+            pitch_limit: 30f64.to_radians(),
+            off_track_margin: 1.0,
+        }
+    }
+}
+
+/// Why a race ended early.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Cause {
+    /// Lean angle beyond the capsize limit, rad.
+    Capsize(f64),
+    /// Pitch up beyond the limit, rad.
+    Wheelie(f64),
+    /// Pitch down beyond the limit, rad.
+    Stoppie(f64),
+    /// C1 beyond the track edge by this much, m (positive: left edge).
+    OffTrack(f64),
+    /// The state is NaN or infinite, or M lost definiteness.
+    Integration(StepError),
+}
+
+/// Where and why a race ended early.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("race stopped at t = {time:.3} s, lap {lap}, {s:.1} m along the track: {cause}")]
+pub struct Stop {
+    /// Race time, s.
+    pub time: f64,
+    /// Lap (1-based).
+    pub lap: u32,
+    /// Station on the track centre line, m.
+    pub s: f64,
+    /// Cause.
+    pub cause: Cause,
+}
+
+impl std::fmt::Display for Cause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Cause::Capsize(l) => write!(f, "capsize (lean {:.1} deg)", l.to_degrees()),
+            Cause::Wheelie(p) => write!(
+                f,
+                "wheelie beyond the limit (pitch {:.1} deg)",
+                p.to_degrees()
+            ),
+            Cause::Stoppie(p) => write!(
+                f,
+                "stoppie beyond the limit (pitch {:.1} deg)",
+                p.to_degrees()
+            ),
+            Cause::OffTrack(d) => write!(
+                f,
+                "left the track ({:.2} m beyond the {} edge)",
+                d.abs(),
+                if *d > 0.0 { "left" } else { "right" }
+            ),
+            Cause::Integration(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// What the loop hands out at each logging instant.
+#[derive(Clone, Debug)]
+pub struct Snapshot<'a> {
+    /// Race time, s.
+    pub time: f64,
+    /// Lap (1-based) and time since it started, s.
+    pub lap: u32,
+    /// Time since the lap started, s.
+    pub lap_time: f64,
+    /// State.
+    pub state: &'a State,
+    /// Its generalized acceleration.
+    pub zdot: [f64; N_Z],
+    /// Loads at the state with the rider's inputs, without gravity (`Bike::applied_loads`).
+    pub loads: &'a Loads,
+    /// The rider's command in force.
+    pub command: &'a Command,
+    /// Track centre-line station and lateral offset of C1, m.
+    pub track_s: f64,
+    /// Lateral offset from the centre line, m (positive left).
+    pub track_n: f64,
+    /// Distance ridden (C1 path length), m.
+    pub distance: f64,
+    /// Work of all forces except gravity since the start, J.
+    pub work: f64,
+}
+
+/// A finished race.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finished {
+    /// Lap times, s (the first from the rolling start at the line's station 0).
+    pub lap_times: Vec<f64>,
+    /// Race time, s.
+    pub time: f64,
+    /// Distance ridden by C1, m.
+    pub distance: f64,
+    /// Kinetic and potential energy at the start and the end, J.
+    pub energy: (f64, f64),
+    /// Work of all non-gravitational forces, J.
+    pub work: f64,
+    /// Integral of |power| of those forces (the scale of the energy balance), J.
+    pub gross_work: f64,
+}
+
+/// The state at path coordinates `x` placed at `origin` with heading `heading`.
+pub fn place(x: &[f64; N_E], origin: &Vector3<f64>, heading: f64) -> State {
+    let mut s = crate::rider::turned(&state_at(x), heading, &Vector3::zeros());
+    for k in 0..3 {
+        s.y[k] += origin[k];
+    }
+    s
+}
+
+/// The rolling start: the rider's trim at the target speed of station 0,
+/// on the race line, with the wheels rolling.
+pub fn rolling_start(rider: &Rider) -> State {
+    let v = rider.target_speed(0.0);
+    let kappa = rider.line.curvature(0.0);
+    let p = rider.schedule.at(v, v * v * kappa);
+    let mut x = p.x0;
+    // The trim was made at the grid speed: scale to the target speed.
+    let f = v / x[8].hypot(x[9]);
+    for k in [8, 9, 10, 17, 18] {
+        x[k] *= f;
+    }
+    place(
+        &x,
+        &Vector3::new(rider.line.position(0.0).x, rider.line.position(0.0).y, 0.0),
+        rider.line.heading(0.0),
+    )
+}
+
+/// Rides `laps` laps from the rolling start. `snap` receives every logged
+/// instant, `progress` the race time after each logged instant.
+pub fn run(
+    bike: &Bike,
+    track: &Track,
+    rider: &mut Rider,
+    laps: u32,
+    settings: &Settings,
+    snap: &mut dyn FnMut(&Snapshot),
+    progress: &mut dyn FnMut(f64),
+) -> Result<Finished, Stop> {
+    // The level plane when the circuit is level (no projection per
+    // contact), else the track's surface with its elevation and banking.
+    let (flat, surface) = (FlatRoad, runtime::track::TrackRoad::new(track));
+    let road: &dyn Road = if track.is_level() { &flat } else { &surface };
+    let m = &bike.model;
+    let h = settings.step;
+    let mut s = rolling_start(rider);
+    rider.set_gear(rider.driveline.best_gear(s.z[10]));
+    let e0 = kinetic_energy(m, &s) + potential_energy(m, &s);
+    // The loads the rider feels: those of the last step's first stage (one
+    // step of latency, no extra evaluation).
+    let mut felt = bike.loads(&s, &Default::default(), road);
+    let mut cmd = rider.command(0.0, &s, &felt);
+    let log_every = (1.0 / (settings.log_rate * h)).round().max(1.0) as usize;
+    let (mut t, mut lap, mut lap_start) = (0.0, 1u32, 0.0);
+    let mut lap_times = Vec::new();
+    let (mut work, mut gross, mut distance) = (0.0, 0.0, 0.0);
+    let line_length = rider.line.length();
+    let mut prev_s_line = cmd.s_line;
+    let mut track_hint = None;
+    let (mut ts, mut tn) = (0.0, 0.0);
+    let (mut w_right, mut w_left) = (f64::INFINITY, f64::INFINITY);
+    let mut step = 0usize;
+    loop {
+        let control = step % settings.control_every == 0;
+        let log = step % log_every == 0;
+        if control {
+            cmd = rider.command(t, &s, &felt);
+            // A new lap when the line station wraps round.
+            if cmd.s_line < prev_s_line - 0.5 * line_length {
+                lap_times.push(t - lap_start);
+                lap_start = t;
+                if lap == laps {
+                    break;
+                }
+                lap += 1;
+                rider.new_lap();
+            }
+            prev_s_line = cmd.s_line;
+        }
+        // Track position for the off-track check and the log, at the log rate.
+        if log {
+            (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
+            track_hint = Some(ts);
+            (w_right, w_left) = track.half_widths(ts);
+        }
+        let stop = |cause| Stop {
+            time: t,
+            lap,
+            s: ts,
+            cause,
+        };
+        // Checks on the state about to be integrated.
+        let mut a = [[0.0; 3]; 3];
+        racebike::f_AIC(m, &s.y, &mut a);
+        let a_ic = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+        let lean = lean_angle(&a_ic, &Vector3::z());
+        if lean.abs() > settings.capsize_lean {
+            return Err(stop(Cause::Capsize(lean)));
+        }
+        // Nose-up angle of the chassis x axis.
+        let nose_up = a_ic[(2, 0)].clamp(-1.0, 1.0).asin();
+        if nose_up > settings.pitch_limit {
+            return Err(stop(Cause::Wheelie(nose_up)));
+        }
+        if nose_up < -settings.pitch_limit {
+            return Err(stop(Cause::Stoppie(-nose_up)));
+        }
+        if tn > w_left + settings.off_track_margin {
+            return Err(stop(Cause::OffTrack(tn - w_left)));
+        }
+        if tn < -(w_right + settings.off_track_margin) {
+            return Err(stop(Cause::OffTrack(tn + w_right)));
+        }
+        // One RK4 step; the stage powers integrate the work with the same
+        // weights, and the first stage is the instant's loads and acceleration.
+        let mut stage = 0usize;
+        let mut powers = [0.0; 4];
+        let mut first = None;
+        let inputs = cmd.inputs;
+        // The stage forces exclude gravity (the fused dynamics adds it), so
+        // their power is that of the non-gravitational forces directly.
+        let (next, k1) = rk4_step_gravity(m, &s, h, t, Gravity::Added, &mut |_, st| {
+            let l = bike.applied_loads(st, &inputs, road);
+            powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
+            stage += 1;
+            let q = l.q;
+            if first.is_none() {
+                first = Some(l);
+            }
+            q
+        })
+        .map_err(|e| stop(Cause::Integration(e)))?;
+        felt = first.expect("RK4 evaluates its first stage");
+        if log {
+            snap(&Snapshot {
+                time: t,
+                lap,
+                lap_time: t - lap_start,
+                state: &s,
+                zdot: k1.z,
+                loads: &felt,
+                command: &cmd,
+                track_s: ts,
+                track_n: tn,
+                distance,
+                work,
+            });
+            progress(t);
+        }
+        let p = (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3]) / 6.0;
+        work += h * p;
+        gross += h * p.abs();
+        distance += h * 0.5 * (s.z[0].hypot(s.z[1]) + next.z[0].hypot(next.z[1]));
+        s = next;
+        t += h;
+        step += 1;
+    }
+    Ok(Finished {
+        lap_times,
+        time: t,
+        distance,
+        energy: (e0, kinetic_energy(m, &s) + potential_energy(m, &s)),
+        work,
+        gross_work: gross,
+    })
+}

@@ -1,0 +1,466 @@
+//! What `bike-aim simulate` writes: `telemetry.csv` (the logger's channels
+//! with seeded sensor noise, quantisation and offsets, names row and units
+//! row), `truth.csv` (state, acceleration, applied aerodynamics, tyre forces
+//! and the rider's torque on the same time base) and `summary.json`.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, Normal};
+use serde::Serialize;
+
+use super::Snapshot;
+use runtime::forces::driveline::Driveline;
+use crate::sensors::{self as logger, Controls};
+use telemetry::logger::LoggerSetup;
+use telemetry::channels;
+
+/// Sensor model of one channel: white noise, quantisation step, offset spread.
+#[derive(Clone, Copy, Debug)]
+struct Sensor {
+    noise: f64,
+    step: f64,
+    offset_sd: f64,
+}
+
+/// The sensor model per channel (logger units). Channels not listed are
+/// exact (time, lap counter, section id) or constant (TPMS, coolant).
+fn sensor(name: &str) -> Option<Sensor> {
+    let s = |noise, step, offset_sd| {
+        Some(Sensor {
+            noise,
+            step,
+            offset_sd,
+        })
+    };
+    match name {
+        "vWhF" | "vWhR" => s(0.1, 0.01, 0.0),
+        "aLean" => s(0.2, 0.01, 0.3),
+        "cWheelFn" | "cWheelRn" => s(0.02, 0.01, 0.0),
+        // Suspension potentiometers are zeroed at full extension (bike on
+        // stands, wheels hanging) before a session, as teams do: what is
+        // left is the repeatability of that zero, ~0.05 mm. At the top-out
+        // stop, where the accelerating bike's fork sits, 0.5 mm of zero
+        // error would be 200 N of front load: over four seeds it cost the
+        // identification up to 3.5 % of c_D(0), 0.25 of c_L and 0.16 of
+        // c_pitch (0.05 mm: 1.9 %, 0.044, 0.018).
+        "xSuspF" | "xSuspR" => s(0.2, 0.1, 0.05),
+        "nEngine720" => s(10.0, 1.0, 0.0),
+        "MRiderTrq" => s(0.5, 0.1, 0.0),
+        "rThrottle1" => s(0.2, 0.1, 0.0),
+        "pBrakeF" | "pBrakeR" => s(0.05, 0.01, 0.05),
+        "aSteer" => s(0.05, 0.01, 0.1),
+        // GPS: ~0.5 m horizontal (in degrees), 1 m vertical.
+        "GPS_Latitude" | "GPS_Longitude" => s(4.5e-6, 1e-7, 0.0),
+        "GPS_Altitude" => s(1.0, 0.1, 0.0),
+        "IMU_AccX" | "IMU_AccY" | "IMU_AccZ" => s(0.05, 0.001, 0.05),
+        "IMU_RateX" | "IMU_RateY" | "IMU_RateZ" => s(0.1, 0.01, 0.2),
+        _ => None,
+    }
+}
+
+/// Race summary.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Summary {
+    /// Circuit.
+    pub track: String,
+    /// Seed of the rider's variation and the sensor noise.
+    pub seed: u64,
+    /// Lap times, s.
+    pub lap_times: Vec<f64>,
+    /// Planned (quasi-steady) lap time of the rider's envelope on the same line, s.
+    pub planned_lap_time: f64,
+    /// Race time, s.
+    pub race_time: f64,
+    /// Distance ridden by C1, m.
+    pub distance: f64,
+    /// Top speed, km/h.
+    pub top_speed_kmh: f64,
+    /// Largest lean to the right (positive) and left (negative), deg.
+    pub lean_right_deg: f64,
+    /// Largest lean to the left, deg (negative).
+    pub lean_left_deg: f64,
+    /// Largest forward acceleration of C1 along its velocity, from the speed
+    /// change over 0.5 s (the resolution of a logger's filtered
+    /// acceleration channel), m/s^2.
+    pub accel_max: f64,
+    /// Largest deceleration, same definition, m/s^2 (positive).
+    pub decel_max: f64,
+    /// The same peaks over 0.1 s windows (brake and throttle transients), m/s^2.
+    pub accel_max_100ms: f64,
+    /// Largest deceleration over 0.1 s windows, m/s^2.
+    pub decel_max_100ms: f64,
+    /// Largest rear drive slip.
+    pub drive_slip_max: f64,
+    /// Mean rear drive slip on full throttle above 200 km/h.
+    pub drive_slip_straights: f64,
+    /// Events: wheelies (front load below 50 N), slides (rear slip angle above 0.1 rad).
+    pub events: Vec<Event>,
+    /// Energy balance: kinetic plus potential energy change, work of the
+    /// non-gravitational forces, and their integral of |power|, J.
+    pub energy_change: f64,
+    /// Work of all forces except gravity, J.
+    pub work: f64,
+    /// Integral of |power|, J.
+    pub gross_work: f64,
+    /// The zero offset the sensor model put on each channel that has one,
+    /// logger units (ground truth for the identification's own zero
+    /// estimates; empty with the sensors off).
+    pub sensor_offsets: Vec<(String, f64)>,
+}
+
+/// Something that happened during the race.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Event {
+    /// "wheelie" or "slide".
+    pub kind: String,
+    /// Start time, s.
+    pub time: f64,
+    /// Lap.
+    pub lap: u32,
+    /// Duration, s.
+    pub duration: f64,
+}
+
+/// Writers of the three files and the running summary.
+pub struct Recorder {
+    telemetry: csv::Writer<BufWriter<File>>,
+    truth: csv::Writer<BufWriter<File>>,
+    setup: LoggerSetup,
+    driveline: Driveline,
+    model: generated::racebike::Model,
+    rng: StdRng,
+    offsets: Vec<f64>,
+    header_written: bool,
+    /// The summary so far.
+    pub tally: Tally,
+    /// Sensor noise, quantisation and offsets on (the default) or off (exact channels).
+    pub sensors: bool,
+}
+
+/// The race summary accumulated sample by sample (what `summary.json` holds
+/// besides the lap times and the energy balance).
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    /// The summary so far.
+    pub summary: Summary,
+    slip_sum: (f64, usize),
+    open: [Option<(f64, u32)>; 2],
+    speeds: std::collections::VecDeque<(f64, f64)>,
+}
+
+/// Names of the truth columns.
+fn truth_header() -> Vec<String> {
+    let mut h = vec!["Time".to_string()];
+    h.extend((0..12).map(|i| format!("y{i}")));
+    h.extend((0..11).map(|i| format!("z{i}")));
+    h.extend((0..11).map(|i| format!("zdot{i}")));
+    for n in [
+        "F_aero_x",
+        "F_aero_y",
+        "F_aero_z",
+        "M_aero_x",
+        "M_aero_y",
+        "M_aero_z",
+        "q_dyn",
+        "c_x",
+        "c_y",
+        "c_z",
+        "c_mx",
+        "c_my",
+        "c_mz",
+        "Fx_H",
+        "Fy_H",
+        "Fz_H",
+        "Fx_V",
+        "Fy_V",
+        "Fz_V",
+        "slip_H",
+        "slip_V",
+        "alpha_H",
+        "alpha_V",
+        "T_steer",
+        "T_drive",
+        "T_brake_V",
+        "T_brake_H",
+    ] {
+        h.push(n.into());
+    }
+    h
+}
+
+impl Recorder {
+    /// Creates `telemetry.csv` and `truth.csv` in `dir` (which must exist and
+    /// must not hold them already: nothing a user wrote is overwritten).
+    pub fn create(
+        dir: &Path,
+        setup: LoggerSetup,
+        driveline: Driveline,
+        model: generated::racebike::Model,
+        seed: u64,
+    ) -> std::io::Result<Recorder> {
+        let open = |name: &str| -> std::io::Result<csv::Writer<BufWriter<File>>> {
+            let f = File::create_new(dir.join(name)).map_err(|e| {
+                std::io::Error::new(e.kind(), format!("{}: {e}", dir.join(name).display()))
+            })?;
+            Ok(csv::Writer::from_writer(BufWriter::new(f)))
+        };
+        let mut truth = open("truth.csv")?;
+        truth.write_record(truth_header())?;
+        Ok(Recorder {
+            telemetry: open("telemetry.csv")?,
+            truth,
+            setup,
+            driveline,
+            model,
+            rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
+            offsets: Vec::new(),
+            header_written: false,
+            sensors: true,
+            tally: Tally {
+                summary: Summary {
+                    seed,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        })
+    }
+
+    /// Records one instant.
+    pub fn record(&mut self, s: &Snapshot) -> std::io::Result<()> {
+        let c = s.command;
+        let controls = Controls {
+            time: s.time,
+            lap_time: s.lap_time,
+            lap: s.lap,
+            gear: c.gear,
+            throttle: c.throttle,
+            p_brake_front: c.p_brake.0,
+            p_brake_rear: c.p_brake.1,
+            section: (s.track_s / 100.0) as u32,
+        };
+        let sample = logger::sample(
+            &self.model,
+            &self.driveline,
+            &self.setup,
+            s.state,
+            &s.zdot,
+            s.loads,
+            &controls,
+        );
+        if !self.header_written {
+            self.telemetry
+                .write_record(sample.iter().map(|(n, _)| *n))?;
+            self.telemetry.write_record(
+                sample
+                    .iter()
+                    .map(|(n, _)| channels::find(n).map_or("", |c| c.unit)),
+            )?;
+            for (n, _) in &sample {
+                let sd = sensor(n).map_or(0.0, |x| x.offset_sd);
+                let off = if sd > 0.0 {
+                    Normal::new(0.0, sd).expect("finite").sample(&mut self.rng)
+                } else {
+                    0.0
+                };
+                self.offsets.push(off);
+                if self.sensors && sd > 0.0 {
+                    self.tally.summary.sensor_offsets.push((n.to_string(), off));
+                }
+            }
+            self.header_written = true;
+        }
+        let mut row = Vec::with_capacity(sample.len());
+        for (k, (n, v)) in sample.iter().enumerate() {
+            let value = match sensor(n).filter(|_| self.sensors) {
+                Some(x) => {
+                    let noisy = v
+                        + self.offsets[k]
+                        + Normal::new(0.0, x.noise)
+                            .expect("finite")
+                            .sample(&mut self.rng);
+                    (noisy / x.step).round() * x.step
+                }
+                None => *v,
+            };
+            row.push(format!("{value}"));
+        }
+        self.telemetry.write_record(&row)?;
+        self.truth_row(s)?;
+        let lean = sample
+            .iter()
+            .find(|(n, _)| *n == "aLean")
+            .map_or(0.0, |x| x.1);
+        self.tally.observe(s, lean);
+        Ok(())
+    }
+
+    fn truth_row(&mut self, s: &Snapshot) -> std::io::Result<()> {
+        let l = s.loads;
+        let a = &l.aero;
+        let q = a.q_dyn.max(1e-9);
+        let lref = (l.contact_v.point - l.contact_h.point).norm();
+        let mut r: Vec<f64> = vec![s.time];
+        r.extend(s.state.y);
+        r.extend(s.state.z);
+        r.extend(s.zdot);
+        r.extend(a.force_p.iter());
+        r.extend(a.moment_p.iter());
+        r.push(a.q_dyn);
+        // Coefficients of Eq. 4.50 with A_x = 1 m^2 and l_ref = wheelbase (drag positive).
+        r.extend([-a.force_p.x / q, a.force_p.y / q, a.force_p.z / q]);
+        r.extend(a.moment_p.iter().map(|m| m / (q * lref)));
+        r.extend([l.tyre_h.fx, l.tyre_h.fy, l.tyre_h.fz]);
+        r.extend([l.tyre_v.fx, l.tyre_v.fy, l.tyre_v.fz]);
+        r.extend([l.tyre_h.slip_x, l.tyre_v.slip_x]);
+        r.extend([l.tyre_h.slip_angle, l.tyre_v.slip_angle]);
+        let u = s.command.inputs;
+        r.extend([u.steer_torque, u.drive_torque, u.brake_front, u.brake_rear]);
+        self.truth.write_record(r.iter().map(|v| format!("{v}")))?;
+        Ok(())
+    }
+
+    /// Flushes the CSV files.
+    pub fn finish(mut self) -> std::io::Result<Summary> {
+        self.telemetry.flush()?;
+        self.truth.flush()?;
+        Ok(self.tally.summary)
+    }
+}
+
+impl Tally {
+    /// Takes one logged instant with its lean angle (deg, as the logger's aLean).
+    pub fn observe(&mut self, s: &Snapshot, lean: f64) {
+        let sm = &mut self.summary;
+        let v = s.state.z[0].hypot(s.state.z[1]);
+        sm.top_speed_kmh = sm.top_speed_kmh.max(v * 3.6);
+        sm.lean_right_deg = sm.lean_right_deg.max(lean);
+        sm.lean_left_deg = sm.lean_left_deg.min(lean);
+        // Acceleration along the path from the speed over 0.1 s and 0.5 s windows.
+        self.speeds.push_back((s.time, v));
+        while self
+            .speeds
+            .front()
+            .is_some_and(|(t0, _)| s.time - t0 > 0.5 + 1e-9)
+        {
+            self.speeds.pop_front();
+        }
+        for window in [0.1, 0.5] {
+            if let Some((t0, v0)) = self
+                .speeds
+                .iter()
+                .find(|(t0, _)| (s.time - t0 - window).abs() < 1e-6)
+            {
+                let a = (v - v0) / (s.time - t0);
+                if window < 0.2 {
+                    sm.accel_max_100ms = sm.accel_max_100ms.max(a);
+                    sm.decel_max_100ms = sm.decel_max_100ms.max(-a);
+                } else {
+                    sm.accel_max = sm.accel_max.max(a);
+                    sm.decel_max = sm.decel_max.max(-a);
+                }
+            }
+        }
+        let slip = s.loads.tyre_h.slip_x;
+        sm.drive_slip_max = sm.drive_slip_max.max(slip);
+        if s.command.throttle > 0.95 && v * 3.6 > 200.0 {
+            self.slip_sum.0 += slip;
+            self.slip_sum.1 += 1;
+            sm.drive_slip_straights = self.slip_sum.0 / self.slip_sum.1 as f64;
+        }
+        let flags = [
+            s.loads.tyre_v.fz < 50.0,
+            s.loads.tyre_h.slip_angle.abs() > 0.1,
+        ];
+        for (k, on) in flags.iter().enumerate() {
+            match (self.open[k], on) {
+                (None, true) => self.open[k] = Some((s.time, s.lap)),
+                (Some((t0, lap)), false) => {
+                    sm.events.push(Event {
+                        kind: ["wheelie", "slide"][k].into(),
+                        time: t0,
+                        lap,
+                        duration: s.time - t0,
+                    });
+                    self.open[k] = None;
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// A recorded race: the logger setup and drive line it was logged with.
+#[derive(Clone, Debug)]
+pub struct Recorded {
+    /// Logger constants (GPS reference of the circuit).
+    pub setup: LoggerSetup,
+    /// The drive line (gear ratios, brake gains) the identification needs.
+    pub driveline: Driveline,
+    /// The race's end (laps, energy balance) or where it stopped.
+    pub result: Result<super::Finished, super::Stop>,
+    /// Running summary.
+    pub summary: Summary,
+}
+
+/// How a race is logged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Logging {
+    /// GPS position of the circuit's local origin.
+    pub gps: telemetry::gps::Reference,
+    /// Seed of the sensor offsets and noise.
+    pub seed: u64,
+    /// Sensor noise, quantisation and offsets on (as shipped) or off.
+    pub sensors: bool,
+}
+
+/// Races `laps` laps of `race` into `dir` (telemetry.csv, truth.csv),
+/// handing every snapshot also to `also`.
+pub fn record_race(
+    race: &mut super::setup::Race,
+    laps: u32,
+    dir: &Path,
+    logging: &Logging,
+    also: &mut dyn FnMut(&Snapshot),
+    progress: &mut dyn FnMut(f64),
+) -> std::io::Result<Recorded> {
+    let Logging { gps, seed, sensors } = *logging;
+    let f = runtime::bike::shipped_forces().map_err(|e| std::io::Error::other(e.to_string()))?;
+    let setup = LoggerSetup::from_file(f, race.bike.swingarm_length(), gps)
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let driveline = race.rider.driveline.clone();
+    let mut rec = Recorder::create(
+        dir,
+        setup.clone(),
+        driveline.clone(),
+        race.bike.model.clone(),
+        seed,
+    )?;
+    rec.sensors = sensors;
+    let mut io_error = None;
+    let result = race.run(
+        laps,
+        &super::Settings::default(),
+        &mut |s| {
+            if io_error.is_none() {
+                io_error = rec.record(s).err();
+            }
+            also(s);
+        },
+        progress,
+    );
+    if let Some(e) = io_error {
+        return Err(e);
+    }
+    let summary = rec.finish()?;
+    Ok(Recorded {
+        setup,
+        driveline,
+        result,
+        summary,
+    })
+}

@@ -1,0 +1,364 @@
+//! The racing rider: follows a race line at the speed of the quasi-steady
+//! lap plan, as a rider does.
+//!
+//! - Steering: the gain-scheduled regulator of `sim::schedule` about the
+//!   steady turn of the current speed and the line's curvature a preview
+//!   time ahead (the rider looks ahead and leans in before the apex), with
+//!   the error measured in the line's frame at the bike's projection onto it.
+//!   The torque is countersteering by construction: the regulator's only
+//!   input is the steering torque.
+//! - Speed: the plan's acceleration plus a proportional correction of the
+//!   speed error, turned into drive torque through throttle and gear, or
+//!   into engine braking and front/rear brake pressures. Traction control
+//!   and anti-wheelie cut the throttle when the rear slip or the front load
+//!   says so; the front brake is eased when the rear lifts.
+//! - Gears: the gear with the most wheel torque at full throttle, at most
+//!   one shift per `shift_time`.
+//! - Variation: each lap the rider's pace (share of the planned braking
+//!   and cornering speeds; the straights are ridden flat out) and
+//!   a lateral offset of the line are drawn from a seeded normal
+//!   distribution, so laps differ as they do on track.
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, Normal};
+
+use runtime::bike::Loads;
+use runtime::forces::driveline::Driveline;
+use runtime::forces::internal::Inputs;
+use runtime::integrate::State;
+use crate::lapsim::Lap;
+use crate::schedule::{Schedule, coords};
+use runtime::track::Track;
+
+/// How the rider rides (defaults: `RiderStyle::default()`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RiderStyle {
+    /// Share of the planned speed, mean over laps.
+    pub pace: f64,
+    /// Lap-to-lap standard deviation of the pace.
+    pub pace_sd: f64,
+    /// Lap-to-lap standard deviation of the line's lateral offset, m.
+    pub line_sd: f64,
+    /// Preview time of the curvature, s.
+    pub preview: f64,
+    /// Speed error gain, 1/s.
+    pub speed_gain: f64,
+    /// Largest steering torque, N m.
+    pub steer_limit: f64,
+    /// Rear slip above which traction control cuts the throttle.
+    pub slip_limit: f64,
+    /// Front load share of the static load below which anti-wheelie cuts the throttle.
+    pub wheelie_share: f64,
+    /// Share of the braking force on the front.
+    pub front_brake_share: f64,
+    /// Share of the rear's friction the rider uses for braking.
+    pub rear_brake_share: f64,
+    /// Shortest time between gear shifts, s.
+    pub shift_time: f64,
+    /// Time constant of throttle and brake application, s.
+    pub lag: f64,
+}
+
+impl Default for RiderStyle {
+    fn default() -> Self {
+        RiderStyle {
+            pace: 0.97,
+            pace_sd: 0.004,
+            line_sd: 0.15,
+            preview: 0.3,
+            speed_gain: 2.0,
+            steer_limit: 120.0,
+            slip_limit: 0.10,
+            wheelie_share: 0.1,
+            front_brake_share: 0.9,
+            rear_brake_share: 0.3,
+            shift_time: 0.25,
+            lag: 0.05,
+        }
+    }
+}
+
+/// What the rider does at one instant (the drive line's view of it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// Torques on the model.
+    pub inputs: Inputs,
+    /// Engaged gear.
+    pub gear: usize,
+    /// Throttle 0..1.
+    pub throttle: f64,
+    /// Brake line pressures (front, rear), Pa.
+    pub p_brake: (f64, f64),
+    /// Station of the bike on the race line, m.
+    pub s_line: f64,
+    /// Lateral offset from the (shifted) race line, m (positive left).
+    pub n_line: f64,
+}
+
+/// The racing rider.
+#[derive(Clone, Debug)]
+pub struct Rider {
+    /// Gain schedule.
+    pub schedule: Schedule,
+    /// The race line.
+    pub line: Track,
+    /// The lap plan along the line.
+    pub plan: Lap,
+    /// Engine, gears, brakes.
+    pub driveline: Driveline,
+    /// Riding style.
+    pub style: RiderStyle,
+    /// What the rider knows of the bike.
+    pub bike: BikeFacts,
+    rng: StdRng,
+    pace: f64,
+    offset: f64,
+    gear: usize,
+    last_shift: f64,
+    hint: Option<f64>,
+    last_t: f64,
+    smooth: (f64, f64, f64),
+    front_feel: f64,
+}
+
+/// What the rider knows of the bike: mass, static load split and geometry,
+/// the rear tyre's friction limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BikeFacts {
+    /// Total mass plus the wheels' rotational equivalent, kg.
+    pub mass_eff: f64,
+    /// Static front load, N.
+    pub front_static: f64,
+    /// Wheelbase of the static pose (load transfer), m.
+    pub wheelbase: f64,
+    /// CoG height of the static pose, m.
+    pub cog_height: f64,
+    /// Longitudinal friction limit of the rear tyre, F_x,max / F_z.
+    pub fx_max: f64,
+    /// Lateral friction limit of the rear tyre, F_y,max / F_z.
+    pub fy_max: f64,
+}
+
+/// Time constant of the front load the rider's anti-wheelie acts on, s.
+const FRONT_FEEL: f64 = 0.1;
+
+/// Linear interpolation of a periodic station table.
+fn at_station(lap: &Lap, values: &[f64], s: f64) -> f64 {
+    let n = lap.s.len();
+    let ds = lap.s[1] - lap.s[0];
+    let x = s / ds;
+    let i = (x.floor() as isize).rem_euclid(n as isize) as usize;
+    let w = x - x.floor();
+    values[i] * (1.0 - w) + values[(i + 1) % n] * w
+}
+
+impl Rider {
+    /// A rider for `line` with its plan, seeded for the lap-to-lap variation.
+    pub fn new(
+        schedule: Schedule,
+        line: Track,
+        plan: Lap,
+        driveline: Driveline,
+        style: RiderStyle,
+        bike: BikeFacts,
+        seed: u64,
+    ) -> Rider {
+        let mut r = Rider {
+            schedule,
+            line,
+            plan,
+            driveline,
+            style,
+            bike,
+            rng: StdRng::seed_from_u64(seed),
+            pace: 0.0,
+            offset: 0.0,
+            gear: 1,
+            last_shift: f64::NEG_INFINITY,
+            hint: None,
+            last_t: 0.0,
+            smooth: (0.0, 0.0, 0.0),
+            front_feel: f64::NAN,
+        };
+        r.new_lap();
+        r
+    }
+
+    /// Draws the pace and line offset of the next lap.
+    pub fn new_lap(&mut self) {
+        let pace = Normal::new(self.style.pace, self.style.pace_sd).expect("finite sd");
+        let line = Normal::new(0.0, self.style.line_sd).expect("finite sd");
+        self.pace = pace.sample(&mut self.rng).min(1.0);
+        self.offset = line.sample(&mut self.rng);
+    }
+
+    /// Speed the rider aims for at station `s` and the acceleration along
+    /// that aim, (m/s, m/s^2). The pace scales the braking curve (braking
+    /// points and corner speeds) but not the straights: out of a corner the
+    /// rider goes flat out to the plan's speed, as riders do, and brakes
+    /// where the paced braking curve falls below it. The minimum of the two
+    /// curves is continuous, so the aim has no step at the braking point.
+    pub fn target(&self, s: f64) -> (f64, f64) {
+        let plan = &self.plan;
+        let v_flat = at_station(plan, &plan.v, s);
+        let v_paced = self.pace * at_station(plan, &plan.v_brake, s);
+        if v_flat <= v_paced {
+            (v_flat, at_station(plan, &plan.a_x, s))
+        } else {
+            let a = at_station(plan, &plan.a_brake, s);
+            (v_paced, self.pace * self.pace * a)
+        }
+    }
+
+    /// Speed the rider aims for at station `s`, m/s.
+    pub fn target_speed(&self, s: f64) -> f64 {
+        self.target(s).0
+    }
+
+    /// Engages `gear` (for the start).
+    pub fn set_gear(&mut self, gear: usize) {
+        self.gear = gear.clamp(1, 6);
+    }
+
+    /// The rider's command at time `t` for state `s`; `last` are the loads
+    /// of the previous instant (slip and wheel loads the rider feels).
+    pub fn command(&mut self, t: f64, s: &State, last: &Loads) -> Command {
+        let dt = (t - self.last_t).clamp(0.0, 1.0);
+        self.last_t = t;
+        // The front load as the rider feels it, through the bars and the
+        // pitch, not the tyre's wheel-hop ripple (first order, FRONT_FEEL s).
+        self.front_feel = if self.front_feel.is_finite() {
+            self.front_feel + (1.0 - (-dt / FRONT_FEEL).exp()) * (last.tyre_v.fz - self.front_feel)
+        } else {
+            last.tyre_v.fz
+        };
+        let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
+        self.hint = Some(s_line);
+        let (position, heading, normal) = self.line.pose(s_line);
+        let origin = position + normal * self.offset;
+        let origin = Vector3::new(origin.x, origin.y, 0.0);
+        let v = s.z[0].hypot(s.z[1]);
+        // Steering about the steady turn a preview ahead.
+        let kappa = self.line.curvature(s_line + v * self.style.preview);
+        let point = self.schedule.at(v, v * v * kappa);
+        let x = coords(s, &origin, heading);
+        let steer = point
+            .steer_torque(&x)
+            .clamp(-self.style.steer_limit, self.style.steer_limit);
+        // Speed: planned acceleration plus the error correction.
+        let (v_ref, a_plan) = self.target(s_line);
+        let a_des = a_plan + self.style.speed_gain * (v_ref - v);
+        // Resistances the rider overcomes: drag and rolling resistance now.
+        let resist = -last.aero.force_i.dot(&Vector3::new(s.z[0], s.z[1], 0.0)) / v.max(1.0)
+            + (last.tyre_h.my / last.contact_h.r_e + last.tyre_v.my / last.contact_v.r_e).abs();
+        let force = self.bike.mass_eff * a_des + resist;
+        let r = last.contact_h.r_e;
+        let omega = last.contact_h.omega.max(1.0);
+        // Gears: up at the shift light (engine speed from the wheel, which
+        // includes the drive slip: the limiter cuts there), down by road
+        // speed (a locking rear does not shift) when the lower gear has more
+        // torque and stays below the limiter; one shift per shift_time.
+        let d = &self.driveline;
+        let road = v / r;
+        if t - self.last_shift > self.style.shift_time {
+            if self.gear < 6 && d.engine_speed(omega.max(road), self.gear) > 0.96 * d.rev_limit {
+                self.gear += 1;
+                self.last_shift = t;
+            } else if self.gear > 1
+                && d.engine_speed(road, self.gear - 1) < 0.9 * d.rev_limit
+                && d.wheel_torque(road, self.gear - 1, 1.0) > d.wheel_torque(road, self.gear, 1.0)
+            {
+                self.gear -= 1;
+                self.last_shift = t;
+            }
+        }
+        let gear = self.gear;
+        let closed = d.wheel_torque(omega, gear, 0.0);
+        let wot = d.wheel_torque(omega, gear, 1.0);
+        let want = force * r;
+        // Drive within the rear's friction ellipse around the lateral force it
+        // carries now (the rider's feel for the rear; traction control below
+        // catches what gets past).
+        let fz_r = last.tyre_h.fz;
+        let used_y = (last.tyre_h.fy.abs() / (self.bike.fy_max * fz_r).max(1.0)).min(1.0);
+        // (The tyre's lateral force saturates smoothly, so the rider keeps a
+        // quarter of it in reserve.)
+        let reserve = (used_y / 0.75).min(1.0);
+        let drive_max = 0.8 * self.bike.fx_max * fz_r * (1.0 - reserve * reserve).sqrt() * r;
+        let want = want.min(drive_max.max(closed));
+        let mut throttle = if wot > closed {
+            ((want - closed) / (wot - closed)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        // Grip the rear has for longitudinal force while it also corners:
+        // the rider keeps a share of the friction ellipse free for the
+        // lateral force the turn needs (more the closer to the lean limit).
+        let a_lim = self.schedule.lateral_limit(v);
+        let corner = (v * v * kappa.abs() / a_lim).min(1.0);
+        let free = (1.0 - corner * corner).max(0.0).sqrt();
+        let slip_target = 0.02 + (self.style.slip_limit - 0.02) * free;
+        // Traction control and anti-wheelie.
+        let slip = last.tyre_h.slip_x;
+        if slip > slip_target {
+            throttle *= (1.0 - (slip - slip_target) / 0.03).max(0.0);
+        }
+        // Anti-wheelie: the drive force may grow only by what the front load
+        // above its floor can give up through the load transfer
+        // (dF_z,front = -dF_x h / l); a cap, not a cut, so that the pitch
+        // does not oscillate against the throttle lag.
+        let floor = self.style.wheelie_share * self.bike.front_static;
+        let f_now = last.tyre_h.fx.max(0.0);
+        let f_cap = f_now + (self.front_feel - floor) * self.bike.wheelbase / self.bike.cog_height;
+        let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);
+        if d.wheel_torque(omega, gear, throttle) > cap && wot > closed {
+            throttle = throttle.min(((cap - closed) / (wot - closed)).clamp(0.0, 1.0));
+        }
+        // Braking: engine braking and the rear brake together stay within
+        // the rear's budget (the rider blips the throttle against the
+        // slipper clutch when it is exceeded); the front takes the rest.
+        let rear_budget =
+            self.style.rear_brake_share * free.max(0.3) * self.bike.fx_max * last.tyre_h.fz * r;
+        let brake = (closed - want).max(0.0);
+        if want < closed && -closed > rear_budget {
+            throttle = ((-rear_budget - closed) / (wot - closed)).clamp(0.0, 1.0);
+        }
+        let drive = d.wheel_torque(omega, gear, throttle);
+        let mut t_rear = (brake * (1.0 - self.style.front_brake_share))
+            .min((rear_budget + drive.min(0.0)).max(0.0));
+        let mut t_front = brake - t_rear;
+        // Ease the front brake as the rear wheel unloads (stoppie): full
+        // brake while the rear carries a quarter of the static front load or
+        // more, none at a tenth.
+        let rear = last.tyre_h.fz / self.bike.front_static;
+        t_front *= ((rear - 0.1) / 0.15).clamp(0.0, 1.0);
+        // The rider feels a wheel starting to lock and eases that brake.
+        let limit = self.style.slip_limit;
+        let ease = |slip: f64| (1.0 + (slip + limit) / 0.03).clamp(0.0, 1.0);
+        t_front *= ease(last.tyre_v.slip_x.min(0.0));
+        t_rear *= ease(last.tyre_h.slip_x.min(0.0));
+        // Hands and feet are not switches: throttle and brake torques follow
+        // the wish with a first-order lag.
+        let lag = 1.0 - (-dt / self.style.lag).exp();
+        self.smooth.0 += lag * (throttle - self.smooth.0);
+        self.smooth.1 += lag * (t_front - self.smooth.1);
+        self.smooth.2 += lag * (t_rear - self.smooth.2);
+        let (throttle, t_front, t_rear) = self.smooth;
+        let drive = d.wheel_torque(omega, gear, throttle);
+        Command {
+            inputs: Inputs {
+                drive_torque: drive,
+                brake_front: t_front,
+                brake_rear: t_rear,
+                steer_torque: steer,
+            },
+            gear,
+            throttle,
+            p_brake: (t_front / d.brake_gain_front, t_rear / d.brake_gain_rear),
+            s_line,
+            n_line: n - self.offset,
+        }
+    }
+}

@@ -1,0 +1,167 @@
+//! Everything a race needs, built from the shipped parameter file and a
+//! circuit: the bike, the track and its race line, the gain schedule, the
+//! envelope with the full model's lateral limit, the lap plan and the rider.
+
+
+use super::rider::{BikeFacts, Rider, RiderStyle};
+use super::{Finished, Settings, Snapshot, Stop};
+use runtime::bike::{Bike, shipped_forces};
+use runtime::forces::driveline::Driveline;
+use crate::lapsim::{self, Envelope, Lap};
+use crate::schedule::Schedule;
+use runtime::track::{self, Track, TrackError};
+
+/// The built-in default race's circuit: the main command races 21 laps of
+/// it. Catalunya's 1 km main straight is where a Moto2 shows its top speed
+/// (the check of issue 3 asks 270-305 km/h; at Sepang this bike and rider
+/// reach 268 km/h); Sepang and the others stay available by name.
+pub const DEFAULT_TRACK: &str = "Catalunya";
+
+/// Grid speeds of the rider's schedule, m/s (10 to 295 km/h).
+pub const SCHEDULE_SPEEDS: [f64; 8] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 82.0];
+
+/// Share of the full model's steady-turn lateral limit the rider plans with
+/// (the rest is the margin for transients: lean changes, trail braking).
+pub const GRIP_SHARE: f64 = 0.85;
+
+/// Largest lateral acceleration the rider plans with at any speed, m/s^2:
+/// the steady lean there is ~57 deg (trims at 20-40 m/s), which leaves the
+/// transients below the 62 deg of Table 5.1's lean peaks.
+pub const LATERAL_CAP: f64 = 11.0;
+
+/// Why a race cannot be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// The circuit or its race line could not be read.
+    #[error(transparent)]
+    Track(#[from] TrackError),
+    /// The parameter file is incomplete.
+    #[error("{0}")]
+    Params(String),
+    /// The schedule could not be built.
+    #[error("rider schedule: {0}")]
+    Schedule(String),
+}
+
+/// A race ready to run.
+#[derive(Clone, Debug)]
+pub struct Race {
+    /// The bike.
+    pub bike: Bike,
+    /// The circuit's centre line with its widths (what "off track" means).
+    pub track: Track,
+    /// The rider (with the race line and the plan).
+    pub rider: Rider,
+    /// The envelope the plan was made with.
+    pub envelope: Envelope,
+}
+
+impl Race {
+    /// Rides `laps` laps (see [`super::run`]).
+    pub fn run(
+        &mut self,
+        laps: u32,
+        settings: &Settings,
+        snap: &mut dyn FnMut(&Snapshot),
+        progress: &mut dyn FnMut(f64),
+    ) -> Result<Finished, Stop> {
+        super::run(
+            &self.bike,
+            &self.track,
+            &mut self.rider,
+            laps,
+            settings,
+            snap,
+            progress,
+        )
+    }
+
+    /// A race on a built-in circuit (`name`) or a centre-line CSV file, with
+    /// the race line of the built-in circuit of that name when there is one
+    /// and the centre line otherwise; `seed` drives the rider's variation.
+    pub fn new(name: &str, seed: u64) -> Result<Race, SetupError> {
+        Self::with_aero(name, seed, None)
+    }
+
+    /// [`Race::new`] with other aerodynamic coefficients than the shipped
+    /// default (`None`): the rider's trims, regulators and lap plan are
+    /// made with them, as a rider who knows the bike.
+    pub fn with_aero(
+        name: &str,
+        seed: u64,
+        aero: Option<runtime::forces::aero::AeroCoefficients>,
+    ) -> Result<Race, SetupError> {
+        let centre = track::load(name)?;
+        let line = match track::race_line(name) {
+            Ok(l) => l,
+            Err(TrackError::Unknown { .. }) => centre.clone(),
+            Err(e) => return Err(e.into()),
+        };
+        let mut bike = Bike::default_racebike();
+        if let Some(a) = aero {
+            bike.aero = a;
+        }
+        let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)
+            .map_err(SetupError::Schedule)?;
+        Self::with(
+            bike,
+            Track::new(&centre)?,
+            Track::new(&line)?,
+            schedule,
+            seed,
+        )
+    }
+
+    /// A race of `bike` with a prepared schedule.
+    pub fn with(
+        bike: Bike,
+        track: Track,
+        line: Track,
+        schedule: Schedule,
+        seed: u64,
+    ) -> Result<Race, SetupError> {
+        let f = shipped_forces().map_err(|e| SetupError::Params(e.to_string()))?;
+        let driveline = Driveline::from_file(f).map_err(|e| SetupError::Params(e.to_string()))?;
+        let decel = f
+            .get("rider_decel_max", "m/s^2")
+            .map_err(|e| SetupError::Params(e.to_string()))?;
+        let table = schedule
+            .speeds
+            .iter()
+            .zip(&schedule.limit)
+            .map(|(v, a)| (*v, (a * GRIP_SHARE).min(LATERAL_CAP)))
+            .collect();
+        // The bike's own static geometry (MODEL.md's figures for the shipped
+        // spec), computed from the generated functions: a spec edit moves the
+        // plan with it.
+        let geometry = bike.static_geometry();
+        let (wheelbase, cog_height, front_share) =
+            (geometry.wheelbase, geometry.cog_height, geometry.front_share);
+        let envelope = Envelope::new(&bike, &driveline, decel, wheelbase, cog_height, front_share)
+            .with_lateral_limit(table);
+        let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
+        let facts = BikeFacts {
+            mass_eff: envelope.mass_eff,
+            front_static: front_share * envelope.mass * bike.model.params().g,
+            wheelbase,
+            cog_height,
+            fx_max: bike.tyre_h.fx_max,
+            fy_max: bike.tyre_h.fy_max,
+        };
+        let rider = Rider::new(
+            schedule,
+            line,
+            plan,
+            driveline,
+            RiderStyle::default(),
+            facts,
+            seed,
+        );
+        Ok(Race {
+            bike,
+            track,
+            rider,
+            envelope,
+        })
+    }
+}

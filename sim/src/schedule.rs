@@ -1,0 +1,349 @@
+//! Gain schedule of the racing rider: steady-turn trims of the full model
+//! (`sim::trim`) on a grid of speed and lateral acceleration, each with
+//! a discrete linear-quadratic regulator on the steering torque.
+//!
+//! The regulator works in *path coordinates*: the state is moved into the
+//! frame of the reference path at the bike's projection onto it (origin at
+//! the path point, x along the path), so a bike exactly on the path has no
+//! along-path error and only lateral offset, height, the three Euler angles
+//! (roll, pitch, yaw relative to the path heading), the joint angles and
+//! the eleven velocities remain: 19 coordinates. The linearisation is that
+//! of the sampled closed map (RK4 over one control period, then back into
+//! path coordinates about the trim's own circle), so A_d and B_d come from
+//! one central difference each, with no continuous-time detour.
+//!
+//! Speed is the longitudinal controller's business (`sim::race`): the
+//! steering law ignores errors in height, pitch, suspension, forward and
+//! vertical speed and wheel spins ([`LONGITUDINAL`]), and the schedule
+//! checks at every grid point that the loop stays stable with them ignored.
+
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+
+use runtime::bike::{Bike, FlatRoad};
+use runtime::forces::internal::Inputs;
+use runtime::integrate::{State, rk4_step_with};
+use crate::trim::{self, Trim};
+
+/// Number of path coordinates.
+pub const N_E: usize = 19;
+
+/// Path coordinates the steering law ignores: height, pitch, swingarm angle,
+/// fork travel, forward and vertical speed, their rates and the wheel spins.
+pub const LONGITUDINAL: [usize; 10] = [1, 3, 5, 7, 8, 10, 14, 16, 17, 18];
+
+/// Integration step inside the control period when linearising, s.
+const H_LIN: f64 = 1e-3;
+
+/// The state in path coordinates relative to the path point `origin` with
+/// tangent heading `heading` (rad from the inertial x axis):
+/// `[n, z, roll, pitch, yaw, theta_S, delta, s_G, z_0 .. z_10]` with the
+/// velocity of C1 in path axes.
+pub fn coords(s: &State, origin: &Vector3<f64>, heading: f64) -> [f64; N_E] {
+    let back = UnitQuaternion::from_euler_angles(0.0, 0.0, -heading);
+    let p = back * (Vector3::new(s.y[0], s.y[1], s.y[2]) - origin);
+    let q = back * s.attitude();
+    let (roll, pitch, yaw) = q.euler_angles();
+    let v = back * Vector3::new(s.z[0], s.z[1], s.z[2]);
+    let mut x = [0.0; N_E];
+    x[0] = p.y;
+    x[1] = p.z;
+    (x[2], x[3], x[4]) = (roll, pitch, yaw);
+    x[5..8].copy_from_slice(&s.y[7..10]);
+    (x[8], x[9], x[10]) = (v.x, v.y, v.z);
+    x[11..].copy_from_slice(&s.z[3..]);
+    x
+}
+
+/// The state at path coordinates `x` on a path through the origin along +x
+/// (spin angles zero: nothing depends on them).
+pub fn state_at(x: &[f64; N_E]) -> State {
+    let q = UnitQuaternion::from_euler_angles(x[2], x[3], x[4]);
+    let mut y = [0.0; 12];
+    (y[1], y[2]) = (x[0], x[1]);
+    runtime::integrate::set_attitude(&mut y, &q);
+    y[7..10].copy_from_slice(&x[5..8]);
+    let mut z = [0.0; 11];
+    z[..3].copy_from_slice(&x[8..11]);
+    z[3..].copy_from_slice(&x[11..]);
+    State { y, z }
+}
+
+/// The path point nearest to horizontal position (x, y) and the tangent
+/// heading there, for the circle of curvature `kappa` through the origin
+/// along +x (a straight line along x for kappa = 0).
+pub fn circle_frame(kappa: f64, x: f64, y: f64) -> (Vector3<f64>, f64) {
+    if kappa == 0.0 {
+        return (Vector3::new(x, 0.0, 0.0), 0.0);
+    }
+    let c = Vector3::new(0.0, 1.0 / kappa, 0.0);
+    let d = (Vector3::new(x, y, 0.0) - c).normalize();
+    let point = c + d / kappa.abs();
+    let t = Vector3::new(-d.y, d.x, 0.0) * kappa.signum();
+    (point, t.y.atan2(t.x))
+}
+
+/// Discrete algebraic Riccati equation `X = A'XA - A'XB (R + B'XB)^-1 B'XA + Q`
+/// by the structure-preserving doubling algorithm (Chu, Fan, Lin 2005:
+/// quadratic convergence, a few dozen iterations where plain Riccati
+/// iteration takes thousands); returns the gain `(R + B'XB)^-1 B'XA`.
+pub fn dlqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut ak = a.clone();
+    let mut gk = b * r.clone().try_inverse()? * b.transpose();
+    let mut hk = q.clone();
+    for _ in 0..100 {
+        let w = (&eye + &gk * &hk).try_inverse()?;
+        let a_next = &ak * &w * &ak;
+        let g_next = &gk + &ak * &w * &gk * ak.transpose();
+        let h_next = &hk + ak.transpose() * &hk * &w * &ak;
+        let change = (&h_next - &hk).amax() / h_next.amax().max(1e-300);
+        (ak, gk, hk) = (a_next, g_next, h_next);
+        if !change.is_finite() {
+            return None;
+        }
+        if change < 1e-13 {
+            break;
+        }
+    }
+    let x = hk;
+    (r + b.transpose() * &x * b)
+        .try_inverse()
+        .map(|s| s * b.transpose() * &x * a)
+}
+
+/// One scheduled operating point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// Trim in path coordinates.
+    pub x0: [f64; N_E],
+    /// Trim steering torque, N m.
+    pub steer: f64,
+    /// Trim drive torque, N m.
+    pub drive: f64,
+    /// Steering gain on the path-coordinate error (zero on [`LONGITUDINAL`]).
+    pub gain: [f64; N_E],
+}
+
+impl Point {
+    /// The steering torque for path coordinates `x` (before the rider's limit).
+    pub fn steer_torque(&self, x: &[f64; N_E]) -> f64 {
+        self.steer
+            - (0..N_E)
+                .map(|i| self.gain[i] * (x[i] - self.x0[i]))
+                .sum::<f64>()
+    }
+}
+
+/// Trims and gains over speed and lateral acceleration.
+#[derive(Clone, Debug)]
+pub struct Schedule {
+    /// Grid speeds, m/s, ascending.
+    pub speeds: Vec<f64>,
+    /// Grid lateral accelerations as fractions of each speed's limit, ascending from -1 to 1.
+    pub fractions: Vec<f64>,
+    /// Largest lateral acceleration with a trim at each grid speed, m/s^2
+    /// (the grid goes to `reach` of it).
+    pub limit: Vec<f64>,
+    /// Share of the trim limit the grid spans.
+    pub reach: f64,
+    /// Control period the regulators were designed for, s.
+    pub period: f64,
+    /// Operating points, speed-major.
+    pub points: Vec<Point>,
+    /// Largest closed-loop eigenvalue modulus (per period) at each point,
+    /// with the longitudinal errors ignored (below 1: stable).
+    pub poles: Vec<f64>,
+}
+
+/// The steady-turn trim of `t` as an operating point with its regulator.
+fn design(bike: &Bike, t: &Trim, kappa: f64, period: f64) -> Option<(Point, f64)> {
+    let x0 = coords(&t.state, &Vector3::zeros(), 0.0);
+    let steps = (period / H_LIN).round() as usize;
+    let map = |x: &[f64; N_E], du: f64| -> DVector<f64> {
+        let mut s = state_at(x);
+        let u = Inputs {
+            steer_torque: t.inputs.steer_torque + du,
+            drive_torque: t.inputs.drive_torque,
+            ..Default::default()
+        };
+        for k in 0..steps {
+            s = rk4_step_with(&bike.model, &s, H_LIN, k as f64 * H_LIN, &mut |_, st| {
+                bike.loads(st, &u, &FlatRoad).q
+            })
+            .expect("one control period from a trim stays finite");
+        }
+        let (origin, heading) = circle_frame(kappa, s.y[0], s.y[1]);
+        DVector::from_column_slice(&coords(&s, &origin, heading))
+    };
+    let mut a = DMatrix::zeros(N_E, N_E);
+    for j in 0..N_E {
+        let h = 1e-6 * x0[j].abs().max(1.0);
+        let (mut xp, mut xm) = (x0, x0);
+        xp[j] += h;
+        xm[j] -= h;
+        a.set_column(j, &((map(&xp, 0.0) - map(&xm, 0.0)) / (2.0 * h)));
+    }
+    let b = (map(&x0, 0.1) - map(&x0, -0.1)) / 0.2;
+    let b = DMatrix::from_column_slice(N_E, 1, b.as_slice());
+    // Weights: lateral offset, roll, yaw, steer angle, lateral speed, roll, yaw and steer rates.
+    let mut q = DMatrix::from_diagonal_element(N_E, N_E, 1e-4);
+    // Roll is weighted most: on a real circuit the transients are lean
+    // changes of 100 deg in a second, and a loose roll loop overshoots into
+    // a capsize (tested on Sepang: roll weight 25 falls at the first
+    // left-right flick, 400 rides the lap).
+    for (i, w) in [
+        (0, 4.0),
+        (2, 400.0),
+        (4, 10.0),
+        (6, 10.0),
+        (9, 1.0),
+        (11, 10.0),
+        (13, 10.0),
+        (15, 1.0),
+    ] {
+        q[(i, i)] = w;
+    }
+    let r = DMatrix::from_element(1, 1, 1e-3);
+    let k = dlqr(&a, &b, &q, &r)?;
+    let mut gain = [0.0; N_E];
+    for i in 0..N_E {
+        if !LONGITUDINAL.contains(&i) {
+            gain[i] = k[(0, i)];
+        }
+    }
+    let kz = DMatrix::from_row_slice(1, N_E, &gain);
+    let pole = (&a - &b * kz)
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| e.norm())
+        .fold(0.0, f64::max);
+    Some((
+        Point {
+            x0,
+            steer: t.inputs.steer_torque,
+            drive: t.inputs.drive_torque,
+            gain,
+        },
+        pole,
+    ))
+}
+
+impl Schedule {
+    /// Trims the bike at every grid speed for lateral accelerations up to
+    /// `reach` of its trim limit (found by continuation in steps of
+    /// 0.25 m/s^2), `n_side` points each way, and designs the regulators for
+    /// control period `period`.
+    pub fn build(
+        bike: &Bike,
+        speeds: &[f64],
+        n_side: usize,
+        reach: f64,
+        period: f64,
+    ) -> Result<Schedule, String> {
+        let fractions: Vec<f64> = (0..=2 * n_side)
+            .map(|j| (j as f64 - n_side as f64) / n_side as f64)
+            .collect();
+        let mut straight = trim::straight(bike, speeds[0])
+            .ok_or_else(|| format!("no straight running at {} m/s", speeds[0]))?;
+        let (mut limit, mut points, mut poles) = (Vec::new(), Vec::new(), Vec::new());
+        for &v in speeds {
+            straight = trim::straight_from(bike, &straight, v)
+                .ok_or_else(|| format!("no straight running at {v} m/s"))?;
+            let probe: Vec<f64> = (1..=80).map(|j| j as f64 * 0.25 / (v * v)).collect();
+            let a_lim = trim::turns_from(bike, &straight, &probe).len() as f64 * 0.25;
+            if a_lim == 0.0 {
+                return Err(format!("no steady turn at {v} m/s"));
+            }
+            limit.push(a_lim);
+            let kappa = |f: f64| f * reach * a_lim / (v * v);
+            let side = |sign: f64| -> Result<Vec<Trim>, String> {
+                let ks: Vec<f64> = (1..=n_side)
+                    .map(|j| kappa(sign * j as f64 / n_side as f64))
+                    .collect();
+                let t = trim::turns_from(bike, &straight, &ks);
+                if t.len() < n_side {
+                    return Err(format!("trims at {v} m/s stop at {} of {n_side}", t.len()));
+                }
+                Ok(t)
+            };
+            let (left, right) = (side(1.0)?, side(-1.0)?);
+            let row: Vec<&Trim> = right
+                .iter()
+                .rev()
+                .chain(std::iter::once(&straight))
+                .chain(left.iter())
+                .collect();
+            for (t, &f) in row.iter().zip(&fractions) {
+                let (p, pole) = design(bike, t, kappa(f), period)
+                    .ok_or_else(|| format!("no regulator at {v} m/s, {f} of the limit"))?;
+                poles.push(pole);
+                points.push(p);
+            }
+        }
+        Ok(Schedule {
+            speeds: speeds.to_vec(),
+            fractions,
+            limit,
+            reach,
+            period,
+            points,
+            poles,
+        })
+    }
+
+    /// Largest lateral acceleration with a steady turn at speed `v`
+    /// (interpolated between grid speeds, held beyond them), m/s^2.
+    pub fn lateral_limit(&self, v: f64) -> f64 {
+        let (i, w) = bracket(&self.speeds, v);
+        self.limit[i] * (1.0 - w) + self.limit[i + 1] * w
+    }
+
+    /// The operating point at speed `v` and lateral acceleration `a_y`
+    /// (positive left), bilinear between grid points, held at the grid's edges.
+    pub fn at(&self, v: f64, a_y: f64) -> Point {
+        let (i, wv) = bracket(&self.speeds, v);
+        let f = a_y / (self.reach * self.lateral_limit(v));
+        let (j, wf) = bracket(&self.fractions, f);
+        let nf = self.fractions.len();
+        let p = |a: usize, b: usize| &self.points[a * nf + b];
+        let corners = [
+            (p(i, j), (1.0 - wv) * (1.0 - wf)),
+            (p(i + 1, j), wv * (1.0 - wf)),
+            (p(i, j + 1), (1.0 - wv) * wf),
+            (p(i + 1, j + 1), wv * wf),
+        ];
+        let mut out = Point {
+            x0: [0.0; N_E],
+            steer: 0.0,
+            drive: 0.0,
+            gain: [0.0; N_E],
+        };
+        for (c, w) in corners {
+            for k in 0..N_E {
+                out.x0[k] += w * c.x0[k];
+                out.gain[k] += w * c.gain[k];
+            }
+            out.steer += w * c.steer;
+            out.drive += w * c.drive;
+        }
+        out
+    }
+}
+
+/// Index of the grid interval holding `x` and the weight of its upper end
+/// (clamped to the grid).
+fn bracket(grid: &[f64], x: f64) -> (usize, f64) {
+    let n = grid.len();
+    if n == 1 {
+        return (0, 0.0);
+    }
+    let i = grid.iter().rposition(|&g| g <= x).unwrap_or(0).min(n - 2);
+    let w = ((x - grid[i]) / (grid[i + 1] - grid[i])).clamp(0.0, 1.0);
+    (i, w)
+}

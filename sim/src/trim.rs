@@ -1,0 +1,242 @@
+//! Steady cornering trim: the state and controls in which the racebike runs
+//! a circle at constant speed on a level road, found by Newton's method on
+//! the full equations of motion. In a steady turn the chassis rates (body
+//! axes), joint coordinates and wheel spins are constant and the velocity of
+//! C1 turns with the yaw rate, so `zdot` must equal
+//! `(Omega e_z x v_C1, 0, ..., 0)`: eleven equations for lean, pitch, C1
+//! height, swingarm angle, steer angle, fork compression, sideslip velocity,
+//! the two wheel spins, the steering torque and the drive torque.
+
+use generated::racebike::N_Z;
+use nalgebra::{DMatrix, DVector, Rotation3, UnitQuaternion, Vector3};
+
+use runtime::bike::{Bike, FlatRoad};
+use runtime::forces::internal::Inputs;
+use runtime::integrate::{State, zdot};
+
+/// A steady turn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trim {
+    /// The state at the instant the bike heads along +x.
+    pub state: State,
+    /// Steering and drive torques holding it.
+    pub inputs: Inputs,
+    /// Lean angle (positive right), rad.
+    pub lean: f64,
+    /// Yaw rate, rad/s.
+    pub yaw_rate: f64,
+    /// Largest residual of the equations at the solution.
+    pub residual: f64,
+}
+
+/// Unknowns: lean, pitch, z_C, theta_S, delta, s_G, sideslip, omega_V,
+/// omega_H, steer torque, drive torque.
+fn state_of(u: &[f64], v: f64, curvature: f64) -> (State, Inputs, f64) {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_euler_angles(u[0], u[1], 0.0));
+    let mut y = [0.0; 12];
+    y[2] = u[2];
+    runtime::integrate::set_attitude(&mut y, &q);
+    y[7] = u[3];
+    y[8] = u[4];
+    y[9] = u[5];
+    let vel = Vector3::new(v, u[6], 0.0);
+    let omega = vel.norm() * curvature;
+    let w_c = q.inverse() * Vector3::new(0.0, 0.0, omega);
+    let mut z = [0.0; 11];
+    z[0] = vel.x;
+    z[1] = vel.y;
+    z[3] = w_c.x;
+    z[4] = w_c.y;
+    z[5] = w_c.z;
+    z[9] = u[7];
+    z[10] = u[8];
+    (
+        State { y, z },
+        Inputs {
+            steer_torque: u[9],
+            drive_torque: u[10],
+            ..Default::default()
+        },
+        omega,
+    )
+}
+
+fn residual(bike: &Bike, u: &[f64], v: f64, curvature: f64) -> Option<DVector<f64>> {
+    let (s, inp, omega) = state_of(u, v, curvature);
+    let q = bike.loads(&s, &inp, &FlatRoad).q;
+    let zd = zdot(&bike.model, &s, &q, 0.0).ok()?;
+    let want = Vector3::new(0.0, 0.0, omega).cross(&Vector3::new(s.z[0], s.z[1], s.z[2]));
+    let mut r = DVector::from_column_slice(&zd);
+    for i in 0..3 {
+        r[i] -= want[i];
+    }
+    Some(r)
+}
+
+/// Newton's method with a damped step from the guess `u`.
+fn solve(bike: &Bike, mut u: Vec<f64>, v: f64, curvature: f64) -> Option<(Vec<f64>, f64)> {
+    let scale = [
+        1e-4, 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-4, 1e-3, 1e-3, 1e-3, 1e-2,
+    ];
+    let mut r = residual(bike, &u, v, curvature)?;
+    for _ in 0..40 {
+        if r.amax() < 1e-9 {
+            break;
+        }
+        let mut j = DMatrix::zeros(N_Z, N_Z);
+        for k in 0..N_Z {
+            let (mut up, mut um) = (u.clone(), u.clone());
+            up[k] += scale[k];
+            um[k] -= scale[k];
+            j.set_column(
+                k,
+                &((residual(bike, &up, v, curvature)? - residual(bike, &um, v, curvature)?)
+                    / (2.0 * scale[k])),
+            );
+        }
+        let step = j.lu().solve(&(-&r))?;
+        let mut t = 1.0;
+        loop {
+            let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(a, d)| a + t * d).collect();
+            if let Some(rt) = residual(bike, &trial, v, curvature).filter(|rt| rt.norm() < r.norm())
+            {
+                u = trial;
+                r = rt;
+                break;
+            }
+            t *= 0.5;
+            if t < 1e-6 {
+                // No further progress: converged to the differencing noise, or stuck.
+                return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
+            }
+        }
+    }
+    Some((u, r.amax()))
+}
+
+/// The unknowns of straight running at speed `v`: the settled upright
+/// state and the drive torque that balances drag and rolling resistance.
+fn straight_guess(bike: &Bike, v: f64) -> Option<Vec<f64>> {
+    let s0 = crate::stability::straight_running(bike, &FlatRoad, v).ok()?;
+    let q = s0.attitude();
+    let (_, pitch, _) = q.euler_angles();
+    let l = bike.loads(&s0, &Inputs::default(), &FlatRoad);
+    let resist = -l.aero.force_i.x + bike.tyre_h.f_rr * (l.tyre_h.fz + l.tyre_v.fz);
+    Some(vec![
+        0.0,
+        pitch,
+        s0.y[2],
+        s0.y[7],
+        s0.y[8],
+        s0.y[9],
+        0.0,
+        s0.z[9],
+        s0.z[10],
+        0.0,
+        resist * l.contact_h.r_e,
+    ])
+}
+
+fn trim_of(u: &[f64], v: f64, curvature: f64, residual: f64) -> Trim {
+    let (state, inputs, yaw_rate) = state_of(u, v, curvature);
+    Trim {
+        state,
+        inputs,
+        lean: u[0],
+        yaw_rate,
+        residual,
+    }
+}
+
+/// Straight running at speed `v` as a trim (drive torque balancing the
+/// resistances), by Newton from the settled upright state.
+pub fn straight(bike: &Bike, v: f64) -> Option<Trim> {
+    let (u, r) = solve(bike, straight_guess(bike, v)?, v, 0.0)?;
+    Some(trim_of(&u, v, 0.0, r))
+}
+
+/// The unknowns of a trim, for continuation.
+fn unknowns_of(t: &Trim) -> Vec<f64> {
+    let s = &t.state;
+    let q = s.attitude();
+    let (roll, pitch, _) = q.euler_angles();
+    vec![
+        roll,
+        pitch,
+        s.y[2],
+        s.y[7],
+        s.y[8],
+        s.y[9],
+        s.z[1],
+        s.z[9],
+        s.z[10],
+        t.inputs.steer_torque,
+        t.inputs.drive_torque,
+    ]
+}
+
+/// Straight running at speed `v`, continued from straight running `from`
+/// at a nearby speed (above ~65 m/s Newton does not converge from the
+/// settled free-rolling state, whose rear slip is far from the driven one).
+pub fn straight_from(bike: &Bike, from: &Trim, v: f64) -> Option<Trim> {
+    let v0 = from.state.z[0];
+    let mut u = unknowns_of(from);
+    let steps = ((v - v0).abs() / 2.0).ceil().max(1.0) as usize;
+    let (mut res, mut v_prev) = (0.0, v0);
+    for k in 1..=steps {
+        let vk = v0 + (v - v0) * k as f64 / steps as f64;
+        // Wheel spins and the resisting torque scale with speed and its square.
+        u[7] *= vk / v_prev;
+        u[8] *= vk / v_prev;
+        u[10] *= (vk / v_prev).powi(2);
+        v_prev = vk;
+        let (sol, r) = solve(bike, u, vk, 0.0)?;
+        u = sol;
+        res = r;
+    }
+    Some(trim_of(&u, v, 0.0, res))
+}
+
+/// Steady turns at the speed of the straight-running trim `straight` for
+/// the C1 path curvatures `curvatures` (1/m, positive: left), which must
+/// run outwards from 0 in one direction. Each is continued from the
+/// previous one in steps of at most 0.25 m/s^2 of lateral acceleration;
+/// the list ends early at the first curvature without a trim (beyond the
+/// grip limit).
+pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
+    let v = straight.state.z[0];
+    let mut u = unknowns_of(straight);
+    let mut out = Vec::new();
+    let mut kappa = 0.0;
+    for &target in curvatures {
+        let steps = ((target - kappa).abs() * v * v / 0.25).ceil().max(1.0) as usize;
+        let mut res = 0.0;
+        for k in 1..=steps {
+            let kk = kappa + (target - kappa) * k as f64 / steps as f64;
+            match solve(bike, u.clone(), v, kk) {
+                Some((sol, r)) => {
+                    u = sol;
+                    res = r;
+                }
+                None => return out,
+            }
+        }
+        kappa = target;
+        out.push(trim_of(&u, v, target, res));
+    }
+    out
+}
+
+/// Steady turns at speed `v` (see [`turns_from`]), from straight running.
+pub fn turns(bike: &Bike, v: f64, curvatures: &[f64]) -> Vec<Trim> {
+    match straight(bike, v) {
+        Some(s) => turns_from(bike, &s, curvatures),
+        None => Vec::new(),
+    }
+}
+
+/// Finds the steady turn of C1 path radius `radius` (positive: turning
+/// left) at speed `v`, by continuation in curvature from straight running.
+pub fn steady_turn(bike: &Bike, v: f64, radius: f64) -> Option<Trim> {
+    turns(bike, v, &[1.0 / radius]).pop()
+}

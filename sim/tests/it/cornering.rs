@@ -1,0 +1,90 @@
+//! Steady cornering: the trim of the full model on a circle leans as
+//! Eq. 1.1 (tan phi = a_y / g) plus the toroidal tyres' geometry predict:
+//! the contact moves towards the inside of the crown, so the bike leans
+//! further by asin(rho sin phi' / (h - rho)) (Cossalter, ch. 4).
+
+use runtime::bike::Bike;
+use sim::trim;
+
+#[test]
+fn steady_turns_lean_as_eq_1_1_and_tyre_geometry_predict() {
+    let bike = Bike::default_racebike();
+    let g = bike.model.params().g;
+    // Crown radius weighted by the static load split, CoG height of MODEL.md.
+    let p = bike.model.params();
+    let rho = 0.514 * p.rho_H + 0.486 * p.rho_V;
+    let h = 0.595;
+    for (v, r) in [(20.0, 50.0), (30.0, 100.0), (40.0, 150.0)] {
+        let t = trim::steady_turn(&bike, v, r).expect("a steady turn exists below the grip limit");
+        assert!(t.residual < 1e-8, "trim residual {}", t.residual);
+        let speed = t.state.z[0].hypot(t.state.z[1]);
+        assert!(
+            (t.yaw_rate - speed / r).abs() < 1e-12,
+            "steady turn of radius {r}"
+        );
+        let ideal = (v * v / (g * r)).atan();
+        let predicted = ideal + (rho * ideal.sin() / (h - rho)).asin();
+        let lean = -t.lean; // a left turn leans left (negative)
+        assert!(lean > ideal, "the tyre width adds lean");
+        assert!(
+            (lean - predicted).abs() < 1.5f64.to_radians(),
+            "v {v} R {r}: lean {:.2} deg, predicted {:.2} deg",
+            lean.to_degrees(),
+            predicted.to_degrees()
+        );
+        // A rider holds it with a modest steering torque.
+        assert!(
+            t.inputs.steer_torque.abs() < 40.0,
+            "steering torque {}",
+            t.inputs.steer_torque
+        );
+    }
+}
+
+#[test]
+fn the_rider_holds_a_circle_and_recovers_from_a_kick() {
+    use nalgebra::Vector3;
+    use runtime::bike::{FlatRoad, lean_angle};
+    use runtime::integrate::rk4_step_with;
+    use sim::rider::CircleRider;
+    let bike = Bike::default_racebike();
+    let (v, r) = (30.0, 100.0);
+    let rider = CircleRider::new(&bike, &FlatRoad, v, r).expect("trim and regulator");
+    let mut s = rider.trim.state;
+    // A kick of roll rate, steer rate and sideslip velocity.
+    s.z[3] += 0.3;
+    s.z[7] += 0.6;
+    s.z[1] += 0.3;
+    let h = 5e-4;
+    let (mut worst_lean, mut worst_radius, mut worst_torque) = (0.0f64, 0.0f64, 0.0f64);
+    for step in 0..(15.0 / h) as usize {
+        let t = step as f64 * h;
+        let u = rider.control(&s, t);
+        s = rk4_step_with(&bike.model, &s, h, t, &mut |_, st| {
+            bike.loads(st, &u, &FlatRoad).q
+        })
+        .expect("the rider keeps the bike finite");
+        worst_torque = worst_torque.max(u.steer_torque.abs());
+        if t > 5.0 {
+            // After the kick has died out: on the circle at the trim lean.
+            let mut m = [[0.0; 3]; 3];
+            generated::racebike::f_AIC(&bike.model, &s.y, &mut m);
+            let a_ic = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+            worst_lean = worst_lean.max((lean_angle(&a_ic, &Vector3::z()) - rider.trim.lean).abs());
+            worst_radius = worst_radius
+                .max(((Vector3::new(s.y[0], s.y[1], 0.0) - rider.centre).norm() - r).abs());
+        }
+    }
+    assert!(
+        worst_lean < 0.5f64.to_radians(),
+        "lean error {} deg",
+        worst_lean.to_degrees()
+    );
+    assert!(worst_radius < 0.5, "radius error {worst_radius} m");
+    assert!(
+        worst_torque < 80.0,
+        "steering torque within a rider's strength: {worst_torque} N m"
+    );
+    // 15 s at 0.3 rad/s of yaw: more than two thirds of the circle, at 50 deg of lean.
+    assert!(rider.trim.lean.to_degrees() < -45.0);
+}

@@ -1,0 +1,94 @@
+//! Quasi-steady lap plan on real circuits: lap times, top speeds and
+//! accelerations of a Moto2 bike as Table 5.1 and Fig. 1.1 describe them.
+
+use runtime::bike::Bike;
+use runtime::forces::driveline::Driveline;
+use sim::lapsim::{self, Envelope};
+use runtime::track::{self, Track};
+
+fn envelope() -> Envelope {
+    let bike = Bike::default_racebike();
+    let f =
+        model_spec::paramfile::ParamFile::parse(runtime::bike::FORCES_FILE, "racebike-forces.toml")
+            .unwrap();
+    // Static geometry of MODEL.md: wheelbase 1.3755 m, CoG 0.595 m high, 48.6 % front.
+    Envelope::new(
+        &bike,
+        &Driveline::from_file(&f).unwrap(),
+        f.get("rider_decel_max", "m/s^2").unwrap(),
+        1.3755,
+        0.595,
+        0.486,
+    )
+}
+
+#[test]
+fn envelope_limits_are_those_of_a_moto2_bike() {
+    let e = envelope();
+    let top = e.top_speed() * 3.6;
+    assert!(
+        (270.0..305.0).contains(&top),
+        "top speed {top} km/h (Table 5.1: 282 km/h)"
+    );
+    let lean_max = e.lean(e.a_y_max()).to_degrees();
+    assert!(
+        (50.0..62.0).contains(&lean_max),
+        "lean limit {lean_max} deg"
+    );
+    // Launch is wheelie-limited, braking stoppie/grip-limited near 1.1-1.2 g.
+    let a_launch = e.a_accel(15.0, 0.0);
+    let a_stop = e.a_brake(30.0, 0.0);
+    assert!((7.0..12.0).contains(&a_launch), "launch {a_launch} m/s^2");
+    assert!((8.0..=12.0).contains(&a_stop), "braking {a_stop} m/s^2");
+    // No longitudinal capacity left at the lean limit.
+    assert!(e.a_accel(40.0, e.a_y_max()) <= 0.0);
+}
+
+#[test]
+fn sepang_lap_plan_is_a_moto2_lap() {
+    let e = envelope();
+    let path = Track::new(&track::race_line("Sepang").unwrap()).unwrap();
+    let lap = lapsim::plan(&e, &path, 2.0);
+    // Moto2 laps of Sepang take about 2:04-2:07; a quasi-steady plan without
+    // transients is a few per cent quicker.
+    assert!(
+        (110.0..130.0).contains(&lap.time),
+        "lap time {} s",
+        lap.time
+    );
+    let v_max = lap.v.iter().cloned().fold(0.0, f64::max) * 3.6;
+    assert!((260.0..305.0).contains(&v_max), "top speed {v_max} km/h");
+    let lean_r = lap.lean.iter().cloned().fold(0.0, f64::max).to_degrees();
+    let lean_l = lap.lean.iter().cloned().fold(0.0, f64::min).to_degrees();
+    assert!(
+        lean_r > 50.0 && lean_l < -50.0,
+        "lean both ways: {lean_l} .. {lean_r} deg"
+    );
+    let a_max = lap.a_x.iter().cloned().fold(0.0, f64::max);
+    let a_min = lap.a_x.iter().cloned().fold(0.0, f64::min);
+    assert!(
+        (6.0..12.5).contains(&a_max) && (-12.5..-8.0).contains(&a_min),
+        "accelerations {a_min} .. {a_max} m/s^2"
+    );
+    // The plan is consistent: the time is the integral of ds / v.
+    let t: f64 = lap.v.iter().map(|v| 2.0 / v).sum();
+    assert!((t - lap.time).abs() < 0.01 * lap.time);
+}
+
+#[test]
+fn every_shipped_circuit_gets_a_plan() {
+    let e = envelope();
+    for (name, _) in track::BUILT_IN_LINES {
+        let lap = lapsim::plan(
+            &e,
+            &Track::new(&track::race_line(name).unwrap()).unwrap(),
+            2.0,
+        );
+        let v_max = lap.v.iter().cloned().fold(0.0, f64::max) * 3.6;
+        eprintln!(
+            "{name}: planned lap {:.2} s, top speed {v_max:.0} km/h",
+            lap.time
+        );
+        assert!(lap.time > 80.0 && lap.time < 150.0 && v_max > 200.0);
+    }
+}

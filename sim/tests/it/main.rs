@@ -1,0 +1,9 @@
+//! Integration tests of the simulator: coast-down and energy balance,
+//! steady turns, the lap plan, the logger's channels, stability, races.
+
+mod coastdown;
+mod cornering;
+mod lapsim;
+mod logger;
+mod race;
+mod stability;

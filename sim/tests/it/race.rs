@@ -1,0 +1,83 @@
+//! The default race: the racing rider rides the full model for 21 laps of
+//! the default circuit (Catalunya). Every lap completes, the telemetry looks like a Moto2 race as
+//! the thesis describes it (Table 5.1, Fig. 1.1, Sec. 5.3), each flying lap
+//! is within 10 % of the rider's quasi-steady plan and the energy balance
+//! over the race closes.
+
+use runtime::bike::lean_angle;
+use sim::race::Settings;
+use sim::race::output::Tally;
+use sim::race::setup::Race;
+
+#[test]
+fn the_default_21_lap_race_looks_like_a_moto2_race() {
+    let mut race = Race::new(sim::race::setup::DEFAULT_TRACK, 1).expect("race setup");
+    let m = race.bike.model.clone();
+    let mut tally = Tally::default();
+    let fin = race
+        .run(
+            21,
+            &Settings::default(),
+            &mut |s| {
+                let mut a = [[0.0; 3]; 3];
+                generated::racebike::f_AIC(&m, &s.state.y, &mut a);
+                let a_ic = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
+                let lean = lean_angle(&a_ic, &s.loads.contact_h.axes[2]).to_degrees();
+                tally.observe(s, lean);
+            },
+            &mut |_| {},
+        )
+        .unwrap_or_else(|stop| panic!("{stop}"));
+    let sm = &tally.summary;
+    assert_eq!(fin.lap_times.len(), 21, "every lap completes");
+    // Each flying lap within 10 % of the plan (the rider uses its envelope).
+    let plan = race.rider.plan.time;
+    for (i, t) in fin.lap_times.iter().enumerate() {
+        assert!(
+            *t < 1.10 * plan,
+            "lap {}: {t} s against the plan's {plan} s",
+            i + 1
+        );
+    }
+    // Lean peaks both ways between 50 and 62 deg (Table 5.1).
+    assert!(
+        (50.0..62.0).contains(&sm.lean_right_deg) && (-62.0..-50.0).contains(&sm.lean_left_deg),
+        "lean {} .. {} deg",
+        sm.lean_left_deg,
+        sm.lean_right_deg
+    );
+    // Longitudinal acceleration and deceleration peaks of 8-12 m/s^2 (0.5 s windows).
+    assert!(
+        (8.0..12.0).contains(&sm.accel_max) && (8.0..12.0).contains(&sm.decel_max),
+        "accel {} decel {} m/s^2",
+        sm.accel_max,
+        sm.decel_max
+    );
+    // Drive slip of a few per cent on the straights.
+    assert!(
+        (0.02..0.10).contains(&sm.drive_slip_straights),
+        "drive slip {}",
+        sm.drive_slip_straights
+    );
+    // Top speed on the longest straight 270-305 km/h (Table 5.1: 282 km/h;
+    // Catalunya's main straight ends near 274 km/h, the bike's terminal
+    // speed is ~297 km/h).
+    assert!(
+        (270.0..305.0).contains(&sm.top_speed_kmh),
+        "top speed {} km/h",
+        sm.top_speed_kmh
+    );
+    // Work of all non-gravitational forces = change of kinetic + potential
+    // energy. The work is integrated with the same RK4 stages as the state,
+    // so the balance is the augmented system's first integral and its error
+    // is the integration error: measured 2.4e-8 of the gross work per lap at
+    // h = 1 ms and 2e-7 .. 2e-5 at the race's h = 5 ms (the O(h^4) growth,
+    // 625x, plus non-smooth events: tyres leaving the road, end stops).
+    let change = fin.energy.1 - fin.energy.0;
+    assert!(
+        (change - fin.work).abs() < 1e-4 * fin.gross_work,
+        "energy change {change} J, work {} J, gross {} J",
+        fin.work,
+        fin.gross_work
+    );
+}

@@ -1,0 +1,196 @@
+//! Telemetry CSV: round trip through the writer, unit conversion from a
+//! units row, a channel map for another naming scheme, and one clear error
+//! per failure kind naming the channel, the line and the problem.
+
+use telemetry::{self, ChannelMap, Telemetry, TelemetryError};
+
+const REQ: [&str; 4] = ["Time", "vWhF", "aLean", "xSuspF"];
+
+fn sample() -> Telemetry {
+    Telemetry {
+        names: REQ.iter().map(|s| s.to_string()).collect(),
+        units: vec!["s".into(), "km/h".into(), "deg".into(), "mm".into()],
+        columns: vec![
+            vec![0.0, 0.01, 0.02, 0.03],
+            vec![100.0, 101.5, 103.0, 104.2],
+            vec![-10.0, -12.5, -15.0, -17.25],
+            vec![30.0, 31.0, 32.5, 33.0],
+        ],
+    }
+}
+
+#[test]
+fn written_telemetry_reads_back_with_its_units_row() {
+    let t = sample();
+    let mut buf = Vec::new();
+    t.write_csv(&mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    assert!(text.starts_with("Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n"));
+    let back = telemetry::read_csv(&text, "t.csv", &ChannelMap::default(), &REQ).unwrap();
+    assert_eq!(back, t);
+}
+
+#[test]
+fn units_are_converted_and_other_names_mapped() {
+    let text = "t,speed_front,lean,fork\nms,m/s,rad,m\n0,27.7778,0.1,0.03\n10,28.0,0.2,0.031\n";
+    let map = ChannelMap::from_toml(
+        "[channels]\nTime = \"t\"\nvWhF = \"speed_front\"\naLean = \"lean\"\nxSuspF = \"fork\"\n",
+        "map.toml",
+    )
+    .unwrap();
+    let t = telemetry::read_csv(text, "logger.csv", &map, &REQ).unwrap();
+    assert!((t.column("Time").unwrap()[1] - 0.01).abs() < 1e-15);
+    assert!((t.column("vWhF").unwrap()[0] - 100.0).abs() < 1e-3);
+    assert!((t.column("aLean").unwrap()[1] - 0.2f64.to_degrees()).abs() < 1e-12);
+    assert!((t.column("xSuspF").unwrap()[0] - 30.0).abs() < 1e-12);
+    assert!(matches!(
+        ChannelMap::from_toml("[channels]\nspeed = \"x\"\n", "m.toml"),
+        Err(TelemetryError::Format { .. })
+    ));
+}
+
+#[test]
+fn each_failure_kind_names_channel_line_and_problem() {
+    let h = "Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n";
+    let cases: [(String, &str); 8] = [
+        (
+            "Time,vWhF,xSuspF\n0,1,2\n".into(),
+            "t.csv: missing channel aLean",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,101,1\n"),
+            "t.csv:4: 3 fields, the header has 4",
+        ),
+        (
+            "Time,vWhF,aLean,xSuspF\ns,furlong/fortnight,deg,mm\n0,1,1,1\n".into(),
+            "channel vWhF: unit `furlong/fortnight` cannot be converted to `km/h`",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,fast,1,30\n"),
+            "t.csv:4: channel vWhF: `fast` is not a number",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,100,NaN,30\n"),
+            "t.csv:4: channel aLean: `NaN` is not finite",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,100,1,30\n0.01,100,1,30\n"),
+            "t.csv:5: channel Time: 0.01 s duplicates the previous 0.01 s",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,100,1,30\n0.02,100,1,30\n0.5,100,1,30\n"),
+            "t.csv:6: channel Time: gap of 0.48 s after 0.02 s",
+        ),
+        (
+            format!("{h}0,100,1,30\n0.01,100,95,30\n"),
+            "t.csv:4: channel aLean: 95 deg is outside the plausible range -80 .. 80 deg",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = telemetry::read_csv(&text, "t.csv", &ChannelMap::default(), &REQ)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{e:?} lacks {want:?}");
+    }
+    let e = telemetry::read_csv(
+        "Time,vWhF,aLean,xSuspF\n0.5,1,1,1\n0.2,1,1,1\n",
+        "t.csv",
+        &ChannelMap::default(),
+        &REQ,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("t.csv:3: channel Time: 0.2 s goes back before the previous 0.5 s"),
+        "{e}"
+    );
+}
+
+/// A long file is parsed in two halves on two threads: rows, values and the
+/// line numbers of errors are those of the file, the first error in file
+/// order wins, and a multi-byte character at the split does not break it.
+#[test]
+fn a_long_file_reads_in_order_with_file_line_numbers() {
+    let row = |k: usize, v: &str| format!("{},{v},1,30\n", k as f64 * 0.01);
+    let file = |bad: &[(usize, &str)]| {
+        let mut t = String::from("Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n");
+        for k in 0..2000 {
+            let line = k + 3;
+            let v = bad
+                .iter()
+                .find(|(l, _)| *l == line)
+                .map_or(format!("{}", 100 + k % 7), |(_, v)| v.to_string());
+            t.push_str(&row(k, &v));
+        }
+        t
+    };
+    let tel = telemetry::read_csv(&file(&[]), "t.csv", &ChannelMap::default(), &REQ).unwrap();
+    let v = tel.column("vWhF").unwrap();
+    assert_eq!(v.len(), 2000);
+    assert!(
+        v.iter()
+            .enumerate()
+            .all(|(k, x)| (x - (100 + k % 7) as f64).abs() < 1e-12)
+    );
+    let t = tel.column("Time").unwrap();
+    assert!(t.windows(2).all(|w| w[1] > w[0]));
+    let err = |bad: &[(usize, &str)]| {
+        telemetry::read_csv(&file(bad), "t.csv", &ChannelMap::default(), &REQ)
+            .unwrap_err()
+            .to_string()
+    };
+    // Second half, with a non-ASCII text.
+    let e = err(&[(1900, "f\u{e4}st")]);
+    assert!(
+        e.contains("t.csv:1900: channel vWhF: `f\u{e4}st` is not a number"),
+        "{e}"
+    );
+    // Both halves: the earlier one is reported.
+    let e = err(&[(120, "x"), (1900, "y")]);
+    assert!(e.contains("t.csv:120:"), "{e}");
+    // Non-ASCII characters around the middle of the file are not a split point.
+    let e = err(&[
+        (1000, "\u{b0}\u{b0}\u{b0}\u{b0}\u{b0}"),
+        (1001, "\u{b0}\u{b0}\u{b0}"),
+    ]);
+    assert!(e.contains("t.csv:1000:"), "{e}");
+}
+
+#[test]
+fn table_5_1_has_its_twenty_channels_with_units() {
+    let names: Vec<&str> = telemetry::channels::TABLE_5_1
+        .iter()
+        .map(|c| c.name)
+        .collect();
+    assert_eq!(names.len(), 20);
+    for n in [
+        "Time",
+        "NTime",
+        "NLap",
+        "vWhF",
+        "vWhR",
+        "aLean",
+        "cWheelFn",
+        "cWheelRn",
+        "xSuspF",
+        "xSuspR",
+        "TPMS_FrontPres",
+        "TPMS_RearPres",
+        "TEng",
+        "nEngine720",
+        "MRiderTrq",
+        "rThrottle1",
+        "pBrakeF",
+        "pBrakeR",
+        "aSteer",
+        "X2_Pub_LastID",
+    ] {
+        assert!(names.contains(&n), "{n}");
+    }
+    assert_eq!(
+        telemetry::channels::convert(2861.0, "U/min", "rpm"),
+        Some(2861.0)
+    );
+    assert!((telemetry::channels::convert(20.0, "degC", "K").unwrap() - 293.15).abs() < 1e-12);
+    assert_eq!(telemetry::channels::convert(1.0, "bar", "km/h"), None);
+}
