@@ -4,14 +4,15 @@
 //! lap plan ([`lapsim`]), steady-turn trims ([`trim`]), linear stability
 //! ([`stability`]), the circle-holding rider ([`rider`]), the racing
 //! rider's gain schedule ([`schedule`]), the race loop with its racing
-//! rider, set-up and recorder ([`race`]) and what the logger's sensors read
-//! ([`sensors`]). Built on the engine (`runtime`); writes `telemetry`.
+//! rider, set-up and recorder ([`race`]), what the logger's sensors read
+//! ([`sensors`]) and their noise model ([`sensor_model`]). Built on the engine (`runtime`); writes `telemetry`.
 #![warn(missing_docs)]
 
 pub mod lapsim;
 pub mod race;
 pub mod rider;
 pub mod schedule;
+pub mod sensor_model;
 pub mod sensors;
 pub mod stability;
 pub mod trim;

@@ -18,49 +18,8 @@ use crate::sensors::{self as logger, Controls};
 use telemetry::logger::LoggerSetup;
 use telemetry::channels;
 
-/// Sensor model of one channel: white noise, quantisation step, offset spread.
-#[derive(Clone, Copy, Debug)]
-struct Sensor {
-    noise: f64,
-    step: f64,
-    offset_sd: f64,
-}
+use crate::sensor_model::SensorModel;
 
-/// The sensor model per channel (logger units). Channels not listed are
-/// exact (time, lap counter, section id) or constant (TPMS, coolant).
-fn sensor(name: &str) -> Option<Sensor> {
-    let s = |noise, step, offset_sd| {
-        Some(Sensor {
-            noise,
-            step,
-            offset_sd,
-        })
-    };
-    match name {
-        "vWhF" | "vWhR" => s(0.1, 0.01, 0.0),
-        "aLean" => s(0.2, 0.01, 0.3),
-        "cWheelFn" | "cWheelRn" => s(0.02, 0.01, 0.0),
-        // Suspension potentiometers are zeroed at full extension (bike on
-        // stands, wheels hanging) before a session, as teams do: what is
-        // left is the repeatability of that zero, ~0.05 mm. At the top-out
-        // stop, where the accelerating bike's fork sits, 0.5 mm of zero
-        // error would be 200 N of front load: over four seeds it cost the
-        // identification up to 3.5 % of c_D(0), 0.25 of c_L and 0.16 of
-        // c_pitch (0.05 mm: 1.9 %, 0.044, 0.018).
-        "xSuspF" | "xSuspR" => s(0.2, 0.1, 0.05),
-        "nEngine720" => s(10.0, 1.0, 0.0),
-        "MRiderTrq" => s(0.5, 0.1, 0.0),
-        "rThrottle1" => s(0.2, 0.1, 0.0),
-        "pBrakeF" | "pBrakeR" => s(0.05, 0.01, 0.05),
-        "aSteer" => s(0.05, 0.01, 0.1),
-        // GPS: ~0.5 m horizontal (in degrees), 1 m vertical.
-        "GPS_Latitude" | "GPS_Longitude" => s(4.5e-6, 1e-7, 0.0),
-        "GPS_Altitude" => s(1.0, 0.1, 0.0),
-        "IMU_AccX" | "IMU_AccY" | "IMU_AccZ" => s(0.05, 0.001, 0.05),
-        "IMU_RateX" | "IMU_RateY" | "IMU_RateZ" => s(0.1, 0.01, 0.2),
-        _ => None,
-    }
-}
 
 /// Race summary.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -134,6 +93,9 @@ pub struct Recorder {
     model: generated::racebike::Model,
     rng: StdRng,
     offsets: Vec<f64>,
+    /// Noise, quantisation and zero spreads per channel (the shipped
+    /// `model-spec/racebike-sensors.toml` unless replaced before the first sample).
+    pub sensor_model: SensorModel,
     header_written: bool,
     /// The summary so far.
     pub tally: Tally,
@@ -218,6 +180,7 @@ impl Recorder {
             model,
             rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
             offsets: Vec::new(),
+            sensor_model: SensorModel::default(),
             header_written: false,
             sensors: true,
             tally: Tally {
@@ -261,7 +224,7 @@ impl Recorder {
                     .map(|(n, _)| channels::find(n).map_or("", |c| c.unit)),
             )?;
             for (n, _) in &sample {
-                let sd = sensor(n).map_or(0.0, |x| x.offset_sd);
+                let sd = self.sensor_model.get(n).map_or(0.0, |x| x.offset_sd);
                 let off = if sd > 0.0 {
                     Normal::new(0.0, sd).expect("finite").sample(&mut self.rng)
                 } else {
@@ -276,7 +239,7 @@ impl Recorder {
         }
         let mut row = Vec::with_capacity(sample.len());
         for (k, (n, v)) in sample.iter().enumerate() {
-            let value = match sensor(n).filter(|_| self.sensors) {
+            let value = match self.sensor_model.get(n).filter(|_| self.sensors) {
                 Some(x) => {
                     let noisy = v
                         + self.offsets[k]

@@ -24,6 +24,7 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
 
+use model_spec::paramfile::ParamFile;
 use runtime::bike::Loads;
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
@@ -32,9 +33,33 @@ use crate::lapsim::Lap;
 use crate::schedule::{Schedule, coords};
 use runtime::track::Track;
 
-/// How the rider rides (defaults: `RiderStyle::default()`).
+/// The racing rider's tunables, as shipped in `model-spec/racebike-rider.toml`.
+pub const RIDER_FILE: &str = include_str!("../../../model-spec/racebike-rider.toml");
+/// How diagnostics name [`RIDER_FILE`].
+pub const RIDER_LABEL: &str = "model-spec/racebike-rider.toml";
+
+/// [`RIDER_FILE`], parsed once per process.
+pub fn shipped_rider() -> Result<&'static ParamFile, &'static model_spec::SpecError> {
+    static PARSED: std::sync::OnceLock<Result<ParamFile, Box<model_spec::SpecError>>> =
+        std::sync::OnceLock::new();
+    PARSED
+        .get_or_init(|| ParamFile::parse(RIDER_FILE, RIDER_LABEL))
+        .as_ref()
+        .map_err(|e| &**e)
+}
+
+/// How the rider rides: every tunable of the racing rider, SI. The values,
+/// their units and why they are what they are live in
+/// `model-spec/racebike-rider.toml` (the one [`Default`]); a team or a test
+/// changes a field, or loads another file with [`RiderStyle::from_file`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct RiderStyle {
+    /// Share of the full model's steady-turn lateral limit the plan uses.
+    pub grip_share: f64,
+    /// Largest planned lateral acceleration, m/s^2.
+    pub lateral_cap: f64,
+    /// Deceleration the plan uses, m/s^2.
+    pub decel_max: f64,
     /// Share of the planned speed, mean over laps.
     pub pace: f64,
     /// Lap-to-lap standard deviation of the pace.
@@ -47,36 +72,83 @@ pub struct RiderStyle {
     pub speed_gain: f64,
     /// Largest steering torque, N m.
     pub steer_limit: f64,
-    /// Rear slip above which traction control cuts the throttle.
+    /// Time constant of throttle and brake application, s.
+    pub lag: f64,
+    /// Time constant of the front load as the rider feels it, s.
+    pub front_feel: f64,
+    /// Shortest time between gear shifts, s.
+    pub shift_time: f64,
+    /// Engine speed share of the rev limit at which the rider upshifts.
+    pub upshift_rev_share: f64,
+    /// Largest engine speed share of the rev limit after a downshift.
+    pub downshift_rev_share: f64,
+    /// Rear slip above which traction control cuts the throttle upright
+    /// (and beyond which, braking, a wheel feels locked).
     pub slip_limit: f64,
-    /// Front load share of the static load below which anti-wheelie cuts the throttle.
+    /// Traction control's slip target at the lean limit.
+    pub corner_slip: f64,
+    /// Slip band over which throttle or brake are eased to zero.
+    pub slip_band: f64,
+    /// Share of the rear's lateral limit at which no drive is left.
+    pub lateral_reserve: f64,
+    /// Share of the rear's longitudinal friction used for drive.
+    pub drive_share: f64,
+    /// Front load share of the static load below which anti-wheelie caps the drive.
     pub wheelie_share: f64,
     /// Share of the braking force on the front.
     pub front_brake_share: f64,
     /// Share of the rear's friction the rider uses for braking.
     pub rear_brake_share: f64,
-    /// Shortest time between gear shifts, s.
-    pub shift_time: f64,
-    /// Time constant of throttle and brake application, s.
-    pub lag: f64,
+    /// Lowest share of the rear's braking budget near the lean limit.
+    pub rear_brake_min_free: f64,
+    /// Rear load (share of the static front load) with the front brake released.
+    pub stoppie_floor: f64,
+    /// Rear load band above the floor over which the front brake returns.
+    pub stoppie_band: f64,
+}
+
+impl RiderStyle {
+    /// The tunables of a rider parameter file (the format of
+    /// `model-spec/racebike-rider.toml`); a missing parameter or a wrong
+    /// unit names the file, line and column.
+    pub fn from_file(f: &ParamFile) -> Result<RiderStyle, Box<model_spec::SpecError>> {
+        let one = |n: &str| f.get(n, "1");
+        Ok(RiderStyle {
+            grip_share: one("rider_grip_share")?,
+            lateral_cap: f.get("rider_lateral_cap", "m/s^2")?,
+            decel_max: f.get("rider_decel_max", "m/s^2")?,
+            pace: one("rider_pace")?,
+            pace_sd: one("rider_pace_sd")?,
+            line_sd: f.get("rider_line_sd", "m")?,
+            preview: f.get("rider_preview", "s")?,
+            speed_gain: f.get("rider_speed_gain", "1/s")?,
+            steer_limit: f.get("rider_steer_limit", "N m")?,
+            lag: f.get("rider_lag", "s")?,
+            front_feel: f.get("rider_front_feel", "s")?,
+            shift_time: f.get("rider_shift_time", "s")?,
+            upshift_rev_share: one("rider_upshift_rev_share")?,
+            downshift_rev_share: one("rider_downshift_rev_share")?,
+            slip_limit: one("rider_slip_limit")?,
+            corner_slip: one("rider_corner_slip")?,
+            slip_band: one("rider_slip_band")?,
+            lateral_reserve: one("rider_lateral_reserve")?,
+            drive_share: one("rider_drive_share")?,
+            wheelie_share: one("rider_wheelie_share")?,
+            front_brake_share: one("rider_front_brake_share")?,
+            rear_brake_share: one("rider_rear_brake_share")?,
+            rear_brake_min_free: one("rider_rear_brake_min_free")?,
+            stoppie_floor: one("rider_stoppie_floor")?,
+            stoppie_band: one("rider_stoppie_band")?,
+        })
+    }
 }
 
 impl Default for RiderStyle {
+    /// The shipped rider (`model-spec/racebike-rider.toml`, compiled in and
+    /// checked by the tests).
     fn default() -> Self {
-        RiderStyle {
-            pace: 0.97,
-            pace_sd: 0.004,
-            line_sd: 0.15,
-            preview: 0.3,
-            speed_gain: 2.0,
-            steer_limit: 120.0,
-            slip_limit: 0.10,
-            wheelie_share: 0.1,
-            front_brake_share: 0.9,
-            rear_brake_share: 0.3,
-            shift_time: 0.25,
-            lag: 0.05,
-        }
+        let f = shipped_rider().expect("shipped rider file parses (tested)");
+        RiderStyle::from_file(f).expect("shipped rider file is complete (tested)")
     }
 }
 
@@ -140,9 +212,6 @@ pub struct BikeFacts {
     /// Lateral friction limit of the rear tyre, F_y,max / F_z.
     pub fy_max: f64,
 }
-
-/// Time constant of the front load the rider's anti-wheelie acts on, s.
-const FRONT_FEEL: f64 = 0.1;
 
 /// Linear interpolation of a periodic station table.
 fn at_station(lap: &Lap, values: &[f64], s: f64) -> f64 {
@@ -228,9 +297,11 @@ impl Rider {
         let dt = (t - self.last_t).clamp(0.0, 1.0);
         self.last_t = t;
         // The front load as the rider feels it, through the bars and the
-        // pitch, not the tyre's wheel-hop ripple (first order, FRONT_FEEL s).
+        // pitch, not the tyre's wheel-hop ripple (first order over the style's
+        // front_feel).
         self.front_feel = if self.front_feel.is_finite() {
-            self.front_feel + (1.0 - (-dt / FRONT_FEEL).exp()) * (last.tyre_v.fz - self.front_feel)
+            self.front_feel
+                + (1.0 - (-dt / self.style.front_feel).exp()) * (last.tyre_v.fz - self.front_feel)
         } else {
             last.tyre_v.fz
         };
@@ -263,11 +334,11 @@ impl Rider {
         let d = &self.driveline;
         let road = v / r;
         if t - self.last_shift > self.style.shift_time {
-            if self.gear < 6 && d.engine_speed(omega.max(road), self.gear) > 0.96 * d.rev_limit {
+            if self.gear < 6 && d.engine_speed(omega.max(road), self.gear) > self.style.upshift_rev_share * d.rev_limit {
                 self.gear += 1;
                 self.last_shift = t;
             } else if self.gear > 1
-                && d.engine_speed(road, self.gear - 1) < 0.9 * d.rev_limit
+                && d.engine_speed(road, self.gear - 1) < self.style.downshift_rev_share * d.rev_limit
                 && d.wheel_torque(road, self.gear - 1, 1.0) > d.wheel_torque(road, self.gear, 1.0)
             {
                 self.gear -= 1;
@@ -284,9 +355,10 @@ impl Rider {
         let fz_r = last.tyre_h.fz;
         let used_y = (last.tyre_h.fy.abs() / (self.bike.fy_max * fz_r).max(1.0)).min(1.0);
         // (The tyre's lateral force saturates smoothly, so the rider keeps a
-        // quarter of it in reserve.)
-        let reserve = (used_y / 0.75).min(1.0);
-        let drive_max = 0.8 * self.bike.fx_max * fz_r * (1.0 - reserve * reserve).sqrt() * r;
+        // share of it in reserve.)
+        let reserve = (used_y / self.style.lateral_reserve).min(1.0);
+        let drive_max =
+            self.style.drive_share * self.bike.fx_max * fz_r * (1.0 - reserve * reserve).sqrt() * r;
         let want = want.min(drive_max.max(closed));
         let mut throttle = if wot > closed {
             ((want - closed) / (wot - closed)).clamp(0.0, 1.0)
@@ -299,11 +371,12 @@ impl Rider {
         let a_lim = self.schedule.lateral_limit(v);
         let corner = (v * v * kappa.abs() / a_lim).min(1.0);
         let free = (1.0 - corner * corner).max(0.0).sqrt();
-        let slip_target = 0.02 + (self.style.slip_limit - 0.02) * free;
+        let slip_target =
+            self.style.corner_slip + (self.style.slip_limit - self.style.corner_slip) * free;
         // Traction control and anti-wheelie.
         let slip = last.tyre_h.slip_x;
         if slip > slip_target {
-            throttle *= (1.0 - (slip - slip_target) / 0.03).max(0.0);
+            throttle *= (1.0 - (slip - slip_target) / self.style.slip_band).max(0.0);
         }
         // Anti-wheelie: the drive force may grow only by what the front load
         // above its floor can give up through the load transfer
@@ -320,7 +393,7 @@ impl Rider {
         // the rear's budget (the rider blips the throttle against the
         // slipper clutch when it is exceeded); the front takes the rest.
         let rear_budget =
-            self.style.rear_brake_share * free.max(0.3) * self.bike.fx_max * last.tyre_h.fz * r;
+            self.style.rear_brake_share * free.max(self.style.rear_brake_min_free) * self.bike.fx_max * last.tyre_h.fz * r;
         let brake = (closed - want).max(0.0);
         if want < closed && -closed > rear_budget {
             throttle = ((-rear_budget - closed) / (wot - closed)).clamp(0.0, 1.0);
@@ -329,14 +402,14 @@ impl Rider {
         let mut t_rear = (brake * (1.0 - self.style.front_brake_share))
             .min((rear_budget + drive.min(0.0)).max(0.0));
         let mut t_front = brake - t_rear;
-        // Ease the front brake as the rear wheel unloads (stoppie): full
-        // brake while the rear carries a quarter of the static front load or
-        // more, none at a tenth.
+        // Ease the front brake as the rear wheel unloads (stoppie): none at
+        // the floor's share of the static front load, full a band above it.
         let rear = last.tyre_h.fz / self.bike.front_static;
-        t_front *= ((rear - 0.1) / 0.15).clamp(0.0, 1.0);
+        t_front *= ((rear - self.style.stoppie_floor) / self.style.stoppie_band).clamp(0.0, 1.0);
         // The rider feels a wheel starting to lock and eases that brake.
         let limit = self.style.slip_limit;
-        let ease = |slip: f64| (1.0 + (slip + limit) / 0.03).clamp(0.0, 1.0);
+        let band = self.style.slip_band;
+        let ease = |slip: f64| (1.0 + (slip + limit) / band).clamp(0.0, 1.0);
         t_front *= ease(last.tyre_v.slip_x.min(0.0));
         t_rear *= ease(last.tyre_h.slip_x.min(0.0));
         // Hands and feet are not switches: throttle and brake torques follow

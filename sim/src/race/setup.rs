@@ -3,7 +3,7 @@
 //! envelope with the full model's lateral limit, the lap plan and the rider.
 
 
-use super::rider::{BikeFacts, Rider, RiderStyle};
+use super::rider::{BikeFacts, Rider, RiderStyle, shipped_rider};
 use super::{Finished, Settings, Snapshot, Stop};
 use runtime::bike::{Bike, shipped_forces};
 use runtime::forces::driveline::Driveline;
@@ -20,24 +20,19 @@ pub const DEFAULT_TRACK: &str = "Catalunya";
 /// Grid speeds of the rider's schedule, m/s (10 to 295 km/h).
 pub const SCHEDULE_SPEEDS: [f64; 8] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 82.0];
 
-/// Share of the full model's steady-turn lateral limit the rider plans with
-/// (the rest is the margin for transients: lean changes, trail braking).
-pub const GRIP_SHARE: f64 = 0.85;
-
-/// Largest lateral acceleration the rider plans with at any speed, m/s^2:
-/// the steady lean there is ~57 deg (trims at 20-40 m/s), which leaves the
-/// transients below the 62 deg of Table 5.1's lean peaks.
-pub const LATERAL_CAP: f64 = 11.0;
-
 /// Why a race cannot be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
     /// The circuit or its race line could not be read.
     #[error(transparent)]
     Track(#[from] TrackError),
-    /// The parameter file is incomplete.
-    #[error("{0}")]
-    Params(String),
+    /// A parameter file is incomplete or has a wrong unit (the diagnostic
+    /// names file, line and column).
+    #[error(transparent)]
+    Params(#[from] Box<model_spec::SpecError>),
+    /// A shipped parameter file does not parse (a defect the tests catch).
+    #[error(transparent)]
+    Shipped(&'static model_spec::SpecError),
     /// The schedule could not be built.
     #[error("rider schedule: {0}")]
     Schedule(String),
@@ -120,16 +115,14 @@ impl Race {
         schedule: Schedule,
         seed: u64,
     ) -> Result<Race, SetupError> {
-        let f = shipped_forces().map_err(|e| SetupError::Params(e.to_string()))?;
-        let driveline = Driveline::from_file(f).map_err(|e| SetupError::Params(e.to_string()))?;
-        let decel = f
-            .get("rider_decel_max", "m/s^2")
-            .map_err(|e| SetupError::Params(e.to_string()))?;
+        let f = shipped_forces().map_err(SetupError::Shipped)?;
+        let driveline = Driveline::from_file(f)?;
+        let style = RiderStyle::from_file(shipped_rider().map_err(SetupError::Shipped)?)?;
         let table = schedule
             .speeds
             .iter()
             .zip(&schedule.limit)
-            .map(|(v, a)| (*v, (a * GRIP_SHARE).min(LATERAL_CAP)))
+            .map(|(v, a)| (*v, (a * style.grip_share).min(style.lateral_cap)))
             .collect();
         // The bike's own static geometry (MODEL.md's figures for the shipped
         // spec), computed from the generated functions: a spec edit moves the
@@ -137,7 +130,14 @@ impl Race {
         let geometry = bike.static_geometry();
         let (wheelbase, cog_height, front_share) =
             (geometry.wheelbase, geometry.cog_height, geometry.front_share);
-        let envelope = Envelope::new(&bike, &driveline, decel, wheelbase, cog_height, front_share)
+        let envelope = Envelope::new(
+            &bike,
+            &driveline,
+            style.decel_max,
+            wheelbase,
+            cog_height,
+            front_share,
+        )
             .with_lateral_limit(table);
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let facts = BikeFacts {
@@ -153,7 +153,7 @@ impl Race {
             line,
             plan,
             driveline,
-            RiderStyle::default(),
+            style,
             facts,
             seed,
         );

@@ -15,7 +15,7 @@ fn envelope() -> Envelope {
     Envelope::new(
         &bike,
         &Driveline::from_file(&f).unwrap(),
-        f.get("rider_decel_max", "m/s^2").unwrap(),
+        sim::race::RiderStyle::default().decel_max,
         1.3755,
         0.595,
         0.486,

@@ -5,5 +5,6 @@ mod coastdown;
 mod cornering;
 mod lapsim;
 mod logger;
+mod params;
 mod race;
 mod stability;
