@@ -130,7 +130,8 @@ pub fn run(cli: Cli) -> Result<()> {
             aero,
             out,
         } => {
-            let out = out.unwrap_or_else(|| crate::commands::simulate::fresh_dir(&track, laps, seed));
+            let out =
+                out.unwrap_or_else(|| crate::commands::simulate::fresh_dir(&track, laps, seed));
             let aero = match aero {
                 Aero::Default => None,
                 Aero::AppendixB => Some(runtime::forces::aero::AeroCoefficients::AppendixB),

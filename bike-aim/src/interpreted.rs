@@ -29,7 +29,9 @@ impl Interpreted {
     pub fn from_generated(model: codegen::Generated, spec: &model_spec::Spec) -> Self {
         let params: Vec<f64> = spec.params.iter().map(|p| p.value).collect();
         let mut out = vec![Vec::new()];
-        model.derive.eval(&[], &params, &[], &mut Vec::new(), &mut out);
+        model
+            .derive
+            .eval(&[], &params, &[], &mut Vec::new(), &mut out);
         let by_name = model
             .programs
             .iter()

@@ -24,15 +24,13 @@ fn bench_codegen(c: &mut Criterion) {
     g.sample_size(20);
     g.bench_function("derive_and_lower_racebike", |b| {
         b.iter(|| {
-            let spec =
-                model_spec::parse(black_box(RACEBIKE_SPEC), "racebike.toml").unwrap();
+            let spec = model_spec::parse(black_box(RACEBIKE_SPEC), "racebike.toml").unwrap();
             black_box(codegen::generate(&spec, "racebike.toml"))
         })
     });
     g.bench_function("derive_lower_and_emit_rust", |b| {
         b.iter(|| {
-            let spec =
-                model_spec::parse(black_box(RACEBIKE_SPEC), "racebike.toml").unwrap();
+            let spec = model_spec::parse(black_box(RACEBIKE_SPEC), "racebike.toml").unwrap();
             black_box(codegen::generate(&spec, "racebike.toml").rust())
         })
     });

@@ -312,6 +312,78 @@ fn groups(model: &Generated) -> TokenStream {
 /// The whole generated file.
 pub fn rust_source(model: &Generated) -> String {
     let g = &model.graph;
+    let (ny, nz) = (
+        Literal::usize_unsuffixed(model.y_names.len()),
+        Literal::usize_unsuffixed(model.z_names.len()),
+    );
+    let (yn, zn) = (&model.y_names, &model.z_names);
+    let nb = Literal::usize_unsuffixed(model.body_ids.len());
+    let bodies = &model.body_ids;
+    let point_names: Vec<&str> = model.point_names.iter().map(|s| s.as_str()).collect();
+    let npn = Literal::usize_unsuffixed(point_names.len());
+    let tables = tables(model);
+    let params = params_items(model);
+    let model_struct = model_items(model);
+    let file = quote! {
+        /// Number of generalized coordinates (length of y).
+        pub const N_Y: usize = #ny;
+        /// Number of generalized velocities (length of z).
+        pub const N_Z: usize = #nz;
+        /// Names of the generalized coordinates y, in order.
+        pub const Y_NAMES: [&str; #ny] = [#(#yn),*];
+        /// Names of the generalized velocities z, in order.
+        pub const Z_NAMES: [&str; #nz] = [#(#zn),*];
+        /// Body identifiers, in spec order.
+        pub const BODIES: [&str; #nb] = [#(#bodies),*];
+
+        #params
+
+        #model_struct
+
+        /// Named points, in the order of `POINT_POSITIONS` and `POINT_VELOCITIES`.
+        pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
+
+        #tables
+    };
+    // The functions are formatted in two halves in parallel (proc-macro2
+    // tokens are not Send, so each half builds, parses and prints its own
+    // share).
+    let programs: Vec<&Program> = model.programs.iter().collect();
+    let total: usize = programs
+        .iter()
+        .map(|p| p.counts.total() + p.stores.len())
+        .sum();
+    let mut acc = 0;
+    let split = programs
+        .iter()
+        .position(|p| {
+            acc += p.counts.total() + p.stores.len();
+            acc * 2 >= total
+        })
+        .map_or(programs.len(), |i| i + 1);
+    let (first, second) = programs.split_at(split);
+    let head = format_items(vec![file]);
+    let (part1, part2) = rayon::join(
+        || format_items(first.iter().map(|p| function(g, p)).collect()),
+        || {
+            format_items(
+                second
+                    .iter()
+                    .map(|p| function(g, p))
+                    .chain([groups(model)])
+                    .collect(),
+            )
+        },
+    );
+    let mut out = model.header();
+    out.push_str(&head);
+    out.push_str(&part1);
+    out.push_str(&part2);
+    out
+}
+
+/// The `Params` struct with its defaults and array conversions.
+fn params_items(model: &Generated) -> TokenStream {
     let names: Vec<_> = model
         .params
         .iter()
@@ -326,6 +398,41 @@ pub fn rust_source(model: &Generated) -> String {
     let name_strs: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
     let np = Literal::usize_unsuffixed(model.params.len());
     let idx = (0..model.params.len()).map(Literal::usize_unsuffixed);
+    quote! {
+        /// Model parameters in SI units; `Default` holds the spec's values.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        #[allow(non_snake_case)]
+        pub struct Params {
+            #(#[doc = #docs] pub #names: f64,)*
+        }
+
+        impl Default for Params {
+            fn default() -> Self {
+                Params { #(#names: #values,)* }
+            }
+        }
+
+        impl Params {
+            /// Parameter names, in field order.
+            pub const NAMES: [&'static str; #np] = [#(#name_strs),*];
+
+            /// The parameters as an array, in field order.
+            pub fn to_array(&self) -> [f64; #np] {
+                [#(self.#names),*]
+            }
+
+            /// Parameters from an array in field order.
+            pub fn from_array(a: &[f64; #np]) -> Self {
+                Params { #(#names: a[#idx],)* }
+            }
+        }
+    }
+}
+
+/// `ParamError`, `Model` (parameters plus their precomputed terms, with the
+/// checks of the derivation's assumptions) and its `derive` function.
+fn model_items(model: &Generated) -> TokenStream {
+    let g = &model.graph;
     let nk = Literal::usize_unsuffixed(model.derive.def.outputs[0].shape.len());
     let derive_body = body(g, &model.derive);
     let derive_p = if uses(&model.derive, |o| matches!(o, Operand::Param(_))) {
@@ -354,56 +461,7 @@ pub fn rust_source(model: &Generated) -> String {
             return Err(ParamError { message: "every parameter must be finite" });
         }
     };
-    let (ny, nz) = (
-        Literal::usize_unsuffixed(model.y_names.len()),
-        Literal::usize_unsuffixed(model.z_names.len()),
-    );
-    let (yn, zn) = (&model.y_names, &model.z_names);
-    let nb = Literal::usize_unsuffixed(model.body_ids.len());
-    let bodies = &model.body_ids;
-    let point_names: Vec<&str> = model.point_names.iter().map(|s| s.as_str()).collect();
-    let npn = Literal::usize_unsuffixed(point_names.len());
-    let tables = tables(model);
-    let file = quote! {
-        /// Number of generalized coordinates (length of y).
-        pub const N_Y: usize = #ny;
-        /// Number of generalized velocities (length of z).
-        pub const N_Z: usize = #nz;
-        /// Names of the generalized coordinates y, in order.
-        pub const Y_NAMES: [&str; #ny] = [#(#yn),*];
-        /// Names of the generalized velocities z, in order.
-        pub const Z_NAMES: [&str; #nz] = [#(#zn),*];
-        /// Body identifiers, in spec order.
-        pub const BODIES: [&str; #nb] = [#(#bodies),*];
-
-        /// Model parameters in SI units; `Default` holds the spec's values.
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Params {
-            #(#[doc = #docs] pub #names: f64,)*
-        }
-
-        impl Default for Params {
-            fn default() -> Self {
-                Params { #(#names: #values,)* }
-            }
-        }
-
-        impl Params {
-            /// Parameter names, in field order.
-            pub const NAMES: [&'static str; #np] = [#(#name_strs),*];
-
-            /// The parameters as an array, in field order.
-            pub fn to_array(&self) -> [f64; #np] {
-                [#(self.#names),*]
-            }
-
-            /// Parameters from an array in field order.
-            pub fn from_array(a: &[f64; #np]) -> Self {
-                Params { #(#names: a[#idx],)* }
-            }
-        }
-
+    quote! {
         /// Parameters rejected by [`Model::new`].
         #[derive(Clone, Copy, Debug, PartialEq, Eq)]
         pub struct ParamError {
@@ -456,47 +514,7 @@ pub fn rust_source(model: &Generated) -> String {
             #derive_body
             *k
         }
-
-        /// Named points, in the order of `POINT_POSITIONS` and `POINT_VELOCITIES`.
-        pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
-
-        #tables
-    };
-    // The functions are formatted in two halves in parallel (proc-macro2
-    // tokens are not Send, so each half builds, parses and prints its own
-    // share).
-    let programs: Vec<&Program> = model.programs.iter().collect();
-    let total: usize = programs
-        .iter()
-        .map(|p| p.counts.total() + p.stores.len())
-        .sum();
-    let mut acc = 0;
-    let split = programs
-        .iter()
-        .position(|p| {
-            acc += p.counts.total() + p.stores.len();
-            acc * 2 >= total
-        })
-        .map_or(programs.len(), |i| i + 1);
-    let (first, second) = programs.split_at(split);
-    let head = format_items(vec![file]);
-    let (part1, part2) = rayon::join(
-        || format_items(first.iter().map(|p| function(g, p)).collect()),
-        || {
-            format_items(
-                second
-                    .iter()
-                    .map(|p| function(g, p))
-                    .chain([groups(model)])
-                    .collect(),
-            )
-        },
-    );
-    let mut out = model.header();
-    out.push_str(&head);
-    out.push_str(&part1);
-    out.push_str(&part2);
-    out
+    }
 }
 
 /// The structural tables: quaternion index, tyre contacts, M's diagonal

@@ -132,7 +132,11 @@ impl Graph {
     /// The id of the node at arena position `i` (a sweep in topological
     /// order); panics when there is no such node.
     pub fn id_at(&self, i: usize) -> Id {
-        assert!(i < self.nodes.len(), "node {i} of a graph of {}", self.nodes.len());
+        assert!(
+            i < self.nodes.len(),
+            "node {i} of a graph of {}",
+            self.nodes.len()
+        );
         Id(i as u32)
     }
 

@@ -196,28 +196,7 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
         ];
         let cog_b = vec3(g, &body.cog);
         let mut bk = match &joint.kind {
-            JointKind::Floating { .. } => {
-                let mut jw = vec![zero3; nz];
-                for i in 0..3 {
-                    let mut e = [0.0; 3];
-                    e[i] = 1.0;
-                    jw[oz + 3 + i] = g.v_const(e);
-                }
-                let ident = g.m_identity();
-                BodyKin {
-                    a_rb: ident,
-                    r: zero3,
-                    jw_r: jw.clone(),
-                    jw_b: jw.clone(),
-                    jv: vec![zero3; nz],
-                    cog_r: zero3,
-                    jc: vec![],
-                    jw_w: jw,
-                    spin: None,
-                    mass,
-                    inertia,
-                }
-            }
+            JointKind::Floating { .. } => floating_root(g, oz, nz, zero3, mass, inertia),
             kind => {
                 let q = y[oy];
                 let qd = z[oz];
@@ -255,82 +234,24 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                 let pre_t = transpose(&pre);
                 let jw_w_inherited: Vec<V3> =
                     parent.jw_b.iter().map(|c| g.mat_vec(&pre_t, c)).collect();
+                let link = Link {
+                    parent,
+                    pre,
+                    origin,
+                    o_r,
+                    a_rw,
+                    jw_w_inherited,
+                    q,
+                    oz,
+                    zero3,
+                    mass,
+                    inertia,
+                };
                 match kind {
                     JointKind::Revolute { axis } => {
-                        let (cq, sq) = (g.cos(q), g.sin(q));
-                        let rot = g.axis_rotation(*axis, cq, sq);
-                        let rot_t = transpose(&rot);
-                        let a_rb = g.mat_mul(&a_rw, &rot);
-                        let r = g.v_add(&parent.r, &o_r);
-                        let av = g.v_const(*axis);
-                        let axis_r = g.mat_vec(&a_rw, &av);
-                        let mut jw_r = parent.jw_r.clone();
-                        jw_r[oz] = axis_r;
-                        let mut jw_w = jw_w_inherited;
-                        jw_w[oz] = av;
-                        let jw_b: Vec<V3> = jw_w.iter().map(|c| g.mat_vec(&rot_t, c)).collect();
-                        let jv: Vec<V3> = (0..nz)
-                            .map(|j| {
-                                let x = g.cross(&parent.jw_r[j], &o_r);
-                                g.v_add(&parent.jv[j], &x)
-                            })
-                            .collect();
-                        let spin = spin_invariant(spec, c).map(|(_, eq)| {
-                            if let Some((a, b)) = eq {
-                                equalities.push((
-                                    a,
-                                    b,
-                                    format!(
-                                        "{} and {} must be equal: body {} is derived as axisymmetric about its spin axis",
-                                        spec.params[a].name, spec.params[b].name, body.id
-                                    ),
-                                ));
-                            }
-                            Spin { col: oz, axis: *axis }
-                        });
-                        let jw_w = if spin.is_some() { jw_w } else { jw_b.clone() };
-                        BodyKin {
-                            a_rb,
-                            r,
-                            jw_r,
-                            jw_b,
-                            jv,
-                            cog_r: zero3,
-                            jc: vec![],
-                            jw_w,
-                            spin,
-                            mass,
-                            inertia,
-                        }
+                        revolute_child(g, spec, c, *axis, link, &mut equalities)
                     }
-                    JointKind::Prismatic { axis } => {
-                        let av = g.v_const(*axis);
-                        let dir_p = g.mat_vec(&pre, &av);
-                        let s_dir = g.v_scale(q, &dir_p);
-                        let lever_p = g.v_add(&origin, &s_dir);
-                        let lever = g.mat_vec(&parent.a_rb, &lever_p);
-                        let r = g.v_add(&parent.r, &lever);
-                        let mut jv: Vec<V3> = (0..nz)
-                            .map(|j| {
-                                let x = g.cross(&parent.jw_r[j], &lever);
-                                g.v_add(&parent.jv[j], &x)
-                            })
-                            .collect();
-                        jv[oz] = g.mat_vec(&parent.a_rb, &dir_p);
-                        BodyKin {
-                            a_rb: a_rw,
-                            r,
-                            jw_r: parent.jw_r.clone(),
-                            jw_b: jw_w_inherited.clone(),
-                            jv,
-                            cog_r: zero3,
-                            jc: vec![],
-                            jw_w: jw_w_inherited,
-                            spin: None,
-                            mass,
-                            inertia,
-                        }
-                    }
+                    JointKind::Prismatic { axis } => prismatic_child(g, *axis, link),
                     JointKind::Floating { .. } => unreachable!(),
                 }
             }
@@ -359,6 +280,173 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
             .collect(),
         joint_rates,
         equalities,
+    }
+}
+
+/// What a revolute or prismatic child takes from its parent through the
+/// joint frame (parent axes turned by the fixed pre-rotation).
+struct Link {
+    parent: BodyKin,
+    pre: M3,
+    origin: V3,
+    o_r: V3,
+    a_rw: M3,
+    jw_w_inherited: Vec<V3>,
+    q: Id,
+    oz: usize,
+    zero3: V3,
+    mass: Id,
+    inertia: [V3; 3],
+}
+
+/// The root body of a floating joint: its frame is the root frame, its
+/// angular velocity the three chassis rates.
+fn floating_root(
+    g: &mut Graph,
+    oz: usize,
+    nz: usize,
+    zero3: V3,
+    mass: Id,
+    inertia: [V3; 3],
+) -> BodyKin {
+    let mut jw = vec![zero3; nz];
+    for i in 0..3 {
+        let mut e = [0.0; 3];
+        e[i] = 1.0;
+        jw[oz + 3 + i] = g.v_const(e);
+    }
+    let ident = g.m_identity();
+    BodyKin {
+        a_rb: ident,
+        r: zero3,
+        jw_r: jw.clone(),
+        jw_b: jw.clone(),
+        jv: vec![zero3; nz],
+        cog_r: zero3,
+        jc: vec![],
+        jw_w: jw,
+        spin: None,
+        mass,
+        inertia,
+    }
+}
+
+/// A body turning about `axis` relative to its parent; a wheel symmetric
+/// about its axle keeps its carrier frame (and records the parameter
+/// equalities that symmetry needs).
+fn revolute_child(
+    g: &mut Graph,
+    spec: &Spec,
+    c: usize,
+    axis: [f64; 3],
+    link: Link,
+    equalities: &mut Vec<(usize, usize, String)>,
+) -> BodyKin {
+    let Link {
+        parent,
+        origin: _,
+        o_r,
+        a_rw,
+        jw_w_inherited,
+        q,
+        oz,
+        zero3,
+        mass,
+        inertia,
+        ..
+    } = link;
+    let nz = parent.jv.len();
+    let body = &spec.bodies[c];
+
+    let (cq, sq) = (g.cos(q), g.sin(q));
+    let rot = g.axis_rotation(axis, cq, sq);
+    let rot_t = transpose(&rot);
+    let a_rb = g.mat_mul(&a_rw, &rot);
+    let r = g.v_add(&parent.r, &o_r);
+    let av = g.v_const(axis);
+    let axis_r = g.mat_vec(&a_rw, &av);
+    let mut jw_r = parent.jw_r.clone();
+    jw_r[oz] = axis_r;
+    let mut jw_w = jw_w_inherited;
+    jw_w[oz] = av;
+    let jw_b: Vec<V3> = jw_w.iter().map(|c| g.mat_vec(&rot_t, c)).collect();
+    let jv: Vec<V3> = (0..nz)
+        .map(|j| {
+            let x = g.cross(&parent.jw_r[j], &o_r);
+            g.v_add(&parent.jv[j], &x)
+        })
+        .collect();
+    let spin = spin_invariant(spec, c).map(|(_, eq)| {
+            if let Some((a, b)) = eq {
+                equalities.push((
+                    a,
+                    b,
+                    format!(
+                        "{} and {} must be equal: body {} is derived as axisymmetric about its spin axis",
+                        spec.params[a].name, spec.params[b].name, body.id
+                    ),
+                ));
+            }
+            Spin { col: oz, axis: axis }
+        });
+    let jw_w = if spin.is_some() { jw_w } else { jw_b.clone() };
+    BodyKin {
+        a_rb,
+        r,
+        jw_r,
+        jw_b,
+        jv,
+        cog_r: zero3,
+        jc: vec![],
+        jw_w,
+        spin,
+        mass,
+        inertia,
+    }
+}
+
+/// A body sliding along `axis` (in the pre-rotated parent frame).
+fn prismatic_child(g: &mut Graph, axis: [f64; 3], link: Link) -> BodyKin {
+    let Link {
+        parent,
+        pre,
+        origin,
+        a_rw,
+        jw_w_inherited,
+        q,
+        oz,
+        zero3,
+        mass,
+        inertia,
+        ..
+    } = link;
+    let nz = parent.jv.len();
+
+    let av = g.v_const(axis);
+    let dir_p = g.mat_vec(&pre, &av);
+    let s_dir = g.v_scale(q, &dir_p);
+    let lever_p = g.v_add(&origin, &s_dir);
+    let lever = g.mat_vec(&parent.a_rb, &lever_p);
+    let r = g.v_add(&parent.r, &lever);
+    let mut jv: Vec<V3> = (0..nz)
+        .map(|j| {
+            let x = g.cross(&parent.jw_r[j], &lever);
+            g.v_add(&parent.jv[j], &x)
+        })
+        .collect();
+    jv[oz] = g.mat_vec(&parent.a_rb, &dir_p);
+    BodyKin {
+        a_rb: a_rw,
+        r,
+        jw_r: parent.jw_r.clone(),
+        jw_b: jw_w_inherited.clone(),
+        jv,
+        cog_r: zero3,
+        jc: vec![],
+        jw_w: jw_w_inherited,
+        spin: None,
+        mass,
+        inertia,
     }
 }
 

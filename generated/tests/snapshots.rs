@@ -32,5 +32,8 @@ fn compiled_code_is_the_spec_on_disk_regenerated() {
     .unwrap();
     let spec = model_spec::parse(&on_disk, "model-spec/racebike.toml").expect("spec is valid");
     let fresh = codegen::generate(&spec, "model-spec/racebike.toml").rust();
-    assert!(compiled == fresh, "generated code is stale: rebuild the generated crate");
+    assert!(
+        compiled == fresh,
+        "generated code is stale: rebuild the generated crate"
+    );
 }

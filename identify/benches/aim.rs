@@ -27,7 +27,14 @@ fn bench_aim(c: &mut Criterion) {
         1,
         &Settings::default(),
         &mut |s| {
-            lap.push(Prepared::exact(s.time, s.lap, s.lap_time, *s.state, s.zdot, s.command.inputs));
+            lap.push(Prepared::exact(
+                s.time,
+                s.lap,
+                s.lap_time,
+                *s.state,
+                s.zdot,
+                s.command.inputs,
+            ));
         },
         &mut |_| {},
     )

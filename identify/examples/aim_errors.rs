@@ -8,13 +8,13 @@
 //!
 //! Run: `cargo run --release -p identify --example aim_errors`
 
-use runtime::forces::internal::Inputs;
-use telemetry::gps::Reference;
 use identify::pipeline::per_sample;
-use runtime::integrate::State;
 use identify::prep::{self, Prepared, REQUIRED};
+use runtime::forces::internal::Inputs;
+use runtime::integrate::State;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
+use telemetry::gps::Reference;
 use telemetry::{ChannelMap, read_csv};
 
 /// What the simulator applied at one logged instant.

@@ -34,7 +34,14 @@ fn main() {
             let l = (s.loads.contact_v.point - s.loads.contact_h.point).norm();
             let m = a.moment_p / (a.q_dyn * l);
             lap.push(Applied {
-                sample: Prepared::exact(s.time, s.lap, s.lap_time, *s.state, s.zdot, s.command.inputs),
+                sample: Prepared::exact(
+                    s.time,
+                    s.lap,
+                    s.lap_time,
+                    *s.state,
+                    s.zdot,
+                    s.command.inputs,
+                ),
                 force: [
                     -a.force_p.x / a.q_dyn,
                     a.force_p.y / a.q_dyn,

@@ -12,15 +12,15 @@ use serde::Serialize;
 use crate::aim;
 use crate::aim_loads;
 use crate::analysis::{self, aim_segment};
-use runtime::bike::Bike;
 use crate::fit::{self, Form};
-use runtime::forces::aero;
-use runtime::forces::driveline::Driveline;
-use telemetry::logger::LoggerSetup;
 use crate::prep::{self, Prepared};
 use crate::smooth::savitzky_golay;
-use telemetry::Telemetry;
 use crate::zeros::{self, SensorZeros};
+use runtime::bike::Bike;
+use runtime::forces::aero;
+use runtime::forces::driveline::Driveline;
+use telemetry::Telemetry;
+use telemetry::logger::LoggerSetup;
 
 /// The identified AIM load of one sample.
 #[derive(Clone, Debug, PartialEq, Serialize)]

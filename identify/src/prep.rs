@@ -37,13 +37,13 @@
 use generated::racebike::{self, Model, N_Y, N_Z};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
+use crate::smooth::savitzky_golay;
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
-use telemetry::gps::Reference;
 use runtime::integrate::State;
-use telemetry::logger::LoggerSetup;
-use crate::smooth::savitzky_golay;
 use telemetry::Telemetry;
+use telemetry::gps::Reference;
+use telemetry::logger::LoggerSetup;
 
 /// Half-width of the smoothing window, samples (0.25 s windows at 100 Hz):
 /// short against the ~1 s of a lean change, long enough to take the

@@ -4,7 +4,6 @@
 
 use proptest::prelude::*;
 
-
 /// The shipped racebike spec, parsed.
 pub fn spec() -> model_spec::Spec {
     model_spec::parse(RACEBIKE_SPEC, "model-spec/racebike.toml").expect("racebike spec is valid")

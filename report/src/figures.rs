@@ -10,8 +10,8 @@
 
 use std::fmt::Write as _;
 
-use identify::{AimSample, FitReport, Identification};
 use identify::representative::Averaging;
+use identify::{AimSample, FitReport, Identification};
 
 /// One series of a plot.
 pub struct Series {

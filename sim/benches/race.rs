@@ -13,8 +13,7 @@ fn bench_simulation(c: &mut Criterion) {
     use runtime::forces::internal::Inputs;
     use runtime::integrate::rk4_step_with;
     let bike = Bike::default_racebike();
-    let s0 =
-        sim::stability::straight_running(&bike, &FlatRoad, 50.0).expect("the bike settles");
+    let s0 = sim::stability::straight_running(&bike, &FlatRoad, 50.0).expect("the bike settles");
     let u = Inputs::default();
     let mut g = c.benchmark_group("simulation");
     g.bench_function("loads_all_force_elements", |b| {

@@ -8,11 +8,11 @@
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 
+use crate::stability::{discretise, linearise_with};
+use crate::trim::{self, Trim};
 use runtime::bike::{Bike, Road};
 use runtime::forces::internal::Inputs;
 use runtime::integrate::State;
-use crate::stability::{discretise, linearise_with};
-use crate::trim::{self, Trim};
 
 /// The state turned by `angle` about the vertical through `centre`.
 pub fn turned(s0: &State, angle: f64, centre: &Vector3<f64>) -> State {

@@ -19,10 +19,10 @@
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 
+use crate::trim::{self, Trim};
 use runtime::bike::{Bike, FlatRoad};
 use runtime::forces::internal::Inputs;
 use runtime::integrate::{State, rk4_step_with};
-use crate::trim::{self, Trim};
 
 /// Number of path coordinates.
 pub const N_E: usize = 19;

@@ -51,7 +51,9 @@ pub enum SensorFileError {
         channel: String,
     },
     /// The unit is not the channel's logger unit.
-    #[error("{file}: [channel.{channel}]: unit `{unit}`, but the channel is logged in `{expected}`")]
+    #[error(
+        "{file}: [channel.{channel}]: unit `{unit}`, but the channel is logged in `{expected}`"
+    )]
     Unit {
         /// File name.
         file: String,
@@ -120,8 +122,18 @@ impl SensorModel {
                 });
             }
             for (what, value, rule, ok) in [
-                ("noise", s.noise, "finite and >= 0", s.noise >= 0.0 && s.noise.is_finite()),
-                ("step", s.step, "finite and > 0", s.step > 0.0 && s.step.is_finite()),
+                (
+                    "noise",
+                    s.noise,
+                    "finite and >= 0",
+                    s.noise >= 0.0 && s.noise.is_finite(),
+                ),
+                (
+                    "step",
+                    s.step,
+                    "finite and > 0",
+                    s.step > 0.0 && s.step.is_finite(),
+                ),
                 (
                     "offset_sd",
                     s.offset_sd,

@@ -9,8 +9,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use runtime::bike::{Loads, lean_angle};
 use runtime::forces::driveline::Driveline;
-use telemetry::logger::LoggerSetup;
 use runtime::integrate::State;
+use telemetry::logger::LoggerSetup;
 
 /// Rider controls and lap bookkeeping of the instant.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -109,4 +109,3 @@ pub fn sample(
         ("IMU_RateZ", s.z[5].to_degrees()),
     ]
 }
-

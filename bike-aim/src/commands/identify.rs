@@ -124,4 +124,3 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     );
     Ok(())
 }
-

@@ -17,7 +17,9 @@ struct Rule {
 }
 
 fn workspace_file(name: &str) -> String {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(name);
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(name);
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
@@ -57,7 +59,13 @@ fn rules(architecture: &str) -> BTreeMap<String, Rule> {
 
 fn metadata() -> Value {
     let out = std::process::Command::new(env!("CARGO"))
-        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("cargo metadata runs");
@@ -162,7 +170,16 @@ fn a_forbidden_edge_fails_the_check() {
     );
     let bad = violations(&meta, &rules);
     assert_eq!(bad.len(), 3, "{bad:#?}");
-    assert!(bad.iter().any(|b| b.contains("`identify` has a normal dependency on `sim`")));
-    assert!(bad.iter().any(|b| b.contains("`runtime` has a normal dependency on `codegen`")));
-    assert!(bad.iter().any(|b| b.contains("`model-spec` turns on miette's fancy")));
+    assert!(
+        bad.iter()
+            .any(|b| b.contains("`identify` has a normal dependency on `sim`"))
+    );
+    assert!(
+        bad.iter()
+            .any(|b| b.contains("`runtime` has a normal dependency on `codegen`"))
+    );
+    assert!(
+        bad.iter()
+            .any(|b| b.contains("`model-spec` turns on miette's fancy"))
+    );
 }

@@ -3,8 +3,8 @@
 //! textbook closed forms; editing a parameter of the racebike spec changes
 //! the generated code and the results as it should.
 
-use proptest::prelude::*;
 use bike_aim::interpreted::Interpreted;
+use proptest::prelude::*;
 use runtime::evaluator::Evaluator;
 
 use crate::common::{close, root, spec};

@@ -4,8 +4,8 @@
 //! machine precision, and its coefficients are the applied ones.
 
 use generated::racebike;
-use nalgebra::{Matrix3, Vector3};
 use identify::aim;
+use nalgebra::{Matrix3, Vector3};
 use runtime::bike::{Bike, FlatRoad, lean_angle};
 use runtime::forces::aero;
 use runtime::forces::internal::{self, Inputs};

@@ -4,16 +4,22 @@
 //! simulator's true ones, and the identified drag against the applied one.
 
 use identify::prep::{self, REQUIRED};
-use telemetry::gps::Reference;
 use sim::race::Snapshot;
 use sim::race::output::{Logging, Recorded, record_race};
 use sim::race::setup::Race;
+use telemetry::gps::Reference;
 use telemetry::{ChannelMap, Telemetry, read_csv};
 
 /// Fits `form` to the identified `yi` and the applied `yt` coefficients at
 /// leans `x`, prints both at -0.8, 0 and 0.8 rad and returns the largest
 /// difference of the two curves over [-0.8, 0.8] rad (`None`: a fit failed).
-fn compare(name: &str, form: identify::fit::Form, x: &[f64], yi: &[f64], yt: &[f64]) -> Option<f64> {
+fn compare(
+    name: &str,
+    form: identify::fit::Form,
+    x: &[f64],
+    yi: &[f64],
+    yt: &[f64],
+) -> Option<f64> {
     use identify::fit;
     let (fi, ft) = match (fit::fit(form, x, yi), fit::fit(form, x, yt)) {
         (Ok(a), Ok(b)) => (a, b),
@@ -125,7 +131,8 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     };
     let err = identify::identify(&short, &race.bike, &setup, &driveline).unwrap_err();
     assert!(
-        err.to_string().contains("24 samples; the preparation needs at least 25"),
+        err.to_string()
+            .contains("24 samples; the preparation needs at least 25"),
         "{err}"
     );
     // Over the samples the identification uses (the final AIM segment:
@@ -235,12 +242,20 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     // B.3 flagged as failed. Samples the load solve could not do are counted.
     for f in id.fits.iter().filter(|f| f.failed.is_none()) {
         for ((n, c), (lo, hi)) in f.coefficients.iter().zip(&f.bounds) {
-            assert!(0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9), "{} {n}", f.quantity);
+            assert!(
+                0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9),
+                "{} {n}",
+                f.quantity
+            );
         }
     }
     let lift: Vec<_> = id.fits.iter().filter(|f| f.quantity == "c_L").collect();
     assert!(lift.len() == 1 || lift[0].failed.is_some(), "{lift:#?}");
-    assert!(id.load_failures.len() < id.samples.len() / 100, "{}", id.load_failures.len());
+    assert!(
+        id.load_failures.len() < id.samples.len() / 100,
+        "{}",
+        id.load_failures.len()
+    );
     // The zeros as estimated against the offsets the sensor model put on
     // the channels (seeds 1-4: IMU_AccZ 0.004-0.016 m/s^2 above offsets of
     // -0.155..+0.035; aSteer within 0.003-0.006 deg of offsets of

@@ -37,7 +37,12 @@ impl Ctx {
         }
     }
 
-    pub(super) fn invalid(&mut self, message: impl Into<String>, at: &Span, label: impl Into<String>) {
+    pub(super) fn invalid(
+        &mut self,
+        message: impl Into<String>,
+        at: &Span,
+        label: impl Into<String>,
+    ) {
         self.problems.push(Problem::Invalid {
             message: message.into(),
             at: sp(at),
@@ -119,7 +124,11 @@ impl Ctx {
 }
 
 /// A help line naming the closest existing name, or listing what exists.
-pub(super) fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>, kind: &str) -> String {
+pub(super) fn closest<'a>(
+    name: &str,
+    candidates: impl Iterator<Item = &'a str>,
+    kind: &str,
+) -> String {
     let plural = if kind.ends_with('y') {
         format!("{}ies", &kind[..kind.len() - 1])
     } else {
@@ -175,11 +184,11 @@ pub(super) fn check_names<'a>(
 /// Rust's strict and reserved keywords (2024 edition): a parameter becomes a
 /// field of the generated `Params`, so none of these can name one.
 pub(super) const RUST_KEYWORDS: [&str; 52] = [
-    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
-    "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
-    "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait",
-    "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box", "do",
-    "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type",
+    "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
 ];
 
 pub(super) fn is_ident(s: &str) -> bool {

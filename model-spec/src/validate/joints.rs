@@ -37,7 +37,11 @@ pub(super) fn read(
         .bodies
         .iter()
         .enumerate()
-        .filter(|(i, b)| raw.bodies[..*i].iter().any(|o| o.get_ref().id == b.get_ref().id))
+        .filter(|(i, b)| {
+            raw.bodies[..*i]
+                .iter()
+                .any(|o| o.get_ref().id == b.get_ref().id)
+        })
         .map(|(_, b)| b.get_ref().id.get_ref().as_str())
         .collect();
     // Per joint: its place in the tree is unknown (an unknown or duplicated
@@ -100,177 +104,176 @@ fn kind(
     parent: Option<usize>,
     coord_names: &mut Vec<(String, Span)>,
 ) -> (JointKind, String, String) {
-        let axis = rj.axis.as_ref().map(|a| {
-            let v = a.get_ref();
-            if v.len() != 3 {
-                ctx.invalid("axis needs 3 components", &a.span(), "expected [x, y, z]");
-                return [0.0, 0.0, 1.0];
-            }
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if !(n > 1e-12) {
-                ctx.problems.push(Problem::ZeroAxis {
-                    joint: rj.name.get_ref().clone(),
-                    at: sp(&a.span()),
-                });
-                return [0.0, 0.0, 1.0];
-            }
-            [v[0] / n, v[1] / n, v[2] / n]
-        });
-        let kind_text = rj.kind.get_ref().as_str();
-        let need = |ctx: &mut Ctx, what: &str| {
-            ctx.invalid(
-                format!("a {kind_text} joint needs `{what}`"),
-                &span,
-                format!("`{what}` missing"),
-            );
-        };
-        let (kind, coordinate, rate) = match kind_text {
-            "floating" => {
-                let names = |ctx: &mut Ctx,
-                             v: &Option<Spanned<Vec<String>>>,
-                             n: usize,
-                             what: &str|
-                 -> Vec<String> {
-                    match v {
-                        Some(v) if v.get_ref().len() == n => v.get_ref().clone(),
-                        Some(v) => {
-                            ctx.invalid(
-                                format!("`{what}` of a floating joint needs {n} names"),
-                                &v.span(),
-                                format!("expected {n} names"),
-                            );
-                            (0..n).map(|i| format!("{what}{i}")).collect()
-                        }
-                        None => {
-                            need(ctx, what);
-                            (0..n).map(|i| format!("{what}{i}")).collect()
-                        }
+    let axis = rj.axis.as_ref().map(|a| {
+        let v = a.get_ref();
+        if v.len() != 3 {
+            ctx.invalid("axis needs 3 components", &a.span(), "expected [x, y, z]");
+            return [0.0, 0.0, 1.0];
+        }
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if !(n > 1e-12) {
+            ctx.problems.push(Problem::ZeroAxis {
+                joint: rj.name.get_ref().clone(),
+                at: sp(&a.span()),
+            });
+            return [0.0, 0.0, 1.0];
+        }
+        [v[0] / n, v[1] / n, v[2] / n]
+    });
+    let kind_text = rj.kind.get_ref().as_str();
+    let need = |ctx: &mut Ctx, what: &str| {
+        ctx.invalid(
+            format!("a {kind_text} joint needs `{what}`"),
+            &span,
+            format!("`{what}` missing"),
+        );
+    };
+    let (kind, coordinate, rate) = match kind_text {
+        "floating" => {
+            let names = |ctx: &mut Ctx,
+                         v: &Option<Spanned<Vec<String>>>,
+                         n: usize,
+                         what: &str|
+             -> Vec<String> {
+                match v {
+                    Some(v) if v.get_ref().len() == n => v.get_ref().clone(),
+                    Some(v) => {
+                        ctx.invalid(
+                            format!("`{what}` of a floating joint needs {n} names"),
+                            &v.span(),
+                            format!("expected {n} names"),
+                        );
+                        (0..n).map(|i| format!("{what}{i}")).collect()
                     }
-                };
-                let c = names(ctx, &rj.coordinates, 7, "coordinates");
-                let r = names(ctx, &rj.rates, 6, "rates");
-                if parent.is_some() {
-                    ctx.invalid(
-                        "a floating joint must have parent `world`",
-                        &rj.parent.span(),
-                        "not `world`",
-                    );
+                    None => {
+                        need(ctx, what);
+                        (0..n).map(|i| format!("{what}{i}")).collect()
+                    }
                 }
-                if let Some(cs) = &rj.coordinates {
-                    coord_names.extend(c.iter().map(|n| (n.clone(), cs.span())));
-                }
-                (
-                    JointKind::Floating {
-                        coordinates: c.try_into().unwrap(),
-                        rates: r.try_into().unwrap(),
-                    },
-                    String::new(),
-                    String::new(),
-                )
-            }
-            "revolute" | "prismatic" => {
-                let axis = axis.unwrap_or_else(|| {
-                    need(ctx, "axis");
-                    [0.0, 0.0, 1.0]
-                });
-                let c = rj
-                    .coordinate
-                    .as_ref()
-                    .map(|c| c.get_ref().clone())
-                    .unwrap_or_else(|| {
-                        need(ctx, "coordinate");
-                        String::new()
-                    });
-                let r = rj
-                    .rate
-                    .as_ref()
-                    .map(|c| c.get_ref().clone())
-                    .unwrap_or_else(|| {
-                        need(ctx, "rate");
-                        String::new()
-                    });
-                if let Some(cs) = &rj.coordinate {
-                    coord_names.push((c.clone(), cs.span()));
-                }
-                let k = if kind_text == "revolute" {
-                    JointKind::Revolute { axis }
-                } else {
-                    JointKind::Prismatic { axis }
-                };
-                (k, c, r)
-            }
-            other => {
+            };
+            let c = names(ctx, &rj.coordinates, 7, "coordinates");
+            let r = names(ctx, &rj.rates, 6, "rates");
+            if parent.is_some() {
                 ctx.invalid(
-                    format!("unknown joint type `{other}`"),
-                    &rj.kind.span(),
-                    "expected floating, revolute or prismatic",
+                    "a floating joint must have parent `world`",
+                    &rj.parent.span(),
+                    "not `world`",
                 );
-                (
-                    JointKind::Revolute {
-                        axis: [0.0, 0.0, 1.0],
-                    },
-                    String::new(),
-                    String::new(),
-                )
             }
-        };
+            if let Some(cs) = &rj.coordinates {
+                coord_names.extend(c.iter().map(|n| (n.clone(), cs.span())));
+            }
+            (
+                JointKind::Floating {
+                    coordinates: c.try_into().unwrap(),
+                    rates: r.try_into().unwrap(),
+                },
+                String::new(),
+                String::new(),
+            )
+        }
+        "revolute" | "prismatic" => {
+            let axis = axis.unwrap_or_else(|| {
+                need(ctx, "axis");
+                [0.0, 0.0, 1.0]
+            });
+            let c = rj
+                .coordinate
+                .as_ref()
+                .map(|c| c.get_ref().clone())
+                .unwrap_or_else(|| {
+                    need(ctx, "coordinate");
+                    String::new()
+                });
+            let r = rj
+                .rate
+                .as_ref()
+                .map(|c| c.get_ref().clone())
+                .unwrap_or_else(|| {
+                    need(ctx, "rate");
+                    String::new()
+                });
+            if let Some(cs) = &rj.coordinate {
+                coord_names.push((c.clone(), cs.span()));
+            }
+            let k = if kind_text == "revolute" {
+                JointKind::Revolute { axis }
+            } else {
+                JointKind::Prismatic { axis }
+            };
+            (k, c, r)
+        }
+        other => {
+            ctx.invalid(
+                format!("unknown joint type `{other}`"),
+                &rj.kind.span(),
+                "expected floating, revolute or prismatic",
+            );
+            (
+                JointKind::Revolute {
+                    axis: [0.0, 0.0, 1.0],
+                },
+                String::new(),
+                String::new(),
+            )
+        }
+    };
     (kind, coordinate, rate)
 }
 
 /// The joint's origin: a point of the parent body, or the parent's origin.
 fn origin(ctx: &mut Ctx, rj: &RawJoint, parent: Option<usize>, points: &[Point]) -> [Scalar; 3] {
-        let origin = match &rj.origin {
-            None => [Scalar::Zero; 3],
-            Some(o) => match points.iter().find(|p| &p.name == o.get_ref()) {
-                Some(p) => {
-                    if parent.is_some_and(|pb| pb != p.body) || (parent.is_none()) {
-                        ctx.invalid(
-                            format!(
-                                "joint origin `{}` is not a point of the parent body",
-                                o.get_ref()
-                            ),
-                            &o.span(),
-                            "origin must be a point of the parent",
-                        );
-                    }
-                    p.at
+    let origin = match &rj.origin {
+        None => [Scalar::Zero; 3],
+        Some(o) => match points.iter().find(|p| &p.name == o.get_ref()) {
+            Some(p) => {
+                if parent.is_some_and(|pb| pb != p.body) || (parent.is_none()) {
+                    ctx.invalid(
+                        format!(
+                            "joint origin `{}` is not a point of the parent body",
+                            o.get_ref()
+                        ),
+                        &o.span(),
+                        "origin must be a point of the parent",
+                    );
                 }
-                None => {
-                    let help =
-                        closest(o.get_ref(), points.iter().map(|p| p.name.as_str()), "point");
-                    ctx.problems.push(Problem::Unknown {
-                        kind: "point",
-                        name: o.get_ref().clone(),
-                        at: sp(&o.span()),
-                        help,
-                    });
-                    [Scalar::Zero; 3]
-                }
-            },
-        };
+                p.at
+            }
+            None => {
+                let help = closest(o.get_ref(), points.iter().map(|p| p.name.as_str()), "point");
+                ctx.problems.push(Problem::Unknown {
+                    kind: "point",
+                    name: o.get_ref().clone(),
+                    at: sp(&o.span()),
+                    help,
+                });
+                [Scalar::Zero; 3]
+            }
+        },
+    };
     origin
 }
 
 /// The fixed rotations applied before the joint motion.
 fn pre_rotations(ctx: &mut Ctx, rj: &RawJoint) -> Vec<(Axis, Scalar)> {
-        let mut pre_rotation = Vec::new();
-        for r in &rj.pre_rotation {
-            let rr = r.get_ref();
-            let axis = match rr.axis.get_ref().as_str() {
-                "x" => Axis::X,
-                "y" => Axis::Y,
-                "z" => Axis::Z,
-                _ => {
-                    ctx.invalid(
-                        "rotation axis must be \"x\", \"y\" or \"z\"",
-                        &rr.axis.span(),
-                        "unknown axis",
-                    );
-                    Axis::X
-                }
-            };
-            let angle = ctx.scalar(&rr.angle, Dim::ANGLE, "a rotation angle");
-            pre_rotation.push((axis, angle));
-        }
+    let mut pre_rotation = Vec::new();
+    for r in &rj.pre_rotation {
+        let rr = r.get_ref();
+        let axis = match rr.axis.get_ref().as_str() {
+            "x" => Axis::X,
+            "y" => Axis::Y,
+            "z" => Axis::Z,
+            _ => {
+                ctx.invalid(
+                    "rotation axis must be \"x\", \"y\" or \"z\"",
+                    &rr.axis.span(),
+                    "unknown axis",
+                );
+                Axis::X
+            }
+        };
+        let angle = ctx.scalar(&rr.angle, Dim::ANGLE, "a rotation angle");
+        pre_rotation.push((axis, angle));
+    }
     pre_rotation
 }

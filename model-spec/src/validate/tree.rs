@@ -1,8 +1,8 @@
 //! The joint tree: one root at the world, no loops, every body attached;
 //! the parents-first order of the joints.
 
-use crate::raw::RawSpec;
 use crate::error::Problem;
+use crate::raw::RawSpec;
 use crate::spec::{Body, Joint, JointKind};
 
 use super::ctx::{Ctx, sp};

@@ -5,8 +5,8 @@
 use generated::racebike::{self, Model};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-use runtime::evaluator::{Compiled, Evaluator};
 use reference;
+use runtime::evaluator::{Compiled, Evaluator};
 
 use crate::common::{close, spec, state};
 

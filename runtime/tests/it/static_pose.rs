@@ -71,7 +71,11 @@ fn static_geometry_is_computed_from_the_generated_tables() {
     assert!((g.wheelbase - 1.3755).abs() < 1e-4, "{}", g.wheelbase);
     assert!((g.cog_height - 0.595).abs() < 1e-3, "{}", g.cog_height);
     assert!((g.front_share - 0.486).abs() < 1e-3, "{}", g.front_share);
-    assert!((g.swingarm_length - 0.570).abs() < 1e-12, "{}", g.swingarm_length);
+    assert!(
+        (g.swingarm_length - 0.570).abs() < 1e-12,
+        "{}",
+        g.swingarm_length
+    );
     // The generated static pose is the spec's.
     assert_eq!(Model::default().static_pose().to_vec(), spec.static_pose());
     // A spec edit moves the geometry with it: a longer swingarm, a longer wheelbase.
@@ -79,6 +83,10 @@ fn static_geometry_is_computed_from_the_generated_tables() {
     p.x_S12 -= 0.05;
     let longer = runtime::geometry::StaticGeometry::of(&Model::new(p).unwrap());
     assert!((longer.swingarm_length - 0.620).abs() < 1e-12);
-    assert!(longer.wheelbase > g.wheelbase + 0.04, "{}", longer.wheelbase);
+    assert!(
+        longer.wheelbase > g.wheelbase + 0.04,
+        "{}",
+        longer.wheelbase
+    );
     assert!(longer.front_share > g.front_share);
 }

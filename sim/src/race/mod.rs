@@ -17,13 +17,13 @@ pub mod setup;
 use generated::racebike::{self, N_Z};
 use nalgebra::Vector3;
 
+use crate::schedule::{N_E, state_at};
+pub use rider::{Command, Rider, RiderStyle};
 use runtime::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
 use runtime::integrate::{
     Gravity, State, StepError, kinetic_energy, potential_energy, rk4_step_gravity,
 };
-use crate::schedule::{N_E, state_at};
 use runtime::track::Track;
-pub use rider::{Command, Rider, RiderStyle};
 
 /// Integration and logging settings.
 ///

@@ -13,13 +13,12 @@ use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
 use super::Snapshot;
-use runtime::forces::driveline::Driveline;
 use crate::sensors::{self as logger, Controls};
-use telemetry::logger::LoggerSetup;
+use runtime::forces::driveline::Driveline;
 use telemetry::channels;
+use telemetry::logger::LoggerSetup;
 
 use crate::sensor_model::SensorModel;
-
 
 /// Race summary.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]

@@ -24,13 +24,13 @@ use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, Normal};
 
+use crate::lapsim::Lap;
+use crate::schedule::{Schedule, coords};
 use model_spec::paramfile::ParamFile;
 use runtime::bike::Loads;
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
 use runtime::integrate::State;
-use crate::lapsim::Lap;
-use crate::schedule::{Schedule, coords};
 use runtime::track::Track;
 
 /// The racing rider's tunables, as shipped in `model-spec/racebike-rider.toml`.
@@ -334,11 +334,15 @@ impl Rider {
         let d = &self.driveline;
         let road = v / r;
         if t - self.last_shift > self.style.shift_time {
-            if self.gear < 6 && d.engine_speed(omega.max(road), self.gear) > self.style.upshift_rev_share * d.rev_limit {
+            if self.gear < 6
+                && d.engine_speed(omega.max(road), self.gear)
+                    > self.style.upshift_rev_share * d.rev_limit
+            {
                 self.gear += 1;
                 self.last_shift = t;
             } else if self.gear > 1
-                && d.engine_speed(road, self.gear - 1) < self.style.downshift_rev_share * d.rev_limit
+                && d.engine_speed(road, self.gear - 1)
+                    < self.style.downshift_rev_share * d.rev_limit
                 && d.wheel_torque(road, self.gear - 1, 1.0) > d.wheel_torque(road, self.gear, 1.0)
             {
                 self.gear -= 1;
@@ -392,8 +396,11 @@ impl Rider {
         // Braking: engine braking and the rear brake together stay within
         // the rear's budget (the rider blips the throttle against the
         // slipper clutch when it is exceeded); the front takes the rest.
-        let rear_budget =
-            self.style.rear_brake_share * free.max(self.style.rear_brake_min_free) * self.bike.fx_max * last.tyre_h.fz * r;
+        let rear_budget = self.style.rear_brake_share
+            * free.max(self.style.rear_brake_min_free)
+            * self.bike.fx_max
+            * last.tyre_h.fz
+            * r;
         let brake = (closed - want).max(0.0);
         if want < closed && -closed > rear_budget {
             throttle = ((-rear_budget - closed) / (wot - closed)).clamp(0.0, 1.0);

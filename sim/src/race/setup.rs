@@ -2,13 +2,12 @@
 //! circuit: the bike, the track and its race line, the gain schedule, the
 //! envelope with the full model's lateral limit, the lap plan and the rider.
 
-
 use super::rider::{BikeFacts, Rider, RiderStyle, shipped_rider};
 use super::{Finished, Settings, Snapshot, Stop};
-use runtime::bike::{Bike, shipped_forces};
-use runtime::forces::driveline::Driveline;
 use crate::lapsim::{self, Envelope, Lap};
 use crate::schedule::Schedule;
+use runtime::bike::{Bike, shipped_forces};
+use runtime::forces::driveline::Driveline;
 use runtime::track::{self, Track, TrackError};
 
 /// The built-in default race's circuit: the main command races 21 laps of
@@ -128,8 +127,11 @@ impl Race {
         // spec), computed from the generated functions: a spec edit moves the
         // plan with it.
         let geometry = bike.static_geometry();
-        let (wheelbase, cog_height, front_share) =
-            (geometry.wheelbase, geometry.cog_height, geometry.front_share);
+        let (wheelbase, cog_height, front_share) = (
+            geometry.wheelbase,
+            geometry.cog_height,
+            geometry.front_share,
+        );
         let envelope = Envelope::new(
             &bike,
             &driveline,
@@ -138,7 +140,7 @@ impl Race {
             cog_height,
             front_share,
         )
-            .with_lateral_limit(table);
+        .with_lateral_limit(table);
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let facts = BikeFacts {
             mass_eff: envelope.mass_eff,
@@ -148,15 +150,7 @@ impl Race {
             fx_max: bike.tyre_h.fx_max,
             fy_max: bike.tyre_h.fy_max,
         };
-        let rider = Rider::new(
-            schedule,
-            line,
-            plan,
-            driveline,
-            style,
-            facts,
-            seed,
-        );
+        let rider = Rider::new(schedule, line, plan, driveline, style, facts, seed);
         Ok(Race {
             bike,
             track,

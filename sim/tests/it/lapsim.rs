@@ -3,8 +3,8 @@
 
 use runtime::bike::Bike;
 use runtime::forces::driveline::Driveline;
-use sim::lapsim::{self, Envelope};
 use runtime::track::{self, Track};
+use sim::lapsim::{self, Envelope};
 
 fn envelope() -> Envelope {
     let bike = Bike::default_racebike();

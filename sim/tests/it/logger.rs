@@ -5,11 +5,11 @@
 use runtime::bike::{Bike, FlatRoad};
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
-use telemetry::gps::Reference;
 use runtime::integrate::{rk4_step_with, zdot};
 use sim::sensors::{self as logger, Controls};
-use telemetry::logger::LoggerSetup;
 use telemetry::channels;
+use telemetry::gps::Reference;
+use telemetry::logger::LoggerSetup;
 
 #[test]
 fn logged_channels_follow_the_state() {

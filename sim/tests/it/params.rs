@@ -21,7 +21,10 @@ fn the_rider_is_the_shipped_file() {
         .join("\n");
     let f = ParamFile::parse(&cut, "r.toml").unwrap();
     let e = RiderStyle::from_file(&f).unwrap_err().render_plain();
-    assert!(e.contains("missing parameter `rider_lateral_reserve` [1]"), "{e}");
+    assert!(
+        e.contains("missing parameter `rider_lateral_reserve` [1]"),
+        "{e}"
+    );
     // A wrong unit names file, line and column.
     let bad = RIDER_FILE.replace("\"0.3 s\"", "\"0.3 m\"");
     let f = ParamFile::parse(&bad, "r.toml").unwrap();
@@ -39,7 +42,9 @@ fn the_sensor_model_is_the_shipped_file_and_checks_units() {
     assert!(m.get("Time").is_none() && m.get("TPMS_FrontPres").is_none());
     let unit = SENSORS_FILE.replacen("unit = \"km/h\"", "unit = \"m/s\"", 1);
     match SensorModel::from_toml(&unit, "s.toml").unwrap_err() {
-        SensorFileError::Unit { channel, expected, .. } => {
+        SensorFileError::Unit {
+            channel, expected, ..
+        } => {
             assert_eq!((channel.as_str(), expected), ("vWhF", "km/h"))
         }
         e => panic!("{e}"),
@@ -47,10 +52,14 @@ fn the_sensor_model_is_the_shipped_file_and_checks_units() {
     let unknown = format!(
         "{SENSORS_FILE}\n[channel.vWheel]\nunit = \"km/h\"\nnoise = 0.1\nstep = 0.01\noffset_sd = 0.0\nsource = \"typo\"\n"
     );
-    let e = SensorModel::from_toml(&unknown, "s.toml").unwrap_err().to_string();
+    let e = SensorModel::from_toml(&unknown, "s.toml")
+        .unwrap_err()
+        .to_string();
     assert_eq!(e, "s.toml: [channel.vWheel]: no such telemetry channel");
     let negative = SENSORS_FILE.replacen("noise = 0.1\n", "noise = -0.1\n", 1);
-    let e = SensorModel::from_toml(&negative, "s.toml").unwrap_err().to_string();
+    let e = SensorModel::from_toml(&negative, "s.toml")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("noise must be finite and >= 0, is -0.1"), "{e}");
     let e = SensorModel::from_toml("[channel.vWhF]\nunit = 3\n", "s.toml")
         .unwrap_err()
