@@ -210,11 +210,8 @@ pub fn solve_from(
         2 => col_fz.0[i] + c_lat.0 * col_fy.0[i],
         _ => col_fz.1[i] + c_lat.1 * col_fy.1[i],
     };
-    // A(c) = A0 + c_H a_H e_2^T + c_V a_V e_3^T: the ellipse factors only
-    // scale the lateral parts of the two load columns, a rank-2 update of
-    // the matrix at c = 0. One elimination gives z0 = A0^-1 b and
-    // Z = A0^-1 [a_H a_V]; then A(c)^-1 x = x0 - Z (I + C V^T Z)^-1 C V^T x0
-    // (Woodbury, V^T picks rows 2 and 3), so a pass costs 2 x 2 solves.
+    // A0 = A(c = 0) and the lateral parts a_H, a_V the ellipse factors
+    // scale ([`ellipse_fixed_point`]).
     let mut base = [[0.0; 4]; 4];
     for (r, row) in base.iter_mut().enumerate() {
         for (k, a) in row.iter_mut().enumerate() {
@@ -223,56 +220,102 @@ pub fn solve_from(
     }
     let a_h: [f64; 4] = std::array::from_fn(|r| col_fy.0[FORCE_ROWS[r]]);
     let a_v: [f64; 4] = std::array::from_fn(|r| col_fy.1[FORCE_ROWS[r]]);
-    let woodbury = solve_n(base, [b, a_h, a_v]);
-    // A(c) itself, for when A0 or the 2 x 2 is singular (A(c) need not be).
+    let (u, c_lat, passes) = ellipse_fixed_point(bike, &base, &b, &a_h, &a_v, start)?;
+    let mut q_act = q_known;
+    for (k, uk) in u.iter().enumerate() {
+        for i in 0..N_Z {
+            q_act[i] += uk * column(k, c_lat, i);
+        }
+    }
+    // The steering row: what the tyres leave of it is the rider's torque.
+    let steer_torque = lhs[I_DELTA] + q_known[I_DELTA] - q_act[I_DELTA];
+    q_act[I_DELTA] += steer_torque;
+    let q_aim = std::array::from_fn(|i| lhs[i] + q_known[i] - q_act[i]);
+    Some(Solved {
+        q_aim,
+        q_act,
+        fx: (u[0], u[1]),
+        fy: (c_lat.0 * gh * u[2], c_lat.1 * gv * u[3]),
+        fz: (u[2], u[3]),
+        steer_torque,
+        passes,
+        ellipse: c_lat,
+        contacts: (ch.point, cv.point),
+    })
+}
+
+/// (I + C V^T Z)^-1 of the Woodbury update, or None when it is singular.
+#[inline]
+fn small_inverse(z: &[[f64; 4]; 3], c: (f64, f64)) -> Option<[[f64; 2]; 2]> {
+    let m = [
+        [1.0 + c.0 * z[1][2], c.0 * z[2][2]],
+        [c.1 * z[1][3], 1.0 + c.1 * z[2][3]],
+    ];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    if !(det.abs() > 1e-12) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some([
+        [m[1][1] * inv, -m[0][1] * inv],
+        [-m[1][0] * inv, m[0][0] * inv],
+    ])
+}
+
+/// A(c)^-1 x from x0 = A0^-1 x through the Woodbury pieces.
+#[inline]
+fn through(z: &[[f64; 4]; 3], mi: &[[f64; 2]; 2], c: (f64, f64), x: &[f64; 4]) -> [f64; 4] {
+    let r = [c.0 * x[2], c.1 * x[3]];
+    let w = [
+        mi[0][0] * r[0] + mi[0][1] * r[1],
+        mi[1][0] * r[0] + mi[1][1] * r[1],
+    ];
+    std::array::from_fn(|k| x[k] - z[1][k] * w[0] - z[2][k] * w[1])
+}
+
+/// Ellipse factor of a tyre and its derivatives by F_x and F_z.
+#[inline]
+fn ellipse_with_derivatives(fx: f64, fz: f64, p: &TyreParams) -> (f64, f64, f64) {
+    let e = tyre::ellipse_factor(fx, p.fx_max * fz);
+    if !(e > 1e-9) {
+        return (e, 0.0, 0.0);
+    }
+    let r = fx / (p.fx_max * fz);
+    (e, -r / (e * p.fx_max * fz), r * r / (e * fz))
+}
+
+/// The unknowns u = (F_x,H, F_x,V, F_z,H, F_z,V) of A(c) u = b and the
+/// friction-ellipse factors c at their fixed point c = ellipse(u(c)), with
+/// the number of passes. A(c) = A0 + c_H a_H e_2^T + c_V a_V e_3^T: the
+/// factors only scale the lateral parts of the two load columns, a rank-2
+/// update of A0 = `base`. One elimination gives z0 = A0^-1 b and
+/// Z = A0^-1 [a_H a_V]; then A(c)^-1 x = x0 - Z (I + C V^T Z)^-1 C V^T x0
+/// (Woodbury, V^T picks rows 2 and 3), so a pass costs 2 x 2 solves; A(c)
+/// itself is solved when A0 or the 2 x 2 is singular (A(c) need not be).
+///
+/// Newton's method on g(c) = ellipse(u(c)) - c, with du/dc_H = -u_2 A(c)^-1
+/// a_H and du/dc_V = -u_3 A(c)^-1 a_V (3.8 passes on average from c = 1,
+/// fewer from the previous sample's factors; plain iteration contracts by
+/// only ~0.5 per pass when the tyres use much of their grip, and it is the
+/// fallback when a Newton step does not reduce |g|).
+fn ellipse_fixed_point(
+    bike: &Bike,
+    base: &[[f64; 4]; 4],
+    b: &[f64; 4],
+    a_h: &[f64; 4],
+    a_v: &[f64; 4],
+    start: Option<(f64, f64)>,
+) -> Option<([f64; 4], (f64, f64), usize)> {
+    let (b, a_h, a_v) = (*b, *a_h, *a_v);
+    let woodbury = solve_n(*base, [b, a_h, a_v]);
     let direct = |c: (f64, f64)| {
-        let mut a = base;
+        let mut a = *base;
         for r in 0..4 {
             a[r][2] += c.0 * a_h[r];
             a[r][3] += c.1 * a_v[r];
         }
         a
     };
-    // (I + C V^T Z)^-1, or None when it is singular.
-    let small_inverse = |z: &[[f64; 4]; 3], c: (f64, f64)| -> Option<[[f64; 2]; 2]> {
-        let m = [
-            [1.0 + c.0 * z[1][2], c.0 * z[2][2]],
-            [c.1 * z[1][3], 1.0 + c.1 * z[2][3]],
-        ];
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        if !(det.abs() > 1e-12) {
-            return None;
-        }
-        let inv = 1.0 / det;
-        Some([
-            [m[1][1] * inv, -m[0][1] * inv],
-            [-m[1][0] * inv, m[0][0] * inv],
-        ])
-    };
-    // A(c)^-1 x from x0 = A0^-1 x.
-    let through = |z: &[[f64; 4]; 3], mi: &[[f64; 2]; 2], c: (f64, f64), x: &[f64; 4]| {
-        let r = [c.0 * x[2], c.1 * x[3]];
-        let w = [
-            mi[0][0] * r[0] + mi[0][1] * r[1],
-            mi[1][0] * r[0] + mi[1][1] * r[1],
-        ];
-        std::array::from_fn(|k| x[k] - z[1][k] * w[0] - z[2][k] * w[1])
-    };
-    // Ellipse factor of a tyre and its derivatives by F_x and F_z.
-    let ellipse = |fx: f64, fz: f64, p: &TyreParams| -> (f64, f64, f64) {
-        let e = tyre::ellipse_factor(fx, p.fx_max * fz);
-        if !(e > 1e-9) {
-            return (e, 0.0, 0.0);
-        }
-        let r = fx / (p.fx_max * fz);
-        (e, -r / (e * p.fx_max * fz), r * r / (e * fz))
-    };
-    // The fixed point c = ellipse(u(c)) by Newton's method on
-    // g(c) = ellipse(u(c)) - c, with du/dc_H = -u_2 A(c)^-1 a_H and
-    // du/dc_V = -u_3 A(c)^-1 a_V (3.8 passes on average from c = 1, fewer
-    // from the previous sample's factors; plain iteration contracts by only ~0.5
-    // per pass when the tyres use much of their grip, and it is the
-    // fallback when a Newton step does not reduce |g|).
     let (mut c_lat, mut u, mut passes) = (start.unwrap_or((1.0, 1.0)), [0.0; 4], 0);
     let mut last = f64::INFINITY;
     let mut plain: Option<(f64, f64)> = None;
@@ -292,8 +335,8 @@ pub fn solve_from(
                 None => return None,
             },
         };
-        let (eh, dh_x, dh_z) = ellipse(u[0], u[2], &bike.tyre_h);
-        let (ev, dv_x, dv_z) = ellipse(u[1], u[3], &bike.tyre_v);
+        let (eh, dh_x, dh_z) = ellipse_with_derivatives(u[0], u[2], &bike.tyre_h);
+        let (ev, dv_x, dv_z) = ellipse_with_derivatives(u[1], u[3], &bike.tyre_v);
         let g = (eh - c_lat.0, ev - c_lat.1);
         let size = g.0.abs().max(g.1.abs());
         // 1e-13 in the ellipse factor is 1e-13 of the lateral force (Newton
@@ -336,25 +379,5 @@ pub fn solve_from(
             plain.take().unwrap_or(c_lat)
         };
     }
-    let mut q_act = q_known;
-    for (k, uk) in u.iter().enumerate() {
-        for i in 0..N_Z {
-            q_act[i] += uk * column(k, c_lat, i);
-        }
-    }
-    // The steering row: what the tyres leave of it is the rider's torque.
-    let steer_torque = lhs[I_DELTA] + q_known[I_DELTA] - q_act[I_DELTA];
-    q_act[I_DELTA] += steer_torque;
-    let q_aim = std::array::from_fn(|i| lhs[i] + q_known[i] - q_act[i]);
-    Some(Solved {
-        q_aim,
-        q_act,
-        fx: (u[0], u[1]),
-        fy: (c_lat.0 * gh * u[2], c_lat.1 * gv * u[3]),
-        fz: (u[2], u[3]),
-        steer_torque,
-        passes,
-        ellipse: c_lat,
-        contacts: (ch.point, cv.point),
-    })
+    Some((u, c_lat, passes))
 }

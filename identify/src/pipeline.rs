@@ -269,12 +269,90 @@ pub fn per_sample_at_from(
     })
 }
 
+/// One fitted curve as reported: coefficients with their 95 % bounds, R^2,
+/// the confidence band over the samples' range; `failed` says why when the
+/// fit failed or the data do not determine it.
+fn fit_report(
+    quantity: &str,
+    against: &str,
+    equation: &str,
+    form: Form,
+    x: &[f64],
+    y: &[f64],
+    segment: &str,
+) -> FitReport {
+    let mut report = FitReport {
+        quantity: quantity.into(),
+        against: against.into(),
+        equation: equation.into(),
+        form: form.formula(),
+        coefficients: Vec::new(),
+        bounds: Vec::new(),
+        r2: f64::NAN,
+        samples: x.len(),
+        segment: segment.into(),
+        failed: None,
+        band: Vec::new(),
+    };
+    let f = match fit::fit(form, x, y) {
+        Ok(f) => f,
+        Err(e) => {
+            // Reported, not fatal: the other curves still stand.
+            report.failed = Some(e.to_string());
+            return report;
+        }
+    };
+    let names: Vec<String> = match form {
+        Form::ExpPair => vec!["a".into(), "b".into(), "c".into()],
+        Form::ExpSaturation => vec!["d".into(), "k".into(), "b".into()],
+        Form::Poly(n) => (1..=n + 1).map(|k| format!("p{k}")).collect(),
+    };
+    report.coefficients = names
+        .into_iter()
+        .zip(f.coefficients.iter().copied())
+        .collect();
+    report.bounds = f.bounds.clone();
+    report.r2 = f.r2;
+    report.samples = f.n;
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    report.band = (0..=40)
+        .map(|k| {
+            let v = lo + (hi - lo) * k as f64 / 40.0;
+            let (l, u) = f.band(v);
+            [v, l, f.eval(v), u]
+        })
+        .collect();
+    // Determined: every 95 % bound within ten times its coefficient's
+    // size (a degenerate B.3 on nearly constant lift converges with
+    // bounds of +-1e4 on coefficients of ~3). An undetermined fit keeps
+    // its numbers for inspection but is flagged as failed, so no reader
+    // of coefficients.json takes it for a result.
+    let determined = f
+        .coefficients
+        .iter()
+        .zip(&f.bounds)
+        .all(|(c, (lo, hi))| 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9));
+    if !determined {
+        report.failed = Some(
+            "not determined by the data: a 95 % bound is wider than ten times its coefficient"
+                .into(),
+        );
+        report.band.clear();
+    }
+    report
+}
+
 /// The six coefficient fits against lean (Appendix B) and the drag fit
 /// against speed (Eq. 6.1) over the final AIM segment.
 fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     let seg: Vec<&AimSample> = samples.iter().filter(|s| s.aim_segment).collect();
     let lean: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
     let mut out = Vec::new();
+    // True when the fit exists and determines its coefficients.
     let mut one = |quantity: &str,
                    against: &str,
                    equation: &str,
@@ -283,72 +361,10 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
                    y: Vec<f64>,
                    segment: &str|
      -> bool {
-        // True when the fit exists and determines its coefficients.
-        let mut report = FitReport {
-            quantity: quantity.into(),
-            against: against.into(),
-            equation: equation.into(),
-            form: form.formula(),
-            coefficients: Vec::new(),
-            bounds: Vec::new(),
-            r2: f64::NAN,
-            samples: x.len(),
-            segment: segment.into(),
-            failed: None,
-            band: Vec::new(),
-        };
-        let f = match fit::fit(form, x, &y) {
-            Ok(f) => f,
-            Err(e) => {
-                // Reported, not fatal: the other curves still stand.
-                report.failed = Some(e.to_string());
-                out.push(report);
-                return false;
-            }
-        };
-        let names: Vec<String> = match form {
-            Form::ExpPair => vec!["a".into(), "b".into(), "c".into()],
-            Form::ExpSaturation => vec!["d".into(), "k".into(), "b".into()],
-            Form::Poly(n) => (1..=n + 1).map(|k| format!("p{k}")).collect(),
-        };
-        report.coefficients = names
-            .into_iter()
-            .zip(f.coefficients.iter().copied())
-            .collect();
-        report.bounds = f.bounds.clone();
-        report.r2 = f.r2;
-        report.samples = f.n;
-        let (lo, hi) = x
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
-        report.band = (0..=40)
-            .map(|k| {
-                let v = lo + (hi - lo) * k as f64 / 40.0;
-                let (l, u) = f.band(v);
-                [v, l, f.eval(v), u]
-            })
-            .collect();
-        // Determined: every 95 % bound within ten times its coefficient's
-        // size (a degenerate B.3 on nearly constant lift converges with
-        // bounds of +-1e4 on coefficients of ~3). An undetermined fit keeps
-        // its numbers for inspection but is flagged as failed, so no reader
-        // of coefficients.json takes it for a result.
-        let determined = f
-            .coefficients
-            .iter()
-            .zip(&f.bounds)
-            .all(|(c, (lo, hi))| 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9));
-        if !determined {
-            report.failed = Some(
-                "not determined by the data: a 95 % bound is wider than ten times its coefficient"
-                    .into(),
-            );
-            report.band.clear();
-        }
+        let report = fit_report(quantity, against, equation, form, x, &y, segment);
+        let ok = report.failed.is_none();
         out.push(report);
-        determined
+        ok
     };
     let final_seg = format!("final AIM segment: {}", analysis::AIM_SEGMENT);
     let final_seg = final_seg.as_str();

@@ -328,25 +328,7 @@ pub fn read_csv(
             });
         }
     };
-    let mut cols = Vec::new();
-    let mut missing = Vec::new();
-    for &name in required {
-        let col = map.column(name);
-        match header.iter().position(|h| h == col) {
-            Some(i) => cols.push(i),
-            None => missing.push(if col == name {
-                name.to_string()
-            } else {
-                format!("{col} ({name})")
-            }),
-        }
-    }
-    if !missing.is_empty() {
-        return Err(TelemetryError::MissingChannel {
-            file: file.into(),
-            missing,
-        });
-    }
+    let cols = column_indices(&header, map, required, file)?;
     let specs: Vec<&Channel> = required
         .iter()
         .map(|n| channels::find(n).expect("required channels are known channels"))
@@ -427,39 +409,74 @@ pub fn read_csv(
         }
         lines.extend(part.1);
     }
-    // Time base: strictly increasing, no gaps beyond 1.5 sampling steps.
     if let Some(t_col) = required.iter().position(|n| *n == "Time") {
-        let t = &columns[t_col];
-        let line_of = |i: usize| lines[i];
-        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-        for (i, w) in t.windows(2).enumerate() {
-            if w[1] <= w[0] {
-                return Err(TelemetryError::Time {
-                    file: file.into(),
-                    line: line_of(i + 1),
-                    t: w[1],
-                    t_prev: w[0],
-                });
-            }
-        }
-        steps.sort_by(f64::total_cmp);
-        if let Some(&step) = steps.get(steps.len() / 2) {
-            for (i, w) in t.windows(2).enumerate() {
-                if w[1] - w[0] > 1.5 * step {
-                    return Err(TelemetryError::Gap {
-                        file: file.into(),
-                        line: line_of(i + 1),
-                        dt: w[1] - w[0],
-                        t_prev: w[0],
-                        step,
-                    });
-                }
-            }
-        }
+        check_time_base(&columns[t_col], &lines, file)?;
     }
     Ok(Telemetry {
         names: required.iter().map(|s| s.to_string()).collect(),
         units: specs.iter().map(|c| c.unit.to_string()).collect(),
         columns,
     })
+}
+
+/// The column of each required channel (under its mapped name); every
+/// missing one is named at once.
+fn column_indices(
+    header: &[String],
+    map: &ChannelMap,
+    required: &[&str],
+    file: &str,
+) -> Result<Vec<usize>, TelemetryError> {
+    let mut cols = Vec::new();
+    let mut missing = Vec::new();
+    for &name in required {
+        let col = map.column(name);
+        match header.iter().position(|h| h == col) {
+            Some(i) => cols.push(i),
+            None => missing.push(if col == name {
+                name.to_string()
+            } else {
+                format!("{col} ({name})")
+            }),
+        }
+    }
+    if !missing.is_empty() {
+        return Err(TelemetryError::MissingChannel {
+            file: file.into(),
+            missing,
+        });
+    }
+    Ok(cols)
+}
+
+/// Time base: strictly increasing, no gaps beyond 1.5 sampling steps (the
+/// median step); `lines` are the file lines of the samples.
+fn check_time_base(t: &[f64], lines: &[u64], file: &str) -> Result<(), TelemetryError> {
+    let line_of = |i: usize| lines[i];
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    for (i, w) in t.windows(2).enumerate() {
+        if w[1] <= w[0] {
+            return Err(TelemetryError::Time {
+                file: file.into(),
+                line: line_of(i + 1),
+                t: w[1],
+                t_prev: w[0],
+            });
+        }
+    }
+    steps.sort_by(f64::total_cmp);
+    if let Some(&step) = steps.get(steps.len() / 2) {
+        for (i, w) in t.windows(2).enumerate() {
+            if w[1] - w[0] > 1.5 * step {
+                return Err(TelemetryError::Gap {
+                    file: file.into(),
+                    line: line_of(i + 1),
+                    dt: w[1] - w[0],
+                    t_prev: w[0],
+                    step,
+                });
+            }
+        }
+    }
+    Ok(())
 }
