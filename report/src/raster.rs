@@ -33,28 +33,49 @@ fn fonts() -> Arc<usvg::fontdb::Database> {
     .clone()
 }
 
+/// Why a figure could not be rasterised.
+#[derive(Debug, thiserror::Error)]
+pub enum RasterError {
+    /// The SVG text does not parse.
+    #[error("SVG not readable: {0}")]
+    Svg(#[from] usvg::Error),
+    /// The image is too large (or empty) to allocate.
+    #[error("cannot allocate a {width} x {height} image")]
+    Allocate {
+        /// Width, pixels.
+        width: u32,
+        /// Height, pixels.
+        height: u32,
+    },
+    /// The PNG encoder failed.
+    #[error("PNG encoding: {0}")]
+    Encode(#[from] png::EncodingError),
+}
+
 /// The PNG of an SVG document at [`SCALE`], on white (the SVGs have a
 /// transparent background; a PNG viewer's default may be black).
-pub fn png(svg: &str) -> Result<Vec<u8>, String> {
+pub fn png(svg: &str) -> Result<Vec<u8>, RasterError> {
     let options = usvg::Options {
         fontdb: fonts(),
         ..usvg::Options::default()
     };
-    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| format!("SVG not readable: {e}"))?;
+    let tree = usvg::Tree::from_str(svg, &options)?;
     let size = tree.size();
     let (w, h) = (
         (size.width() * SCALE).ceil() as u32,
         (size.height() * SCALE).ceil() as u32,
     );
-    let mut pixmap = tiny_skia::Pixmap::new(w.max(1), h.max(1))
-        .ok_or_else(|| format!("cannot allocate a {w} x {h} image"))?;
+    let mut pixmap = tiny_skia::Pixmap::new(w.max(1), h.max(1)).ok_or(RasterError::Allocate {
+        width: w,
+        height: h,
+    })?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(
         &tree,
         tiny_skia::Transform::from_scale(SCALE, SCALE),
         &mut pixmap.as_mut(),
     );
-    encode(&pixmap).map_err(|e| format!("PNG encoding: {e}"))
+    Ok(encode(&pixmap)?)
 }
 
 /// 8-bit RGB PNG of an opaque pixmap with the fast DEFLATE mode (the
@@ -80,7 +101,7 @@ fn encode(pixmap: &tiny_skia::Pixmap) -> Result<Vec<u8>, png::EncodingError> {
 /// The PNGs of `(name, svg)` figures, in order, rasterised in parallel (a
 /// figure of a few thousand dots takes ~0.1 s); each result is the figure's
 /// own, so the caller names the one that failed.
-pub fn png_all(figures: &[(String, String)]) -> Vec<Result<Vec<u8>, String>> {
+pub fn png_all(figures: &[(String, String)]) -> Vec<Result<Vec<u8>, RasterError>> {
     use rayon::prelude::*;
     figures.par_iter().map(|(_, svg)| png(svg)).collect()
 }

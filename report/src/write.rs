@@ -44,12 +44,13 @@ pub enum ReportError {
         source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A figure could not be rasterised.
-    #[error("{name}: {message}")]
+    #[error("{name}: {source}")]
     Raster {
         /// The PNG's file name.
         name: String,
         /// What the rasteriser said.
-        message: String,
+        #[source]
+        source: raster::RasterError,
     },
 }
 
@@ -126,9 +127,9 @@ pub fn write_report(
             .write_all(svg.as_bytes())
             .map_err(file_error(name))?;
         let png_name = name.replace(".svg", ".png");
-        let png = png.map_err(|message| ReportError::Raster {
+        let png = png.map_err(|source| ReportError::Raster {
             name: png_name.clone(),
-            message,
+            source,
         })?;
         create(&png_name)?
             .write_all(&png)

@@ -38,5 +38,6 @@ fn text_is_drawn_with_the_embedded_font_on_white() {
 #[test]
 fn an_unreadable_svg_is_an_error_not_a_panic() {
     let e = report::raster::png("<svg").unwrap_err();
-    assert!(e.contains("SVG not readable"), "{e}");
+    assert!(matches!(e, report::raster::RasterError::Svg(_)), "{e:?}");
+    assert!(e.to_string().contains("SVG not readable"), "{e}");
 }

@@ -234,6 +234,42 @@ fn design(bike: &Bike, t: &Trim, kappa: f64, period: f64) -> Option<(Point, f64)
     ))
 }
 
+/// Why the gain schedule cannot be built: the bike has no steady motion
+/// to linearise about at some point of the grid.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ScheduleError {
+    /// No straight running at a grid speed.
+    #[error("no straight running at {speed} m/s")]
+    NoStraight {
+        /// Speed, m/s.
+        speed: f64,
+    },
+    /// No steady turn at all at a grid speed.
+    #[error("no steady turn at {speed} m/s")]
+    NoTurn {
+        /// Speed, m/s.
+        speed: f64,
+    },
+    /// The steady turns end before the grid's lateral accelerations.
+    #[error("trims at {speed} m/s stop at {found} of {needed}")]
+    TrimsEnd {
+        /// Speed, m/s.
+        speed: f64,
+        /// Turns found on one side.
+        found: usize,
+        /// Turns the grid needs on each side.
+        needed: usize,
+    },
+    /// No stabilising regulator at a grid point.
+    #[error("no regulator at {speed} m/s, {fraction} of the limit")]
+    NoRegulator {
+        /// Speed, m/s.
+        speed: f64,
+        /// Signed share of the lateral limit.
+        fraction: f64,
+    },
+}
+
 impl Schedule {
     /// Trims the bike at every grid speed for lateral accelerations up to
     /// `reach` of its trim limit (found by continuation in steps of
@@ -245,30 +281,34 @@ impl Schedule {
         n_side: usize,
         reach: f64,
         period: f64,
-    ) -> Result<Schedule, String> {
+    ) -> Result<Schedule, ScheduleError> {
         let fractions: Vec<f64> = (0..=2 * n_side)
             .map(|j| (j as f64 - n_side as f64) / n_side as f64)
             .collect();
         let mut straight = trim::straight(bike, speeds[0])
-            .ok_or_else(|| format!("no straight running at {} m/s", speeds[0]))?;
+            .ok_or(ScheduleError::NoStraight { speed: speeds[0] })?;
         let (mut limit, mut points, mut poles) = (Vec::new(), Vec::new(), Vec::new());
         for &v in speeds {
             straight = trim::straight_from(bike, &straight, v)
-                .ok_or_else(|| format!("no straight running at {v} m/s"))?;
+                .ok_or(ScheduleError::NoStraight { speed: v })?;
             let probe: Vec<f64> = (1..=80).map(|j| j as f64 * 0.25 / (v * v)).collect();
             let a_lim = trim::turns_from(bike, &straight, &probe).len() as f64 * 0.25;
             if a_lim == 0.0 {
-                return Err(format!("no steady turn at {v} m/s"));
+                return Err(ScheduleError::NoTurn { speed: v });
             }
             limit.push(a_lim);
             let kappa = |f: f64| f * reach * a_lim / (v * v);
-            let side = |sign: f64| -> Result<Vec<Trim>, String> {
+            let side = |sign: f64| -> Result<Vec<Trim>, ScheduleError> {
                 let ks: Vec<f64> = (1..=n_side)
                     .map(|j| kappa(sign * j as f64 / n_side as f64))
                     .collect();
                 let t = trim::turns_from(bike, &straight, &ks);
                 if t.len() < n_side {
-                    return Err(format!("trims at {v} m/s stop at {} of {n_side}", t.len()));
+                    return Err(ScheduleError::TrimsEnd {
+                        speed: v,
+                        found: t.len(),
+                        needed: n_side,
+                    });
                 }
                 Ok(t)
             };
@@ -280,8 +320,11 @@ impl Schedule {
                 .chain(left.iter())
                 .collect();
             for (t, &f) in row.iter().zip(&fractions) {
-                let (p, pole) = design(bike, t, kappa(f), period)
-                    .ok_or_else(|| format!("no regulator at {v} m/s, {f} of the limit"))?;
+                let (p, pole) =
+                    design(bike, t, kappa(f), period).ok_or(ScheduleError::NoRegulator {
+                        speed: v,
+                        fraction: f,
+                    })?;
                 poles.push(pole);
                 points.push(p);
             }

@@ -380,6 +380,20 @@ pub struct Logging {
     pub sensors: bool,
 }
 
+/// Why a race could not be recorded.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// Writing telemetry.csv or truth.csv failed (the message names the file).
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// The logger's constants are missing or have a wrong unit.
+    #[error(transparent)]
+    Params(#[from] Box<model_spec::SpecError>),
+    /// A shipped parameter file does not parse (a defect the tests catch).
+    #[error(transparent)]
+    Shipped(&'static model_spec::SpecError),
+}
+
 /// Races `laps` laps of `race` into `dir` (telemetry.csv, truth.csv),
 /// handing every snapshot also to `also`.
 pub fn record_race(
@@ -389,11 +403,10 @@ pub fn record_race(
     logging: &Logging,
     also: &mut dyn FnMut(&Snapshot),
     progress: &mut dyn FnMut(f64),
-) -> std::io::Result<Recorded> {
+) -> Result<Recorded, RecordError> {
     let Logging { gps, seed, sensors } = *logging;
-    let f = runtime::bike::shipped_forces().map_err(|e| std::io::Error::other(e.to_string()))?;
-    let setup = LoggerSetup::from_file(f, race.bike.swingarm_length(), gps)
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let f = runtime::bike::shipped_forces().map_err(RecordError::Shipped)?;
+    let setup = LoggerSetup::from_file(f, race.bike.swingarm_length(), gps)?;
     let driveline = race.rider.driveline.clone();
     let mut rec = Recorder::create(
         dir,
@@ -416,7 +429,7 @@ pub fn record_race(
         progress,
     );
     if let Some(e) = io_error {
-        return Err(e);
+        return Err(e.into());
     }
     let summary = rec.finish()?;
     Ok(Recorded {

@@ -34,7 +34,7 @@ pub enum SetupError {
     Shipped(&'static model_spec::SpecError),
     /// The schedule could not be built.
     #[error("rider schedule: {0}")]
-    Schedule(String),
+    Schedule(#[from] crate::schedule::ScheduleError),
 }
 
 /// A race ready to run.
@@ -95,8 +95,7 @@ impl Race {
         if let Some(a) = aero {
             bike.aero = a;
         }
-        let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)
-            .map_err(SetupError::Schedule)?;
+        let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)?;
         Self::with(
             bike,
             Track::new(&centre)?,
