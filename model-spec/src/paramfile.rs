@@ -188,6 +188,28 @@ impl ParamFile {
         }
     }
 
+    /// The count `name`: a dimensionless whole number of at least 1.
+    pub fn get_count(&self, name: &str) -> Result<usize, Box<SpecError>> {
+        let v = self.get(name, "1")?;
+        if v >= 1.0 && v.fract() == 0.0 && v < 1e9 {
+            return Ok(v as usize);
+        }
+        let p = self
+            .params
+            .iter()
+            .find(|p| p.name == name)
+            .expect("get found it");
+        Err(SpecError::new(
+            &self.path,
+            &self.src,
+            vec![Problem::Invalid {
+                message: format!("`{name}` must be a whole number of at least 1, is {v}"),
+                at: (p.span.start, p.span.len()).into(),
+                label: "a count".into(),
+            }],
+        ))
+    }
+
     /// The SI value of `name`, which must have the dimension of `unit`
     /// (e.g. `"N/m"`).
     pub fn get(&self, name: &str, unit: &str) -> Result<f64, Box<SpecError>> {

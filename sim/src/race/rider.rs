@@ -58,6 +58,10 @@ pub struct RiderStyle {
     pub grip_share: f64,
     /// Largest planned lateral acceleration, m/s^2.
     pub lateral_cap: f64,
+    /// Share of each speed's steady-turn limit the gain schedule's grid reaches.
+    pub schedule_reach: f64,
+    /// Grid points of the gain schedule on each side of straight running.
+    pub schedule_points: usize,
     /// Deceleration the plan uses, m/s^2.
     pub decel_max: f64,
     /// Share of the planned speed, mean over laps.
@@ -116,6 +120,8 @@ impl RiderStyle {
         Ok(RiderStyle {
             grip_share: one("rider_grip_share")?,
             lateral_cap: f.get("rider_lateral_cap", "m/s^2")?,
+            schedule_reach: one("rider_schedule_reach")?,
+            schedule_points: f.get_count("rider_schedule_points")?,
             decel_max: f.get("rider_decel_max", "m/s^2")?,
             pace: one("rider_pace")?,
             pace_sd: one("rider_pace_sd")?,

@@ -95,7 +95,17 @@ impl Race {
         if let Some(a) = aero {
             bike.aero = a;
         }
-        let schedule = Schedule::build(&bike, &SCHEDULE_SPEEDS, 4, 0.95, 5e-3)?;
+        // The regulators are designed for the control period the race loop
+        // runs the rider at; the grid's reach and density are the rider's.
+        let style = RiderStyle::from_file(shipped_rider().map_err(SetupError::Shipped)?)?;
+        let settings = super::Settings::default();
+        let schedule = Schedule::build(
+            &bike,
+            &SCHEDULE_SPEEDS,
+            style.schedule_points,
+            style.schedule_reach,
+            settings.step * settings.control_every as f64,
+        )?;
         Self::with(
             bike,
             Track::new(&centre)?,

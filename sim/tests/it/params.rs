@@ -31,6 +31,14 @@ fn the_rider_is_the_shipped_file() {
     let e = RiderStyle::from_file(&f).unwrap_err().render_plain();
     assert!(e.contains("`rider_preview` is in m but needs s"), "{e}");
     assert!(e.contains("r.toml:"), "{e}");
+    // A count must be a whole number.
+    let bad = RIDER_FILE.replace("value = \"4\"", "value = \"4.5\"");
+    let f = ParamFile::parse(&bad, "r.toml").unwrap();
+    let e = RiderStyle::from_file(&f).unwrap_err().render_plain();
+    assert!(
+        e.contains("`rider_schedule_points` must be a whole number of at least 1, is 4.5"),
+        "{e}"
+    );
 }
 
 #[test]
