@@ -188,6 +188,19 @@ impl ParamFile {
         }
     }
 
+    /// A parameter file compiled into a binary, parsed once per process
+    /// into `cell` (the bike, the rider, the logger and the identification
+    /// all read the shipped files).
+    pub fn parse_once(
+        cell: &'static std::sync::OnceLock<Result<ParamFile, Box<SpecError>>>,
+        text: &str,
+        path: &str,
+    ) -> Result<&'static ParamFile, &'static SpecError> {
+        cell.get_or_init(|| ParamFile::parse(text, path))
+            .as_ref()
+            .map_err(|e| &**e)
+    }
+
     /// The count `name`: a dimensionless whole number of at least 1.
     pub fn get_count(&self, name: &str) -> Result<usize, Box<SpecError>> {
         let v = self.get(name, "1")?;

@@ -85,10 +85,7 @@ pub const FORCES_LABEL: &str = "model-spec/racebike-forces.toml";
 pub fn shipped_forces() -> Result<&'static ParamFile, &'static model_spec::SpecError> {
     static PARSED: std::sync::OnceLock<Result<ParamFile, Box<model_spec::SpecError>>> =
         std::sync::OnceLock::new();
-    PARSED
-        .get_or_init(|| ParamFile::parse(FORCES_FILE, FORCES_LABEL))
-        .as_ref()
-        .map_err(|e| &**e)
+    ParamFile::parse_once(&PARSED, FORCES_FILE, FORCES_LABEL)
 }
 
 impl Bike {

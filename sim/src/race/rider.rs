@@ -42,10 +42,7 @@ pub const RIDER_LABEL: &str = "model-spec/racebike-rider.toml";
 pub fn shipped_rider() -> Result<&'static ParamFile, &'static model_spec::SpecError> {
     static PARSED: std::sync::OnceLock<Result<ParamFile, Box<model_spec::SpecError>>> =
         std::sync::OnceLock::new();
-    PARSED
-        .get_or_init(|| ParamFile::parse(RIDER_FILE, RIDER_LABEL))
-        .as_ref()
-        .map_err(|e| &**e)
+    ParamFile::parse_once(&PARSED, RIDER_FILE, RIDER_LABEL)
 }
 
 /// How the rider rides: every tunable of the racing rider, SI. The values,
