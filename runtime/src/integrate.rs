@@ -202,21 +202,15 @@ pub fn kinetic_energy(m: &Model, s: &State) -> f64 {
 
 /// Potential energy of gravity `g sum_b m_b z_b` (z up, zero at z = 0).
 pub fn potential_energy(m: &Model, s: &State) -> f64 {
-    let p = m.params();
-    let bodies: [(f64, fn(&Model, &[f64; N_Y], &mut [f64; 3])); 6] = [
-        (p.m_C, racebike::f_rC0I),
-        (p.m_S, racebike::f_rS0I),
-        (p.m_G, racebike::f_rG0I),
-        (p.m_L, racebike::f_rL0I),
-        (p.m_H, racebike::f_rH0I),
-        (p.m_V, racebike::f_rV0I),
-    ];
-    bodies
+    let g = m.params().g;
+    // Body masses and CoG positions from the generated tables, body by body.
+    m.body_masses()
         .iter()
+        .zip(racebike::COG_POSITIONS)
         .map(|(mass, f)| {
             let mut r = [0.0; 3];
             f(m, &s.y, &mut r);
-            mass * p.g * r[2]
+            mass * g * r[2]
         })
         .sum()
 }

@@ -58,7 +58,7 @@ impl Envelope {
         front_share: f64,
     ) -> Envelope {
         let p = bike.model.params();
-        let mass = p.m_C + p.m_S + p.m_G + p.m_L + p.m_H + p.m_V;
+        let mass: f64 = bike.model.body_masses().iter().sum();
         let (rh, rv) = (bike.tyre_h.r0, bike.tyre_v.r0);
         Envelope {
             mass,
