@@ -26,7 +26,7 @@ const NP: usize = racebike::M_DIAGONAL.len();
 const NR: usize = racebike::M_REST.len();
 
 /// Solves `m x = b` in place (`b` becomes x) for a symmetric positive
-/// definite `m`, eliminating the diagonal block of [`PIVOTS`] first when it
+/// definite `m`, eliminating the diagonal block of `racebike::M_DIAGONAL` first when it
 /// is diagonal; false when `m` is not positive definite. `m` is left as it
 /// was.
 pub fn solve(m: &[[f64; N_Z]; N_Z], b: &mut [f64; N_Z]) -> bool {
