@@ -82,6 +82,10 @@ pub enum Command {
         /// Output directory (default: next to the telemetry, `<name>-aim`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write the report even when no sample lies in the final AIM segment
+        /// or a drag fit fails (the report says so; the exit status is 0).
+        #[arg(long)]
+        force: bool,
     },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
@@ -113,6 +117,7 @@ pub fn run(cli: Cli) -> Result<()> {
         telemetry: None,
         map: None,
         out: None,
+        force: false,
     };
     match cli.command.unwrap_or(default_job) {
         Command::Summary { spec } => summary(spec.as_deref()),
@@ -122,7 +127,13 @@ pub fn run(cli: Cli) -> Result<()> {
             telemetry,
             map,
             out,
-        } => crate::commands::identify::run(telemetry.as_deref(), map.as_deref(), out.as_deref()),
+            force,
+        } => crate::commands::identify::run(
+            telemetry.as_deref(),
+            map.as_deref(),
+            out.as_deref(),
+            force,
+        ),
         Command::Simulate {
             track,
             laps,
@@ -204,17 +215,29 @@ fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
     std::fs::create_dir_all(out)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
-    let file = out.join(format!("{}.rs", model.model_name));
-    std::fs::write(&file, model.rust())
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot write {}", file.display()))?;
-    eprintln!("wrote {}", file.display());
+    let mut files = vec![(format!("{}.rs", model.model_name), model.rust())];
     if listing {
-        let l = out.join(format!("{}.listing.txt", model.model_name));
-        std::fs::write(&l, model.listing())
+        files.push((format!("{}.listing.txt", model.model_name), model.listing()));
+    }
+    // Nothing a user has is overwritten: every file is checked first, so a
+    // refusal writes none of them.
+    for (name, _) in &files {
+        let path = out.join(name);
+        if path.exists() {
+            return Err(miette::miette!(
+                "{} already exists: choose another --out or remove it (codegen never overwrites)",
+                path.display()
+            ));
+        }
+    }
+    for (name, text) in &files {
+        use std::io::Write as _;
+        let path = out.join(name);
+        std::fs::File::create_new(&path)
+            .and_then(|mut f| f.write_all(text.as_bytes()))
             .into_diagnostic()
-            .wrap_err_with(|| format!("cannot write {}", l.display()))?;
-        eprintln!("wrote {}", l.display());
+            .wrap_err_with(|| format!("cannot write {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }

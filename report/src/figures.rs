@@ -379,12 +379,20 @@ pub fn index_html(
     averaging: &Averaging,
     plots: &[(String, String)],
     source: &str,
+    warnings: &[String],
 ) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>bike-aim identification</title><style>body{{font-family:sans-serif;max-width:1500px;margin:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}img{{max-width:48%;margin:4px}}</style></head><body>"
     );
+    for w in warnings {
+        let _ = write!(
+            h,
+            "<p style=\"color:#b00;font-weight:bold\">Warning: {}</p>",
+            esc(w)
+        );
+    }
     let _ = write!(
         h,
         "<h1>AIM identification</h1><p>Telemetry: {}. Representative lap of {} laps (left out: {}), {} segments per lap; {} samples, {} in the final AIM segment ({}).</p>",

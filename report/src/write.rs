@@ -88,12 +88,15 @@ pub const AIM_CSV_COLUMNS: [&str; 28] = [
 
 /// Writes the report files into `out` (coefficients.json, aim.csv, the
 /// figures as SVG and PNG, index.html), refusing to overwrite earlier ones;
-/// `source` names the telemetry in the report.
+/// `source` names the telemetry in the report, `warnings` (what makes the
+/// identification doubtful) go into coefficients.json and the top of
+/// index.html.
 pub fn write_report(
     id: &Identification,
     averaging: &Averaging,
     out: &Path,
     source: &str,
+    warnings: &[String],
 ) -> Result<(), ReportError> {
     std::fs::create_dir_all(out).map_err(|e| ReportError::Directory {
         path: out.to_path_buf(),
@@ -109,6 +112,7 @@ pub fn write_report(
         move |e: Box<dyn std::error::Error + Send + Sync>| ReportError::Encode { path, source: e }
     };
     let report = serde_json::json!({
+        "warnings": warnings,
         "representative_lap": averaging,
         "sensor_zeros": id.sensor_zeros,
         "load_failures": {
@@ -136,7 +140,7 @@ pub fn write_report(
             .map_err(file_error(&png_name))?;
     }
     create("index.html")?
-        .write_all(figures::index_html(id, averaging, &plots, source).as_bytes())
+        .write_all(figures::index_html(id, averaging, &plots, source, warnings).as_bytes())
         .map_err(file_error("index.html"))?;
     Ok(())
 }

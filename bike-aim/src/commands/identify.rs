@@ -14,8 +14,18 @@ use telemetry::gps::Reference;
 use telemetry::logger::LoggerSetup;
 use telemetry::{ChannelMap, read_csv};
 
-/// Identifies `telemetry` (with an optional channel map) into `out`.
-pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> Result<()> {
+use super::staged::Staged;
+
+/// Identifies `telemetry` (with an optional channel map) into `out`, all
+/// or nothing. Fails (nothing written) when no sample lies in the final AIM
+/// segment or a drag fit fails, unless `force`, which writes the report
+/// with those problems at its top.
+pub fn run(
+    telemetry: Option<&Path>,
+    map: Option<&Path>,
+    out: Option<&Path>,
+    force: bool,
+) -> Result<()> {
     let (file, out) = match telemetry {
         Some(f) => (
             f.to_path_buf(),
@@ -37,6 +47,7 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
             (race_dir.join("telemetry.csv"), out)
         }
     };
+    let stage = Staged::new(&out)?;
     let started = Instant::now();
     let text = std::fs::read_to_string(&file)
         .into_diagnostic()
@@ -71,8 +82,26 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
-    report::write_report(&id, &averaging, &out, &file.display().to_string())
-        .map_err(|e| miette!("{e}"))?;
+    let problems = result_problems(&id);
+    if !problems.is_empty() && !force {
+        return Err(miette!(
+            "{}: {} (nothing written; --force writes the report anyway)",
+            file.display(),
+            problems.join("; ")
+        ));
+    }
+    report::write_report(
+        &id,
+        &averaging,
+        stage.dir(),
+        &file.display().to_string(),
+        &problems,
+    )
+    .map_err(|e| miette!("{e}"))?;
+    let out = stage.finish()?;
+    for p in &problems {
+        println!("WARNING (--force): {p}");
+    }
     println!(
         "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
         averaging.laps_used.len(),
@@ -123,4 +152,23 @@ pub fn run(telemetry: Option<&Path>, map: Option<&Path>, out: Option<&Path>) -> 
         out.display()
     );
     Ok(())
+}
+
+/// What makes an identification no result: no sample in the final AIM
+/// segment, or a drag fit (B.1 against lean, Eq. 6.1 against speed) that
+/// failed or is not determined.
+pub fn result_problems(id: &identify::Identification) -> Vec<String> {
+    let mut out = Vec::new();
+    if !id.samples.iter().any(|s| s.aim_segment) {
+        out.push(format!(
+            "no sample lies in the final AIM segment ({})",
+            identify::analysis::AIM_SEGMENT
+        ));
+    }
+    for f in id.fits.iter().filter(|f| f.quantity == "c_D") {
+        if let Some(why) = &f.failed {
+            out.push(format!("the c_D fit of Eq. {} failed: {why}", f.equation));
+        }
+    }
+    out
 }

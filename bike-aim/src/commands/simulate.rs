@@ -4,10 +4,12 @@
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use miette::{IntoDiagnostic, Result, WrapErr, miette};
+use miette::{IntoDiagnostic, Result, miette};
 
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
+
+use super::staged::Staged;
 use telemetry::gps::Reference;
 
 /// Approximate geographic position of the shipped circuits' local origins
@@ -45,7 +47,10 @@ pub fn next_free(base: PathBuf) -> PathBuf {
     dir
 }
 
-/// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json` into `out`.
+/// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json`
+/// into `out`, all or nothing: a set-up or write failure leaves no files; a
+/// race that stops early (capsize, off track) keeps its telemetry up to the
+/// stop, with the cause in summary.json, and the command fails.
 pub fn simulate(
     track: &str,
     laps: u32,
@@ -56,16 +61,8 @@ pub fn simulate(
     if laps == 0 {
         return Err(miette!("--laps must be at least 1"));
     }
-    std::fs::create_dir_all(out)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot create {}", out.display()))?;
-    let summary_path = out.join("summary.json");
-    if summary_path.exists() {
-        return Err(miette!(
-            "{} already exists: choose another --out (results are never overwritten)",
-            summary_path.display()
-        ));
-    }
+    let stage = Staged::new(out)?;
+    let summary_path = stage.dir().join("summary.json");
     eprintln!("setting up: trims and regulators of the rider, lap plan on {track} ...");
     let mut race = Race::with_aero(track, seed, aero).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;
@@ -77,7 +74,7 @@ pub fn simulate(
     let recorded = record_race(
         &mut race,
         laps,
-        out,
+        stage.dir(),
         &Logging {
             gps: gps_reference(track),
             seed,
@@ -117,6 +114,7 @@ pub fn simulate(
         serde_json::to_string_pretty(&json).into_diagnostic()?,
     )
     .into_diagnostic()?;
+    stage.finish()?;
     println!(
         "{} laps of {track} (plan {planned:.2} s per lap):",
         summary.lap_times.len()

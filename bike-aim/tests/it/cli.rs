@@ -7,7 +7,8 @@ use std::process::{Command, Stdio};
 
 use crate::common::root;
 
-fn bike_aim(args: &[&str], stdin: &str) -> (bool, String, String) {
+/// Runs the binary from the workspace root: (success, stdout, stderr).
+pub(crate) fn bike_aim(args: &[&str], stdin: &str) -> (bool, String, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_bike-aim"))
         .args(args)
         .current_dir(root(""))
@@ -116,6 +117,7 @@ fn eval_rejects_bad_states_with_the_state_and_field() {
 #[test]
 fn codegen_writes_a_standalone_file_that_compiles_alone() {
     let dir = std::env::temp_dir().join(format!("bike-aim-codegen-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
     let out = dir.to_str().unwrap();
     let (ok, _, err) = bike_aim(
         &[
@@ -152,6 +154,25 @@ fn codegen_writes_a_standalone_file_that_compiles_alone() {
         .status()
         .unwrap();
     assert!(st.success());
+    // A second run into the same directory is refused and changes nothing.
+    std::fs::write(dir.join("racebike.listing.txt"), "mine").unwrap();
+    let (ok, _, err) = bike_aim(
+        &[
+            "codegen",
+            "--spec",
+            "model-spec/racebike.toml",
+            "--out",
+            out,
+            "--listing",
+        ],
+        "",
+    );
+    assert!(!ok && err.contains("already exists"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), code);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("racebike.listing.txt")).unwrap(),
+        "mine"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -198,7 +219,8 @@ fn simulate_with_appendix_b_loads_stops_with_a_clear_error() {
     assert!(!ok);
     assert!(err.contains("rider schedule: trims at"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    assert!(!dir.join("telemetry.csv").exists());
+    // All or nothing: not even the directory is left.
+    assert!(!dir.exists(), "{} was left", dir.display());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

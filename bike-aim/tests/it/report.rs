@@ -33,7 +33,7 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     let id = identify::identify(&lap, &race.bike, &rec.setup, &rec.driveline).unwrap();
     let report = dir.join("aim");
-    report::write_report(&id, &averaging, &report, "telemetry.csv").unwrap();
+    report::write_report(&id, &averaging, &report, "telemetry.csv", &[]).unwrap();
     let mut figures = 0;
     for entry in std::fs::read_dir(&report).unwrap() {
         let path = entry.unwrap().path();
@@ -66,6 +66,71 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
         assert!(report.join(name).is_file(), "{name}");
     }
     // Nothing is overwritten: a second report into the same directory is refused.
-    assert!(report::write_report(&id, &averaging, &report, "t").is_err());
+    assert!(report::write_report(&id, &averaging, &report, "t", &[]).is_err());
+    // A race whose wheel speeds never reach the final AIM segment (both at
+    // 0.3 times, below 30 m/s everywhere): `identify` refuses and writes
+    // nothing; with --force it writes the report with the reason on top.
+    let lines: Vec<&str> = text.lines().collect();
+    let names: Vec<&str> = lines[0].split(',').collect();
+    let speeds: Vec<usize> = ["vWhF", "vWhR"]
+        .iter()
+        .map(|n| names.iter().position(|c| c == n).unwrap())
+        .collect();
+    let slow: Vec<String> = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if i < 2 {
+                return l.to_string();
+            }
+            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+            for &k in &speeds {
+                f[k] = (f[k].parse::<f64>().unwrap() * 0.3).to_string();
+            }
+            f.join(",")
+        })
+        .collect();
+    let slow_file = dir.join("slow.csv");
+    std::fs::write(&slow_file, slow.join("\n")).unwrap();
+    let out = dir.join("slow-aim");
+    let args = [
+        "identify",
+        slow_file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (ok, _, err) = crate::cli::bike_aim(&args, "");
+    assert!(
+        // (miette wraps the line: match a part that stays on one.)
+        !ok && err.contains("no sample lies in the final AIM") && err.contains("nothing"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written");
+    let leftovers = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .contains("partial")
+        })
+        .count();
+    assert_eq!(leftovers, 0, "no partial directory is left");
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    let (ok, stdout, err) = crate::cli::bike_aim(&forced, "");
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("WARNING (--force): no sample lies"),
+        "{stdout}"
+    );
+    let json = std::fs::read_to_string(out.join("coefficients.json")).unwrap();
+    assert!(
+        json.contains("no sample lies in the final AIM segment"),
+        "{json}"
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("Warning: no sample lies"));
     let _ = std::fs::remove_dir_all(&dir);
 }
