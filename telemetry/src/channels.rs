@@ -132,41 +132,54 @@ pub fn convert(value: f64, from: &str, to: &str) -> Option<f64> {
     (df == dt).then(|| (value * kf + of - ot) / kt)
 }
 
+/// A unit as loggers spell it, in one spelling: `°` -> `deg`, `N.m`/`Nm`
+/// -> `N m`, `U/min`/`1/min` -> `rpm`, `²` -> `^2`, `sec` -> `s`, `hr` -> `h`,
+/// and lower case (no telemetry unit is told apart by case alone: `G` is
+/// standard gravity, never grams; `K` kelvin).
 fn normalise(u: &str) -> String {
     u.trim()
         .replace('°', "deg")
+        .replace("N.m", "N m")
         .replace("Nm", "N m")
         .replace("U/min", "rpm")
         .replace("1/min", "rpm")
+        .replace('²', "^2")
+        .replace("/sec", "/s")
+        .replace("km/hr", "km/h")
+        .to_lowercase()
 }
 
 /// Scale and offset to a base unit, and the base's name.
 fn base(u: &str) -> Option<(f64, f64, &'static str)> {
     Some(match normalise(u).as_str() {
-        "s" => (1.0, 0.0, "s"),
+        "s" | "sec" => (1.0, 0.0, "s"),
         "ms" => (1e-3, 0.0, "s"),
         "min" => (60.0, 0.0, "s"),
         "#" | "-" | "" | "1" => (1.0, 0.0, "1"),
         "%" => (0.01, 0.0, "1"),
-        "km/h" => (1.0 / 3.6, 0.0, "m/s"),
+        "km/h" | "kph" | "kmh" => (1.0 / 3.6, 0.0, "m/s"),
         "m/s" => (1.0, 0.0, "m/s"),
         "mph" => (0.44704, 0.0, "m/s"),
+        "ft/s" | "fps" => (0.3048, 0.0, "m/s"),
         "deg" => (std::f64::consts::PI / 180.0, 0.0, "rad"),
         "rad" => (1.0, 0.0, "rad"),
-        "1/s" | "Hz" => (1.0, 0.0, "1/s"),
+        "1/s" | "hz" => (1.0, 0.0, "1/s"),
         "rpm" => (1.0 / 60.0, 0.0, "1/s"),
         "mm" => (1e-3, 0.0, "m"),
         "cm" => (1e-2, 0.0, "m"),
         "m" => (1.0, 0.0, "m"),
+        "in" => (0.0254, 0.0, "m"),
+        "ft" => (0.3048, 0.0, "m"),
         "bar" => (1e5, 0.0, "Pa"),
-        "mbar" | "hPa" => (1e2, 0.0, "Pa"),
-        "kPa" => (1e3, 0.0, "Pa"),
-        "Pa" => (1.0, 0.0, "Pa"),
-        "psi" => (6894.757, 0.0, "Pa"),
-        "degC" => (1.0, 273.15, "K"),
-        "K" => (1.0, 0.0, "K"),
-        "N m" => (1.0, 0.0, "N m"),
-        "m/s^2" => (1.0, 0.0, "m/s^2"),
+        "mbar" | "hpa" => (1e2, 0.0, "Pa"),
+        "kpa" => (1e3, 0.0, "Pa"),
+        "pa" => (1.0, 0.0, "Pa"),
+        "psi" => (6894.757293168361, 0.0, "Pa"),
+        "degc" | "c" => (1.0, 273.15, "K"),
+        "degf" | "f" => (5.0 / 9.0, 273.15 - 32.0 * 5.0 / 9.0, "K"),
+        "k" => (1.0, 0.0, "K"),
+        "n m" => (1.0, 0.0, "N m"),
+        "m/s^2" | "m/s/s" => (1.0, 0.0, "m/s^2"),
         "g" => (9.80665, 0.0, "m/s^2"),
         "deg/s" => (std::f64::consts::PI / 180.0, 0.0, "rad/s"),
         "rad/s" => (1.0, 0.0, "rad/s"),

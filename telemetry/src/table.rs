@@ -45,10 +45,16 @@ pub enum TelemetryError {
         expected: usize,
     },
     /// A unit that cannot be converted to the channel's unit.
-    #[error("{file}: channel {channel}: unit `{found}` cannot be converted to `{expected}`")]
+    #[error(
+        "{file}:{line}: column {column}, channel {channel}: unit `{found}` cannot be converted to `{expected}`"
+    )]
     Unit {
         /// File.
         file: String,
+        /// Line of the units row.
+        line: u64,
+        /// Column (1-based).
+        column: usize,
         /// Channel.
         channel: String,
         /// Unit in the file.
@@ -367,6 +373,8 @@ pub fn read_csv(
                 if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
                     return Err(TelemetryError::Unit {
                         file: file.into(),
+                        line,
+                        column: i + 1,
                         channel: required[k].into(),
                         found: units[k].clone(),
                         expected: specs[k].unit.into(),

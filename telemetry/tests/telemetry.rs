@@ -63,7 +63,7 @@ fn each_failure_kind_names_channel_line_and_problem() {
         ),
         (
             "Time,vWhF,aLean,xSuspF\ns,furlong/fortnight,deg,mm\n0,1,1,1\n".into(),
-            "channel vWhF: unit `furlong/fortnight` cannot be converted to `km/h`",
+            "t.csv:2: column 2, channel vWhF: unit `furlong/fortnight` cannot be converted to `km/h`",
         ),
         (
             format!("{h}0,100,1,30\n0.01,fast,1,30\n"),
@@ -193,4 +193,33 @@ fn table_5_1_has_its_twenty_channels_with_units() {
     );
     assert!((telemetry::channels::convert(20.0, "degC", "K").unwrap() - 293.15).abs() < 1e-12);
     assert_eq!(telemetry::channels::convert(1.0, "bar", "km/h"), None);
+    // Units as loggers spell them (MoTeC, AiM, RaceChrono exports).
+    let near = |v: f64, from: &str, to: &str, want: f64| {
+        let got = telemetry::channels::convert(v, from, to)
+            .unwrap_or_else(|| panic!("{from} -> {to} not converted"));
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{from}: {got} vs {want}"
+        );
+    };
+    near(1.0, "G", "m/s^2", 9.80665);
+    near(1.0, "g", "m/s^2", 9.80665);
+    near(2.0, "N.m", "N m", 2.0);
+    near(2.0, "Nm", "N m", 2.0);
+    near(20.0, "C", "degC", 20.0);
+    near(20.0, "°C", "K", 293.15);
+    near(68.0, "F", "degC", 20.0);
+    near(1.0, "°", "rad", std::f64::consts::PI / 180.0);
+    near(1.0, "ft/s", "m/s", 0.3048);
+    near(100.0, "mph", "km/h", 160.9344);
+    near(100.0, "kph", "km/h", 100.0);
+    near(100.0, "KPH", "km/h", 100.0);
+    near(1.0, "psi", "bar", 0.06894757293168361);
+    near(250.0, "kPa", "bar", 2.5);
+    near(1000.0, "mbar", "bar", 1.0);
+    near(1000.0, "ms", "s", 1.0);
+    near(9.81, "m/s²", "m/s^2", 9.81);
+    near(90.0, "deg/sec", "deg/s", 90.0);
+    assert_eq!(telemetry::channels::convert(1.0, "G", "km/h"), None);
+    assert_eq!(telemetry::channels::convert(1.0, "furlong", "m"), None);
 }
