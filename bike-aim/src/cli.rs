@@ -74,7 +74,8 @@ pub enum Command {
     /// Identify the AIM forces and coefficient curves from race telemetry
     /// (without TELEMETRY: race the default 21 laps first, then identify).
     Identify {
-        /// Telemetry CSV (Table 5.1 channel names, optional units row, GPS and IMU).
+        /// Telemetry CSV (Table 5.1 channel names, optional units row, GPS and
+        /// IMU; `,` `;` or tab delimited; UTF-8 or Latin-1); `-` for standard input.
         telemetry: Option<PathBuf>,
         /// Channel map (TOML `[channels]` bike-aim name = "column") for other naming schemes.
         #[arg(long)]

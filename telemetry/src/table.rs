@@ -32,6 +32,18 @@ pub enum TelemetryError {
         /// Channels (as mapped names, with the canonical name when they differ).
         missing: Vec<String>,
     },
+    /// A channel's column appears twice in the header (which one is meant?).
+    #[error("{file}:1: column `{name}` appears twice (columns {first} and {second})")]
+    DuplicateColumn {
+        /// File.
+        file: String,
+        /// The column name.
+        name: String,
+        /// Its first column (1-based).
+        first: usize,
+        /// Its second column.
+        second: usize,
+    },
     /// A row with the wrong number of fields.
     #[error("{file}:{line}: {found} fields, the header has {expected}")]
     RowLength {
@@ -204,6 +216,7 @@ impl Telemetry {
 /// channels and the row width.
 struct Rows<'a> {
     file: &'a str,
+    dialect: Dialect,
     required: &'a [&'a str],
     specs: &'a [&'a Channel],
     cols: &'a [usize],
@@ -239,7 +252,10 @@ impl Rows<'_> {
                 text: field_text(rec, i),
                 not_a_number,
             };
-            let v: f64 = parse_field(rec.get(i).unwrap_or(b"")).ok_or_else(|| bad(true))?;
+            let v: f64 = self
+                .dialect
+                .number(rec.get(i).unwrap_or(b""))
+                .ok_or_else(|| bad(true))?;
             if !v.is_finite() {
                 return Err(bad(false));
             }
@@ -272,20 +288,108 @@ impl Rows<'_> {
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)
+            .delimiter(self.dialect.delimiter)
             .from_reader(part.as_bytes());
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.cols.len()];
         let mut lines = Vec::new();
+        let mut counter = LineCounter::new(part);
         for rec in rdr.byte_records() {
             let rec = rec.map_err(|e| TelemetryError::Format {
                 file: self.file.into(),
                 message: e.to_string(),
             })?;
-            let line = base + rec.position().map_or(1, |p| p.line()) - 1;
+            let line = base + counter.line_of(&rec) - 1;
             self.check_length(&rec, line)?;
             self.push(&rec, line, affine, &mut columns)?;
             lines.push(line);
         }
         Ok((columns, lines))
+    }
+}
+
+/// File line numbers of records, from their byte positions (the csv
+/// reader's own line count lags by one after CRLF line ends): the line of a
+/// record is the line of its first byte that is not a line end.
+struct LineCounter<'a> {
+    text: &'a [u8],
+    at: usize,
+    line: u64,
+}
+
+impl<'a> LineCounter<'a> {
+    fn new(text: &'a str) -> Self {
+        LineCounter {
+            text: text.as_bytes(),
+            at: 0,
+            line: 1,
+        }
+    }
+
+    /// The 1-based line of `rec`; records must come in file order.
+    fn line_of(&mut self, rec: &csv::ByteRecord) -> u64 {
+        let mut b = rec
+            .position()
+            .map_or(0, |p| p.byte() as usize)
+            .min(self.text.len());
+        while b < self.text.len() && matches!(self.text[b], b'\n' | b'\r') {
+            b += 1;
+        }
+        if b > self.at {
+            self.line += self.text[self.at..b]
+                .iter()
+                .filter(|&&c| c == b'\n')
+                .count() as u64;
+            self.at = b;
+        }
+        self.line
+    }
+}
+
+/// How a file separates fields and writes decimals: `,` with decimal points
+/// (the default), or `;` / tab, possibly with decimal commas (European
+/// spreadsheet exports).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Dialect {
+    delimiter: u8,
+    decimal_comma: bool,
+}
+
+impl Dialect {
+    /// The delimiter that splits the header line most often (`,` on a tie),
+    /// and decimal commas when the delimiter is not `,` and the first data
+    /// lines hold numbers like `1,5`.
+    fn detect(text: &str) -> Dialect {
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        let count = |d: char| header.matches(d).count();
+        let delimiter = [b',', b';', b'\t']
+            .into_iter()
+            .max_by_key(|&d| (count(d as char), d == b','))
+            .unwrap_or(b',');
+        let decimal_comma = delimiter != b','
+            && lines.take(5).any(|l| {
+                l.split(delimiter as char).any(|f| {
+                    let f = f.trim();
+                    f.contains(',')
+                        && !f.contains('.')
+                        && f.replacen(',', ".", 1).parse::<f64>().is_ok()
+                })
+            });
+        Dialect {
+            delimiter,
+            decimal_comma,
+        }
+    }
+
+    /// A field as a number in this dialect (surrounding blanks allowed).
+    fn number(&self, bytes: &[u8]) -> Option<f64> {
+        if self.decimal_comma && bytes.contains(&b',') {
+            let t = std::str::from_utf8(bytes.trim_ascii())
+                .ok()?
+                .replacen(',', ".", 1);
+            return t.parse().ok();
+        }
+        parse_field(bytes)
     }
 }
 
@@ -313,9 +417,11 @@ pub fn read_csv(
     // Byte records: only the required fields are checked as text and
     // trimmed (UTF-8 validation and trimming of every field of every row
     // was most of the read time of a race's 84 MB).
+    let dialect = Dialect::detect(text);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
+        .delimiter(dialect.delimiter)
         .from_reader(text.as_bytes());
     let mut records = rdr.byte_records();
     let fmt = |e: csv::Error| TelemetryError::Format {
@@ -353,6 +459,7 @@ pub fn read_csv(
     };
     let rows = Rows {
         file,
+        dialect,
         required,
         specs: &specs,
         cols: &cols,
@@ -365,9 +472,9 @@ pub fn read_csv(
     let mut affine = resolve(&units);
     if let Some(rec) = records.next() {
         let rec = rec.map_err(fmt)?;
-        let line = rec.position().map_or(0, |p| p.line());
+        let line = LineCounter::new(text).line_of(&rec);
         rows.check_length(&rec, line)?;
-        if parse_field(rec.get(cols[0]).unwrap_or(b"")).is_none() {
+        if dialect.number(rec.get(cols[0]).unwrap_or(b"")).is_none() {
             for (k, &i) in cols.iter().enumerate() {
                 units[k] = field_text(&rec, i);
                 if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
@@ -391,9 +498,14 @@ pub fn read_csv(
     // (number parsing is most of the read time); the halves are joined in
     // order and the first error in file order is reported.
     drop(records);
-    let start = rdr.position().byte() as usize;
-    let rest = &text[start.min(text.len())..];
-    let base = text[..start.min(text.len())].matches('\n').count() as u64 + 1;
+    let mut start = (rdr.position().byte() as usize).min(text.len());
+    // After a CRLF row the reader stands between the CR and the LF: start
+    // the samples after it, on a line of their own.
+    if text.as_bytes().get(start) == Some(&b'\n') {
+        start += 1;
+    }
+    let rest = &text[start..];
+    let base = text[..start].matches('\n').count() as u64 + 1;
     let mid = if rest.contains('"') {
         // Quoted fields may hold line breaks: no split.
         rest.len()
@@ -439,13 +551,35 @@ fn column_indices(
     let mut missing = Vec::new();
     for &name in required {
         let col = map.column(name);
-        match header.iter().position(|h| h == col) {
-            Some(i) => cols.push(i),
-            None => missing.push(if col == name {
-                name.to_string()
-            } else {
-                format!("{col} ({name})")
-            }),
+        let mut at = header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| *h == col)
+            .map(|(i, _)| i);
+        match (at.next(), at.next()) {
+            (Some(i), None) => cols.push(i),
+            (Some(a), Some(b)) => {
+                return Err(TelemetryError::DuplicateColumn {
+                    file: file.into(),
+                    name: col.into(),
+                    first: a + 1,
+                    second: b + 1,
+                });
+            }
+            (None, _) => {
+                let mut text = if col == name {
+                    name.to_string()
+                } else {
+                    format!("{col} ({name})")
+                };
+                // Names are case-sensitive; say so when only the case differs.
+                if let Some(h) = header.iter().find(|h| h.eq_ignore_ascii_case(col)) {
+                    text.push_str(&format!(
+                        " (the file has `{h}`: names are case-sensitive; map it with --map)"
+                    ));
+                }
+                missing.push(text);
+            }
         }
     }
     if !missing.is_empty() {

@@ -223,3 +223,59 @@ fn table_5_1_has_its_twenty_channels_with_units() {
     assert_eq!(telemetry::channels::convert(1.0, "G", "km/h"), None);
     assert_eq!(telemetry::channels::convert(1.0, "furlong", "m"), None);
 }
+
+/// The four channels of these tests.
+const FOUR: [&str; 4] = ["Time", "vWhF", "aLean", "xSuspF"];
+
+#[test]
+fn delimiters_decimal_commas_encodings_and_crlf_are_read() {
+    let read = |t: &str| telemetry::read_csv(t, "t.csv", &ChannelMap::default(), &FOUR);
+    let plain =
+        read("Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n0,100.5,1,30\n0.01,101,2,31\n").unwrap();
+    // Semicolons with decimal commas (a European spreadsheet), tabs.
+    let semi =
+        read("Time;vWhF;aLean;xSuspF\ns;km/h;deg;mm\n0;100,5;1;30\n0,01;101;2;31\n").unwrap();
+    let tab =
+        read("Time\tvWhF\taLean\txSuspF\ns\tkm/h\tdeg\tmm\n0\t100.5\t1\t30\n0.01\t101\t2\t31\n")
+            .unwrap();
+    assert_eq!(semi, plain);
+    assert_eq!(tab, plain);
+    // CRLF: the same values, and errors on the right line.
+    let crlf = "Time,vWhF,aLean,xSuspF\r\ns,km/h,deg,mm\r\n0,100.5,1,30\r\n0.01,101,2,31\r\n";
+    assert_eq!(read(crlf).unwrap(), plain);
+    let bad = crlf.replace("0.01,101", "0.01,fast");
+    assert_eq!(
+        read(&bad).unwrap_err().to_string(),
+        "t.csv:4: channel vWhF: `fast` is not a number"
+    );
+    // A Latin-1 degree sign and a UTF-8 byte-order mark decode.
+    let mut latin1 = b"Time,vWhF,aLean,xSuspF\ns,km/h,".to_vec();
+    latin1.push(0xB0);
+    latin1.extend_from_slice(b",mm\n0,100.5,1,30\n0.01,101,2,31\n");
+    let (text, enc) = telemetry::text::decode(&latin1);
+    assert_eq!(enc, telemetry::text::Encoding::Latin1);
+    assert_eq!(read(&text).unwrap(), plain);
+    let mut bom = vec![0xEF, 0xBB, 0xBF];
+    bom.extend_from_slice(b"Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n0,100.5,1,30\n0.01,101,2,31\n");
+    let (text, enc) = telemetry::text::decode(&bom);
+    assert_eq!(enc, telemetry::text::Encoding::Utf8);
+    assert_eq!(read(&text).unwrap(), plain);
+}
+
+#[test]
+fn duplicated_and_miscased_columns_are_named() {
+    let read = |t: &str| telemetry::read_csv(t, "t.csv", &ChannelMap::default(), &FOUR);
+    let e = read("Time,vWhF,aLean,xSuspF,vWhF\n0,1,1,1,2\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "t.csv:1: column `vWhF` appears twice (columns 2 and 5)"
+    );
+    let e = read("time,vwhf,aLean,xSuspF\n0,1,1,1\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("Time (the file has `time`: names are case-sensitive; map it with --map)")
+            && e.contains("vWhF (the file has `vwhf`"),
+        "{e}"
+    );
+}

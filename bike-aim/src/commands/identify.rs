@@ -30,9 +30,14 @@ pub fn run(
         Some(f) => (
             f.to_path_buf(),
             out.map(Path::to_path_buf).unwrap_or_else(|| {
+                let stem = if f == Path::new("-") {
+                    PathBuf::from("stdin")
+                } else {
+                    f.with_extension("")
+                };
                 crate::commands::simulate::next_free(PathBuf::from(format!(
                     "{}-aim",
-                    f.with_extension("").display()
+                    stem.display()
                 )))
             }),
         ),
@@ -49,9 +54,19 @@ pub fn run(
     };
     let stage = Staged::new(&out)?;
     let started = Instant::now();
-    let text = std::fs::read_to_string(&file)
-        .into_diagnostic()
-        .wrap_err_with(|| format!("cannot read {}", file.display()))?;
+    // `-` is standard input; any encoding a logger writes is read.
+    let bytes = if file == Path::new("-") {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
+            .into_diagnostic()
+            .wrap_err("cannot read standard input")?;
+        b
+    } else {
+        std::fs::read(&file)
+            .into_diagnostic()
+            .wrap_err_with(|| format!("cannot read {}", file.display()))?
+    };
+    let (text, _) = telemetry::text::decode(&bytes);
     let channel_map = match map {
         Some(p) => {
             let t = std::fs::read_to_string(p)

@@ -345,6 +345,13 @@ fn identify_names_the_channel_and_row_of_bad_telemetry() {
     };
     let (ok, err) = identify("bad_value", csv(&rows, None));
     assert!(!ok && err.contains("aLean") && err.contains(":4"), "{err}");
+    // `-` reads standard input, with the same diagnostics.
+    let out = dir.join("stdin-aim");
+    let (ok, _, err) = bike_aim(
+        &["identify", "-", "--out", out.to_str().unwrap()],
+        &csv(&rows, None),
+    );
+    assert!(!ok && err.contains("-:4") && err.contains("aLean"), "{err}");
     let (ok, err) = identify("missing", csv(&rows, Some(lean)));
     assert!(
         !ok && err.contains("missing channel") && err.contains("aLean"),
