@@ -29,6 +29,12 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// What a logger file holds: columns, units, ranges, rate, duration,
+    /// laps, and which channels `identify` would miss.
+    Channels {
+        /// Telemetry CSV; `-` for standard input.
+        file: PathBuf,
+    },
     /// Generate the model and print what was generated: functions,
     /// operation counts, M and q_grav at the static pose, named points.
     Summary {
@@ -121,6 +127,7 @@ pub fn run(cli: Cli) -> Result<()> {
         force: false,
     };
     match cli.command.unwrap_or(default_job) {
+        Command::Channels { file } => crate::commands::channels::run(&file),
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
         Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),

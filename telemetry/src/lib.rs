@@ -10,7 +10,9 @@
 #![warn(missing_docs)]
 
 pub mod channels;
+mod dialect;
 pub mod gps;
+pub mod inventory;
 pub mod logger;
 mod table;
 pub mod text;

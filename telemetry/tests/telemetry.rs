@@ -279,3 +279,22 @@ fn duplicated_and_miscased_columns_are_named() {
         "{e}"
     );
 }
+
+#[test]
+fn the_inventory_lists_columns_units_rate_duration_and_laps() {
+    let text = "Time;vWhF;NLap;Oil\ns;km/h;#;degC\n0;100,5;1;90\n0,01;101;1;91\n0,02;102;2;\n";
+    let inv = telemetry::inventory::inventory(text, "t.csv").unwrap();
+    assert_eq!((inv.delimiter, inv.decimal_comma, inv.rows), (';', true, 3));
+    let names: Vec<&str> = inv.columns.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["Time", "vWhF", "NLap", "Oil"]);
+    assert_eq!(inv.columns[1].unit, "km/h");
+    assert_eq!(inv.columns[1].range, (100.5, 102.0));
+    assert!(inv.columns[1].known.is_some() && inv.columns[3].known.is_none());
+    assert_eq!(inv.columns[3].numbers, 2, "the empty field is not a number");
+    let (duration, rate) = inv.time.unwrap();
+    assert!((duration - 0.02).abs() < 1e-12 && (rate - 100.0).abs() < 1e-6);
+    assert_eq!(inv.laps, Some(2));
+    // A short row names its line.
+    let e = telemetry::inventory::inventory("Time,vWhF\ns,km/h\n0,1\n0.01\n", "t.csv").unwrap_err();
+    assert_eq!(e.to_string(), "t.csv:4: 1 fields, the header has 2");
+}

@@ -55,18 +55,7 @@ pub fn run(
     let stage = Staged::new(&out)?;
     let started = Instant::now();
     // `-` is standard input; any encoding a logger writes is read.
-    let bytes = if file == Path::new("-") {
-        let mut b = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
-            .into_diagnostic()
-            .wrap_err("cannot read standard input")?;
-        b
-    } else {
-        std::fs::read(&file)
-            .into_diagnostic()
-            .wrap_err_with(|| format!("cannot read {}", file.display()))?
-    };
-    let (text, _) = telemetry::text::decode(&bytes);
+    let text = super::channels::read_text(&file)?;
     let channel_map = match map {
         Some(p) => {
             let t = std::fs::read_to_string(p)

@@ -1,7 +1,8 @@
-//! The jobs behind `bike-aim simulate` and `bike-aim identify`, the
+//! The jobs behind `bike-aim simulate`, `identify` and `channels`, the
 //! output-directory naming they share, and their all-or-nothing results
 //! directories ([`staged`]).
 
+pub mod channels;
 pub mod identify;
 pub mod simulate;
 pub mod staged;

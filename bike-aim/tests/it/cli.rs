@@ -269,6 +269,17 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
         .map(|l| l.split(',').next().unwrap().parse().unwrap())
         .collect();
     assert!((t[1] - t[0] - 0.01).abs() < 1e-9 && (t[2] - t[1] - 0.01).abs() < 1e-9);
+    // `channels` lists what the file holds.
+    let (ok, stdout, err) = bike_aim(&["channels", a.join("telemetry.csv").to_str().unwrap()], "");
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains(": 29 columns,") && stdout.contains("100.0 Hz"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("every channel identify needs is present"),
+        "{stdout}"
+    );
     // Existing results are never overwritten.
     let (ok, _, stderr) = bike_aim(
         &["simulate", "--laps", "1", "--out", a.to_str().unwrap()],
