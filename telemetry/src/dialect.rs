@@ -76,6 +76,17 @@ impl Dialect {
         }
     }
 
+    /// A reader of `text`'s records in this dialect (no header handling:
+    /// the callers read the names and units rows themselves; rows may
+    /// differ in length, which the callers report with their line).
+    pub(crate) fn reader<'t>(&self, text: &'t str) -> csv::Reader<&'t [u8]> {
+        csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .delimiter(self.delimiter)
+            .from_reader(text.as_bytes())
+    }
+
     /// A field as a number in this dialect (surrounding blanks allowed).
     pub(crate) fn number(&self, bytes: &[u8]) -> Option<f64> {
         if self.decimal_comma && bytes.contains(&b',') {

@@ -42,11 +42,7 @@ pub struct Inventory {
 /// `file` names it in errors.
 pub fn inventory(text: &str, file: &str) -> Result<Inventory, TelemetryError> {
     let dialect = Dialect::detect(text);
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .delimiter(dialect.delimiter)
-        .from_reader(text.as_bytes());
+    let mut rdr = dialect.reader(text);
     let fmt = |e: csv::Error| TelemetryError::Format {
         file: file.into(),
         message: e.to_string(),

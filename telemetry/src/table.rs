@@ -286,11 +286,7 @@ impl Rows<'_> {
         base: u64,
         affine: &[(f64, f64)],
     ) -> Result<(Vec<Vec<f64>>, Vec<u64>), TelemetryError> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .delimiter(self.dialect.delimiter)
-            .from_reader(part.as_bytes());
+        let mut rdr = self.dialect.reader(part);
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.cols.len()];
         let mut lines = Vec::new();
         let mut counter = LineCounter::new(part);
@@ -322,11 +318,7 @@ pub fn read_csv(
     // trimmed (UTF-8 validation and trimming of every field of every row
     // was most of the read time of a race's 84 MB).
     let dialect = Dialect::detect(text);
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .delimiter(dialect.delimiter)
-        .from_reader(text.as_bytes());
+    let mut rdr = dialect.reader(text);
     let mut records = rdr.byte_records();
     let fmt = |e: csv::Error| TelemetryError::Format {
         file: file.into(),
