@@ -121,6 +121,27 @@ pub struct Identification {
 /// [`AimSample::c_force`] then [`AimSample::c_moment`].
 pub const COEFFICIENTS: [&str; 6] = ["c_D", "c_Y", "c_L", "c_roll", "c_pitch", "c_yaw"];
 
+impl Identification {
+    /// What makes this identification no result: no sample in the final
+    /// AIM segment, or a drag fit (B.1 against lean, Eq. 6.1 against speed)
+    /// that failed or is not determined. Empty when it stands.
+    pub fn problems(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.samples.iter().any(|s| s.aim_segment) {
+            out.push(format!(
+                "no sample lies in the final AIM segment ({})",
+                analysis::AIM_SEGMENT
+            ));
+        }
+        for f in self.fits.iter().filter(|f| f.quantity == "c_D") {
+            if let Some(why) = &f.failed {
+                out.push(format!("the c_D fit of Eq. {} failed: {why}", f.equation));
+            }
+        }
+        out
+    }
+}
+
 impl AimSample {
     /// The coefficient called `name` (one of [`COEFFICIENTS`]).
     pub fn coefficient(&self, name: &str) -> Option<f64> {

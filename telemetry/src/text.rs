@@ -13,11 +13,17 @@ pub enum Encoding {
 }
 
 /// The text of `bytes`: UTF-8 when it is valid UTF-8 (without its BOM),
-/// else Latin-1, byte for character.
-pub fn decode(bytes: &[u8]) -> (String, Encoding) {
-    let bytes = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(bytes);
-    match std::str::from_utf8(bytes) {
-        Ok(t) => (t.to_string(), Encoding::Utf8),
-        Err(_) => (bytes.iter().map(|&b| b as char).collect(), Encoding::Latin1),
+/// else Latin-1, byte for character. Valid UTF-8 keeps its buffer (a race's
+/// telemetry is tens of MB).
+pub fn decode(mut bytes: Vec<u8>) -> (String, Encoding) {
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        bytes.drain(..3);
+    }
+    match String::from_utf8(bytes) {
+        Ok(t) => (t, Encoding::Utf8),
+        Err(e) => (
+            e.into_bytes().iter().map(|&b| b as char).collect(),
+            Encoding::Latin1,
+        ),
     }
 }

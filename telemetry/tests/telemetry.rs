@@ -252,12 +252,12 @@ fn delimiters_decimal_commas_encodings_and_crlf_are_read() {
     let mut latin1 = b"Time,vWhF,aLean,xSuspF\ns,km/h,".to_vec();
     latin1.push(0xB0);
     latin1.extend_from_slice(b",mm\n0,100.5,1,30\n0.01,101,2,31\n");
-    let (text, enc) = telemetry::text::decode(&latin1);
+    let (text, enc) = telemetry::text::decode(latin1);
     assert_eq!(enc, telemetry::text::Encoding::Latin1);
     assert_eq!(read(&text).unwrap(), plain);
     let mut bom = vec![0xEF, 0xBB, 0xBF];
     bom.extend_from_slice(b"Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n0,100.5,1,30\n0.01,101,2,31\n");
-    let (text, enc) = telemetry::text::decode(&bom);
+    let (text, enc) = telemetry::text::decode(bom);
     assert_eq!(enc, telemetry::text::Encoding::Utf8);
     assert_eq!(read(&text).unwrap(), plain);
 }

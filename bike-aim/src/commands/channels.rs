@@ -5,27 +5,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use miette::{IntoDiagnostic, Result, WrapErr, miette};
-
-/// The text of `file` in any encoding a logger writes; `-` is standard input.
-pub fn read_text(file: &Path) -> Result<String> {
-    let bytes = if file == Path::new("-") {
-        let mut b = Vec::new();
-        std::io::Read::read_to_end(&mut std::io::stdin(), &mut b)
-            .into_diagnostic()
-            .wrap_err("cannot read standard input")?;
-        b
-    } else {
-        std::fs::read(file)
-            .into_diagnostic()
-            .wrap_err_with(|| format!("cannot read {}", file.display()))?
-    };
-    Ok(telemetry::text::decode(&bytes).0)
-}
+use miette::{IntoDiagnostic, Result, miette};
 
 /// Prints the inventory of `file`.
 pub fn run(file: &Path) -> Result<()> {
-    let text = read_text(file)?;
+    let text = super::read_text(file)?;
     let name = file.display().to_string();
     let inv = telemetry::inventory::inventory(&text, &name).map_err(|e| miette!("{e}"))?;
     let mut head = format!(

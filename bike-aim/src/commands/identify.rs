@@ -55,7 +55,7 @@ pub fn run(
     let stage = Staged::new(&out)?;
     let started = Instant::now();
     // `-` is standard input; any encoding a logger writes is read.
-    let text = super::channels::read_text(&file)?;
+    let text = super::read_text(&file)?;
     let channel_map = match map {
         Some(p) => {
             let t = std::fs::read_to_string(p)
@@ -86,7 +86,7 @@ pub fn run(
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
-    let problems = result_problems(&id);
+    let problems = id.problems();
     if !problems.is_empty() && !force {
         return Err(miette!(
             "{}: {} (nothing written; --force writes the report anyway)",
@@ -156,23 +156,4 @@ pub fn run(
         out.display()
     );
     Ok(())
-}
-
-/// What makes an identification no result: no sample in the final AIM
-/// segment, or a drag fit (B.1 against lean, Eq. 6.1 against speed) that
-/// failed or is not determined.
-pub fn result_problems(id: &identify::Identification) -> Vec<String> {
-    let mut out = Vec::new();
-    if !id.samples.iter().any(|s| s.aim_segment) {
-        out.push(format!(
-            "no sample lies in the final AIM segment ({})",
-            identify::analysis::AIM_SEGMENT
-        ));
-    }
-    for f in id.fits.iter().filter(|f| f.quantity == "c_D") {
-        if let Some(why) = &f.failed {
-            out.push(format!("the c_D fit of Eq. {} failed: {why}", f.equation));
-        }
-    }
-    out
 }

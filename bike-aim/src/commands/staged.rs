@@ -51,11 +51,6 @@ impl Staged {
         &self.partial
     }
 
-    /// The directory the results will have.
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// Moves the complete results into place.
     pub fn finish(mut self) -> Result<PathBuf> {
         if self.target.exists() {
