@@ -50,19 +50,19 @@ pub(crate) struct Dialect {
 }
 
 impl Dialect {
-    /// The delimiter that splits the header line most often (`,` on a tie),
-    /// and decimal commas when the delimiter is not `,` and the first data
-    /// lines hold numbers like `1,5`.
+    /// The delimiter that splits a line of the file's head into the most
+    /// fields (`,` on a tie; the head, not the first line, because
+    /// preambles of key/value rows come first), and decimal commas when the
+    /// delimiter is not `,` and lines of the head hold numbers like `1,5`.
     pub(crate) fn detect(text: &str) -> Dialect {
-        let mut lines = text.lines();
-        let header = lines.next().unwrap_or("");
-        let count = |d: char| header.matches(d).count();
+        let head: Vec<&str> = text.lines().take(60).collect();
+        let count = |d: char| head.iter().map(|l| l.matches(d).count()).max().unwrap_or(0);
         let delimiter = [b',', b';', b'\t']
             .into_iter()
             .max_by_key(|&d| (count(d as char), d == b','))
             .unwrap_or(b',');
         let decimal_comma = delimiter != b','
-            && lines.take(5).any(|l| {
+            && head.iter().any(|l| {
                 l.split(delimiter as char).any(|f| {
                     let f = f.trim();
                     f.contains(',')

@@ -8,8 +8,7 @@ use std::io::Write;
 
 use thiserror::Error;
 
-use super::channels::{self, Channel};
-use super::dialect::{Dialect, LineCounter, field_text};
+use super::channels;
 
 /// Channels with units and values (one column per channel).
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +31,8 @@ pub enum TelemetryError {
         file: String,
         /// Channels (as mapped names, with the canonical name when they differ).
         missing: Vec<String>,
+        /// The same channels under their bike-aim names.
+        channels: Vec<String>,
     },
     /// A channel's column appears twice in the header (which one is meant?).
     #[error("{file}:1: column `{name}` appears twice (columns {first} and {second})")]
@@ -135,6 +136,16 @@ pub enum TelemetryError {
         /// Upper bound.
         max: f64,
     },
+    /// A channel of a binary log that cannot be used.
+    #[error("{file}: channel {channel}: {message}")]
+    LdChannel {
+        /// File.
+        file: String,
+        /// The channel's name in the file.
+        channel: String,
+        /// What is wrong, with the sample.
+        message: String,
+    },
     /// The file is not CSV, or the channel map is not valid TOML.
     #[error("{file}: {message}")]
     Format {
@@ -173,6 +184,34 @@ impl ChannelMap {
         Ok(ChannelMap { map: raw.channels })
     }
 
+    /// True when it maps nothing (every channel under its own name).
+    pub fn is_empty(&self) -> bool {
+        self.map.is_empty()
+    }
+
+    /// RaceChrono's own channel names (its CSV v3 names are the app's,
+    /// not the user's): time, lap, GPS, its lean estimate, engine speed and
+    /// throttle. Its accelerations are the phone's or the computed ones,
+    /// not a chassis IMU's, so they are not mapped.
+    pub fn racechrono() -> ChannelMap {
+        let pairs = [
+            ("Time", "timestamp"),
+            ("NLap", "lap_number"),
+            ("GPS_Latitude", "latitude"),
+            ("GPS_Longitude", "longitude"),
+            ("GPS_Altitude", "altitude"),
+            ("aLean", "lean_angle"),
+            ("nEngine720", "rpm"),
+            ("rThrottle1", "throttle_pos"),
+        ];
+        ChannelMap {
+            map: pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect(),
+        }
+    }
+
     /// The column name of channel `name`.
     pub fn column<'a>(&'a self, name: &'a str) -> &'a str {
         self.map.get(name).map_or(name, |s| s.as_str())
@@ -198,6 +237,18 @@ impl Telemetry {
         self.len() == 0
     }
 
+    /// The times at which the lap counter `NLap` steps (the lap beacons),
+    /// empty without a lap counter.
+    pub fn lap_beacons(&self) -> Vec<f64> {
+        let (Some(t), Some(lap)) = (self.column("Time"), self.column("NLap")) else {
+            return Vec::new();
+        };
+        (1..t.len())
+            .filter(|&i| lap[i] != lap[i - 1])
+            .map(|i| t[i])
+            .collect()
+    }
+
     /// Writes logger-style CSV: a names row, a units row, then the samples.
     pub fn write_csv<W: Write>(&self, w: W) -> std::io::Result<()> {
         let mut wr = csv::Writer::from_writer(w);
@@ -211,310 +262,4 @@ impl Telemetry {
         }
         wr.flush()
     }
-}
-
-/// How the sample rows of one file are read: the required columns, their
-/// channels and the row width.
-struct Rows<'a> {
-    file: &'a str,
-    dialect: Dialect,
-    required: &'a [&'a str],
-    specs: &'a [&'a Channel],
-    cols: &'a [usize],
-    width: usize,
-}
-
-impl Rows<'_> {
-    fn check_length(&self, rec: &csv::ByteRecord, line: u64) -> Result<(), TelemetryError> {
-        if rec.len() != self.width {
-            return Err(TelemetryError::RowLength {
-                file: self.file.into(),
-                line,
-                found: rec.len(),
-                expected: self.width,
-            });
-        }
-        Ok(())
-    }
-
-    /// Appends one sample row's required values, converted and checked.
-    fn push(
-        &self,
-        rec: &csv::ByteRecord,
-        line: u64,
-        affine: &[(f64, f64)],
-        columns: &mut [Vec<f64>],
-    ) -> Result<(), TelemetryError> {
-        for (k, &i) in self.cols.iter().enumerate() {
-            let bad = |not_a_number| TelemetryError::BadValue {
-                file: self.file.into(),
-                line,
-                channel: self.required[k].into(),
-                text: field_text(rec, i),
-                not_a_number,
-            };
-            let v: f64 = self
-                .dialect
-                .number(rec.get(i).unwrap_or(b""))
-                .ok_or_else(|| bad(true))?;
-            if !v.is_finite() {
-                return Err(bad(false));
-            }
-            let v = affine[k].0 * v + affine[k].1;
-            let spec = self.specs[k];
-            if !(spec.min..=spec.max).contains(&v) {
-                return Err(TelemetryError::OutOfRange {
-                    file: self.file.into(),
-                    line,
-                    channel: self.required[k].into(),
-                    value: v,
-                    unit: spec.unit.into(),
-                    min: spec.min,
-                    max: spec.max,
-                });
-            }
-            columns[k].push(v);
-        }
-        Ok(())
-    }
-
-    /// The sample rows of `part`, whose first line is line `base` of the
-    /// file: the required columns and the file line of each row.
-    fn parse(
-        &self,
-        part: &str,
-        base: u64,
-        affine: &[(f64, f64)],
-    ) -> Result<(Vec<Vec<f64>>, Vec<u64>), TelemetryError> {
-        let mut rdr = self.dialect.reader(part);
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.cols.len()];
-        let mut lines = Vec::new();
-        let mut counter = LineCounter::new(part);
-        for rec in rdr.byte_records() {
-            let rec = rec.map_err(|e| TelemetryError::Format {
-                file: self.file.into(),
-                message: e.to_string(),
-            })?;
-            let line = base + counter.line_of(&rec) - 1;
-            self.check_length(&rec, line)?;
-            self.push(&rec, line, affine, &mut columns)?;
-            lines.push(line);
-        }
-        Ok((columns, lines))
-    }
-}
-
-/// Reads logger CSV: names row, optional units row, samples. Every channel
-/// in `required` must be present (under its mapped name); values are
-/// converted to the channel's unit and checked (finite, plausible, time
-/// strictly increasing without gaps).
-pub fn read_csv(
-    text: &str,
-    file: &str,
-    map: &ChannelMap,
-    required: &[&str],
-) -> Result<Telemetry, TelemetryError> {
-    // Byte records: only the required fields are checked as text and
-    // trimmed (UTF-8 validation and trimming of every field of every row
-    // was most of the read time of a race's 84 MB).
-    let dialect = Dialect::detect(text);
-    let mut rdr = dialect.reader(text);
-    let mut records = rdr.byte_records();
-    let fmt = |e: csv::Error| TelemetryError::Format {
-        file: file.into(),
-        message: e.to_string(),
-    };
-    let header: Vec<String> = match records.next() {
-        Some(r) => {
-            let r = r.map_err(fmt)?;
-            (0..r.len()).map(|i| field_text(&r, i)).collect()
-        }
-        None => {
-            return Err(TelemetryError::Format {
-                file: file.into(),
-                message: "empty file".into(),
-            });
-        }
-    };
-    let cols = column_indices(&header, map, required, file)?;
-    let specs: Vec<&Channel> = required
-        .iter()
-        .map(|n| channels::find(n).expect("required channels are known channels"))
-        .collect();
-    let mut units: Vec<String> = specs.iter().map(|c| c.unit.to_string()).collect();
-    // Unit conversions are affine (scale, offset): resolved once per column
-    // after the units row, instead of parsing unit text per value.
-    let resolve = |units: &[String]| -> Vec<(f64, f64)> {
-        (0..units.len())
-            .map(|k| {
-                let at0 = channels::convert(0.0, &units[k], specs[k].unit).unwrap_or(0.0);
-                let at1 = channels::convert(1.0, &units[k], specs[k].unit).unwrap_or(1.0);
-                (at1 - at0, at0)
-            })
-            .collect()
-    };
-    let rows = Rows {
-        file,
-        dialect,
-        required,
-        specs: &specs,
-        cols: &cols,
-        width: header.len(),
-    };
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); required.len()];
-    let mut lines: Vec<u64> = Vec::new();
-    // The second row: the units when its first required field is not a
-    // number, else the first sample.
-    let mut affine = resolve(&units);
-    if let Some(rec) = records.next() {
-        let rec = rec.map_err(fmt)?;
-        let line = LineCounter::new(text).line_of(&rec);
-        rows.check_length(&rec, line)?;
-        if dialect.number(rec.get(cols[0]).unwrap_or(b"")).is_none() {
-            for (k, &i) in cols.iter().enumerate() {
-                units[k] = field_text(&rec, i);
-                if channels::convert(1.0, &units[k], specs[k].unit).is_none() {
-                    return Err(TelemetryError::Unit {
-                        file: file.into(),
-                        line,
-                        column: i + 1,
-                        channel: required[k].into(),
-                        found: units[k].clone(),
-                        expected: specs[k].unit.into(),
-                    });
-                }
-            }
-            affine = resolve(&units);
-        } else {
-            rows.push(&rec, line, &affine, &mut columns)?;
-            lines.push(line);
-        }
-    }
-    // The samples: in two halves split at a line end, parsed in parallel
-    // (number parsing is most of the read time); the halves are joined in
-    // order and the first error in file order is reported.
-    drop(records);
-    let mut start = (rdr.position().byte() as usize).min(text.len());
-    // After a CRLF row the reader stands between the CR and the LF: start
-    // the samples after it, on a line of their own.
-    if text.as_bytes().get(start) == Some(&b'\n') {
-        start += 1;
-    }
-    let rest = &text[start..];
-    let base = text[..start].matches('\n').count() as u64 + 1;
-    let mid = if rest.contains('"') {
-        // Quoted fields may hold line breaks: no split.
-        rest.len()
-    } else {
-        // Bytes, not chars: the middle may fall inside a multi-byte
-        // character; the byte after a line feed is always a boundary.
-        rest.as_bytes()[rest.len() / 2..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(rest.len(), |i| rest.len() / 2 + i + 1)
-    };
-    let (first_half, second_half) = rest.split_at(mid);
-    let base_2 = base + first_half.matches('\n').count() as u64;
-    let (r1, r2) = rayon::join(
-        || rows.parse(first_half, base, &affine),
-        || rows.parse(second_half, base_2, &affine),
-    );
-    for part in [r1?, r2?] {
-        for (c, p) in columns.iter_mut().zip(part.0) {
-            c.extend(p);
-        }
-        lines.extend(part.1);
-    }
-    if let Some(t_col) = required.iter().position(|n| *n == "Time") {
-        check_time_base(&columns[t_col], &lines, file)?;
-    }
-    Ok(Telemetry {
-        names: required.iter().map(|s| s.to_string()).collect(),
-        units: specs.iter().map(|c| c.unit.to_string()).collect(),
-        columns,
-    })
-}
-
-/// The column of each required channel (under its mapped name); every
-/// missing one is named at once.
-fn column_indices(
-    header: &[String],
-    map: &ChannelMap,
-    required: &[&str],
-    file: &str,
-) -> Result<Vec<usize>, TelemetryError> {
-    let mut cols = Vec::new();
-    let mut missing = Vec::new();
-    for &name in required {
-        let col = map.column(name);
-        let mut at = header
-            .iter()
-            .enumerate()
-            .filter(|(_, h)| *h == col)
-            .map(|(i, _)| i);
-        match (at.next(), at.next()) {
-            (Some(i), None) => cols.push(i),
-            (Some(a), Some(b)) => {
-                return Err(TelemetryError::DuplicateColumn {
-                    file: file.into(),
-                    name: col.into(),
-                    first: a + 1,
-                    second: b + 1,
-                });
-            }
-            (None, _) => {
-                let mut text = if col == name {
-                    name.to_string()
-                } else {
-                    format!("{col} ({name})")
-                };
-                // Names are case-sensitive; say so when only the case differs.
-                if let Some(h) = header.iter().find(|h| h.eq_ignore_ascii_case(col)) {
-                    text.push_str(&format!(
-                        " (the file has `{h}`: names are case-sensitive; map it with --map)"
-                    ));
-                }
-                missing.push(text);
-            }
-        }
-    }
-    if !missing.is_empty() {
-        return Err(TelemetryError::MissingChannel {
-            file: file.into(),
-            missing,
-        });
-    }
-    Ok(cols)
-}
-
-/// Time base: strictly increasing, no gaps beyond 1.5 sampling steps (the
-/// median step); `lines` are the file lines of the samples.
-fn check_time_base(t: &[f64], lines: &[u64], file: &str) -> Result<(), TelemetryError> {
-    let line_of = |i: usize| lines[i];
-    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    for (i, w) in t.windows(2).enumerate() {
-        if w[1] <= w[0] {
-            return Err(TelemetryError::Time {
-                file: file.into(),
-                line: line_of(i + 1),
-                t: w[1],
-                t_prev: w[0],
-            });
-        }
-    }
-    steps.sort_by(f64::total_cmp);
-    if let Some(&step) = steps.get(steps.len() / 2) {
-        for (i, w) in t.windows(2).enumerate() {
-            if w[1] - w[0] > 1.5 * step {
-                return Err(TelemetryError::Gap {
-                    file: file.into(),
-                    line: line_of(i + 1),
-                    dt: w[1] - w[0],
-                    t_prev: w[0],
-                    step,
-                });
-            }
-        }
-    }
-    Ok(())
 }

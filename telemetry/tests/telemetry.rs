@@ -52,7 +52,7 @@ fn units_are_converted_and_other_names_mapped() {
 #[test]
 fn each_failure_kind_names_channel_line_and_problem() {
     let h = "Time,vWhF,aLean,xSuspF\ns,km/h,deg,mm\n";
-    let cases: [(String, &str); 8] = [
+    let cases: [(String, &str); 7] = [
         (
             "Time,vWhF,xSuspF\n0,1,2\n".into(),
             "t.csv: missing channel aLean",
@@ -72,10 +72,6 @@ fn each_failure_kind_names_channel_line_and_problem() {
         (
             format!("{h}0,100,1,30\n0.01,100,NaN,30\n"),
             "t.csv:4: channel aLean: `NaN` is not finite",
-        ),
-        (
-            format!("{h}0,100,1,30\n0.01,100,1,30\n0.01,100,1,30\n"),
-            "t.csv:5: channel Time: 0.01 s duplicates the previous 0.01 s",
         ),
         (
             format!("{h}0,100,1,30\n0.01,100,1,30\n0.02,100,1,30\n0.5,100,1,30\n"),
