@@ -12,6 +12,7 @@ use miette::{IntoDiagnostic, Result, WrapErr};
 
 use runtime::evaluator::{Compiled, Evaluator};
 
+use crate::commands::simulate::LogFormat;
 use crate::interpreted::Interpreted;
 
 /// bike-aim: model a racebike as a multibody system, derive its equations of
@@ -71,6 +72,10 @@ pub enum Command {
         /// Sec. 6.5).
         #[arg(long, value_enum, default_value_t = Aero::Default)]
         aero: Aero,
+        /// Telemetry file format: bike-aim CSV, MoTeC i2's CSV export, or
+        /// MoTeC `.ld` (with its `.ldx` of lap beacons) to open in MoTeC i2.
+        #[arg(long, value_enum, default_value_t = LogFormat::Csv)]
+        format: LogFormat,
         /// Output directory (created; existing results are never overwritten).
         /// Default: `runs/<track>-<laps>laps-seed<seed>`, numbered `-2`, `-3`
         /// ... when that exists.
@@ -147,6 +152,7 @@ pub fn run(cli: Cli) -> Result<()> {
             laps,
             seed,
             aero,
+            format,
             out,
         } => {
             let out =
@@ -155,7 +161,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 Aero::Default => None,
                 Aero::AppendixB => Some(runtime::forces::aero::AeroCoefficients::AppendixB),
             };
-            crate::commands::simulate::simulate(&track, laps, seed, aero, &out)
+            crate::commands::simulate::simulate(&track, laps, seed, aero, format, &out)
         }
     }
 }

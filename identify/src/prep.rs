@@ -79,6 +79,43 @@ pub const REQUIRED: [&str; 24] = [
     "IMU_RateZ",
 ];
 
+/// What each required channel is needed for, as a refusal tells the user.
+pub const NEEDED_FOR: [(&str, &str); 24] = [
+    ("Time", "the time base of every derivative"),
+    ("NLap", "the laps averaged into the representative lap"),
+    ("NTime", "the lap times that choose the laps to average"),
+    ("vWhF", "the speed (front wheel) and the front tyre's slip"),
+    ("vWhR", "the rear tyre's slip"),
+    ("aLean", "the chassis' roll"),
+    (
+        "cWheelFn",
+        "the front wheel's spin (gyroscopic and inertia loads)",
+    ),
+    (
+        "cWheelRn",
+        "the rear wheel's spin (gyroscopic and inertia loads, drive slip)",
+    ),
+    ("xSuspF", "the fork's stroke (pitch, wheel loads)"),
+    ("xSuspR", "the swingarm's angle (pitch, wheel loads)"),
+    (
+        "nEngine720",
+        "the engine's spin (its gyroscopic and inertia loads)",
+    ),
+    ("MRiderTrq", "the drive torque at the rear wheel"),
+    ("pBrakeF", "the front brake's torque"),
+    ("pBrakeR", "the rear brake's torque"),
+    ("aSteer", "the front assembly's pose"),
+    ("GPS_Latitude", "the trajectory and its course"),
+    ("GPS_Longitude", "the trajectory and its course"),
+    ("GPS_Altitude", "the road's slope"),
+    ("IMU_AccX", "the chassis' acceleration"),
+    ("IMU_AccY", "the chassis' acceleration"),
+    ("IMU_AccZ", "the chassis' acceleration and the sensor zero"),
+    ("IMU_RateX", "the chassis' angular velocity"),
+    ("IMU_RateY", "the chassis' angular velocity"),
+    ("IMU_RateZ", "the chassis' angular velocity"),
+];
+
 /// One prepared sample.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Prepared {

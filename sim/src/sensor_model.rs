@@ -24,6 +24,22 @@ pub struct Sensor {
     pub offset_sd: f64,
 }
 
+impl Sensor {
+    /// `x` on the sensor's resolution: a whole number of steps. A step of
+    /// 1/N (0.01, 0.1, 1e-7) divides by N, so a value reads as its decimal
+    /// (256.09, not 256.09000000000003) and equals what a logger's scaled
+    /// integer (`raw / 10^dec`, as in a MoTeC `.ld`) decodes to, bit for bit.
+    pub fn quantise(&self, x: f64) -> f64 {
+        let k = (x / self.step).round();
+        let per_unit = (1.0 / self.step).round();
+        if per_unit >= 1.0 && ((per_unit * self.step) - 1.0).abs() < 1e-12 {
+            k / per_unit
+        } else {
+            k * self.step
+        }
+    }
+}
+
 /// The sensors of every modelled channel; channels without one are exact.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensorModel {

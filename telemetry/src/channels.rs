@@ -132,6 +132,15 @@ pub fn convert(value: f64, from: &str, to: &str) -> Option<f64> {
     (df == dt).then(|| (value * kf + of - ot) / kt)
 }
 
+/// The conversion from unit `from` to unit `to` as scale and offset,
+/// `to = scale * from + offset` (every telemetry conversion is affine);
+/// resolved once per channel, not per value.
+pub fn affine(from: &str, to: &str) -> Option<(f64, f64)> {
+    let at0 = convert(0.0, from, to)?;
+    let at1 = convert(1.0, from, to)?;
+    Some((at1 - at0, at0))
+}
+
 /// A unit as loggers spell it, in one spelling: `°` -> `deg`, `N.m`/`Nm`
 /// -> `N m`, `U/min`/`1/min` -> `rpm`, `²` -> `^2`, `sec` -> `s`, `hr` -> `h`,
 /// and lower case (no telemetry unit is told apart by case alone: `G` is

@@ -170,12 +170,8 @@ pub(crate) fn import_text(
     } else {
         map
     };
-    let derivable = |n: &&str| {
-        !beacons.is_empty()
-            && required.contains(&"Time")
-            && matches!(*n, "NLap" | "NTime")
-            && !layout.names.iter().any(|h| h == map.column(n))
-    };
+    let has = |n: &str| layout.names.iter().any(|h| h == map.column(n));
+    let derivable = |n: &&str| lap_derivable(n, &has, !beacons.is_empty(), required);
     let read: Vec<&str> = required.iter().copied().filter(|n| !derivable(n)).collect();
     let cols = column_indices(&layout.names, map, &read, file)?;
     let specs: Vec<&Channel> = read
@@ -186,11 +182,7 @@ pub(crate) fn import_text(
     // Unit conversions are affine (scale, offset): resolved once per column,
     // instead of parsing unit text per value.
     let mut affine: Vec<(f64, f64)> = (0..units.len())
-        .map(|k| {
-            let at0 = channels::convert(0.0, &units[k], specs[k].unit).unwrap_or(0.0);
-            let at1 = channels::convert(1.0, &units[k], specs[k].unit).unwrap_or(1.0);
-            (at1 - at0, at0)
-        })
+        .map(|k| channels::affine(&units[k], specs[k].unit).unwrap_or((1.0, 0.0)))
         .collect();
     // Unix time counts from the first sample.
     if let Some(k) = read.iter().position(|n| *n == "Time")
@@ -227,13 +219,9 @@ pub(crate) fn import_text(
     let mut named: Vec<(String, Vec<f64>)> =
         read.iter().map(|s| s.to_string()).zip(columns).collect();
     if read.len() < required.len() {
-        // Only when the file has beacons and no lap columns (Time is read).
-        let t = named
-            .iter()
-            .find(|(n, _)| n == "Time")
-            .map(|(_, c)| c.clone())
-            .unwrap_or_default();
-        named.extend(derive_laps(required, &read, &t, &beacons, &mut notes));
+        // Only lap channels are derived, and only when Time is read.
+        let derived = derive_laps(required, &read, &named, &beacons, &mut notes);
+        named.extend(derived);
     }
     let telemetry = assemble(named, required);
     Ok(Import {
@@ -297,22 +285,61 @@ fn beacon_markers(layout: &Layout) -> Vec<f64> {
         .unwrap_or_default()
 }
 
-/// The lap counter and lap time from beacon times, for those of
-/// `required` that were not `read`: lap 1 before the first beacon, lap k+1
-/// after the k-th.
+/// True when lap channel `name` of `required` can be derived for a file
+/// that lacks it (`has` tells the file's channels): the lap counter from
+/// beacons, the lap time from beacons or from the lap counter's steps;
+/// both need Time.
+pub(crate) fn lap_derivable(
+    name: &str,
+    has: &dyn Fn(&str) -> bool,
+    beacons: bool,
+    required: &[&str],
+) -> bool {
+    let time = required.contains(&"Time");
+    match name {
+        "NLap" => time && beacons && !has("NLap"),
+        "NTime" => time && !has("NTime") && (beacons || has("NLap")),
+        _ => false,
+    }
+}
+
+/// The lap channels of `required` that were not `read`, from the `named`
+/// columns read (Time, and the lap counter when the file has one): lap 1
+/// before the first beacon, lap k+1 after the k-th; the lap time from the
+/// beacons, else from the lap counter's steps.
 pub(crate) fn derive_laps(
     required: &[&str],
     read: &[&str],
-    t: &[f64],
+    named: &[(String, Vec<f64>)],
     beacons: &[f64],
     notes: &mut Vec<String>,
 ) -> Vec<(String, Vec<f64>)> {
-    let (lap, lap_time) = laps_from_beacons(t, beacons);
+    let column = |n: &str| {
+        named
+            .iter()
+            .find(|(m, _)| m == n)
+            .map(|(_, c)| c.as_slice())
+    };
+    let t = column("Time").unwrap_or(&[]);
+    let (starts, source) = match column("NLap") {
+        Some(lap) if beacons.is_empty() => {
+            let starts = (1..t.len())
+                .filter(|&i| lap[i] != lap[i - 1])
+                .map(|i| t[i])
+                .collect();
+            (starts, "the lap counter's steps".to_string())
+        }
+        _ => (
+            beacons.to_vec(),
+            format!("the {} beacon markers", beacons.len()),
+        ),
+    };
+    let (lap, lap_time) = laps_from_beacons(t, &starts);
     let mut out = Vec::new();
     for (name, values) in [("NLap", lap), ("NTime", lap_time)] {
         if required.contains(&name) && !read.contains(&name) {
             out.push((name.to_string(), values));
-            notes.push(format!("{name} from the {} beacon markers", beacons.len()));
+            notes.push(format!("{name} from {source}"));
         }
     }
     out

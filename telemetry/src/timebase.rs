@@ -83,7 +83,7 @@ pub fn grid(t0: f64, t1: f64, rate: f64) -> Vec<f64> {
 /// words, for the user.
 pub(crate) fn regularise(
     names: &[&str],
-    columns: &mut Vec<Vec<f64>>,
+    columns: &mut [Vec<f64>],
     time: usize,
     lines: &[u64],
     file: &str,

@@ -6,13 +6,13 @@ use std::time::Instant;
 
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
 
-use identify::prep::REQUIRED;
+use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
 use runtime::bike::{Bike, shipped_forces};
 use runtime::forces::driveline::Driveline;
 use telemetry::gps::Reference;
 use telemetry::logger::LoggerSetup;
-use telemetry::{ChannelMap, read_csv};
+use telemetry::{ChannelMap, TelemetryError};
 
 use super::staged::Staged;
 
@@ -45,7 +45,14 @@ pub fn run(
             // The built-in default: race it first.
             let track = sim::race::setup::DEFAULT_TRACK;
             let race_dir = crate::commands::simulate::fresh_dir(track, 21, 1);
-            crate::commands::simulate::simulate(track, 21, 1, None, &race_dir)?;
+            crate::commands::simulate::simulate(
+                track,
+                21,
+                1,
+                None,
+                crate::commands::simulate::LogFormat::Csv,
+                &race_dir,
+            )?;
             let out = out
                 .map(Path::to_path_buf)
                 .unwrap_or_else(|| race_dir.join("aim"));
@@ -54,8 +61,9 @@ pub fn run(
     };
     let stage = Staged::new(&out)?;
     let started = Instant::now();
-    // `-` is standard input; any encoding a logger writes is read.
-    let text = super::read_text(&file)?;
+    // `-` is standard input; any format and encoding a logger writes is read.
+    let bytes = super::read_bytes(&file)?;
+    let ldx = super::ldx_beside(&file)?;
     let channel_map = match map {
         Some(p) => {
             let t = std::fs::read_to_string(p)
@@ -65,8 +73,14 @@ pub fn run(
         }
         None => ChannelMap::default(),
     };
-    let tel = read_csv(&text, &file.display().to_string(), &channel_map, &REQUIRED)
-        .map_err(|e| miette!("{e}"))?;
+    let name = file.display().to_string();
+    let imported = telemetry::import(bytes, &name, &channel_map, &REQUIRED, ldx.as_deref())
+        .map_err(refusal)?;
+    println!("{name}: {}", imported.format.label());
+    for note in &imported.notes {
+        println!("  {note}");
+    }
+    let tel = imported.telemetry;
     let bike = Bike::default_racebike();
     let f = shipped_forces().map_err(|e| miette!("{e}"))?;
     // The preparation uses the logger's constants (shock ratio, swingarm
@@ -156,4 +170,35 @@ pub fn run(
         out.display()
     );
     Ok(())
+}
+
+/// The import's error as the user reads it; missing channels each with
+/// what the identification needs them for.
+fn refusal(e: TelemetryError) -> miette::Report {
+    let TelemetryError::MissingChannel {
+        file,
+        missing,
+        channels,
+    } = &e
+    else {
+        return miette!("{e}");
+    };
+    let lines: Vec<String> = missing
+        .iter()
+        .zip(channels)
+        .map(|(text, ch)| {
+            let why = NEEDED_FOR
+                .iter()
+                .find(|(n, _)| n == ch)
+                .map_or("", |(_, w)| w);
+            format!("  {text}: needed for {why}")
+        })
+        .collect();
+    miette!(
+        "{file}: cannot identify: {} of the {} channels the identification needs {} missing (map other names with --map):\n{}",
+        missing.len(),
+        REQUIRED.len(),
+        if missing.len() == 1 { "is" } else { "are" },
+        lines.join("\n")
+    )
 }

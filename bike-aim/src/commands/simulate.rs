@@ -47,6 +47,87 @@ pub fn next_free(base: PathBuf) -> PathBuf {
     dir
 }
 
+/// The file format of the simulated telemetry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    /// bike-aim CSV: `telemetry.csv` (names row, units row).
+    Csv,
+    /// MoTeC i2's CSV export layout: `telemetry.motec.csv`.
+    MotecCsv,
+    /// MoTeC `.ld` with its `.ldx` of lap beacons: `telemetry.ld`, `telemetry.ldx`.
+    Ld,
+}
+
+/// Rewrites the race's `telemetry.csv` in `dir` as `format` (the CSV is
+/// replaced); returns the file names written.
+fn write_format(dir: &Path, format: LogFormat, track: &str, seed: u64) -> Result<Vec<String>> {
+    let csv = dir.join("telemetry.csv");
+    if format == LogFormat::Csv {
+        return Ok(vec!["telemetry.csv".into()]);
+    }
+    let text = std::fs::read_to_string(&csv).into_diagnostic()?;
+    let names: Vec<&str> = telemetry::channels::all().map(|c| c.name).collect();
+    let tel = telemetry::read_csv(
+        &text,
+        "telemetry.csv",
+        &telemetry::ChannelMap::default(),
+        &names,
+    )
+    .map_err(|e| miette!("{e}"))?;
+    let beacons = tel.lap_beacons();
+    let comment = format!("bike-aim simulate, seed {seed}");
+    let vehicle = "bike-aim Moto2 racebike";
+    let written = match format {
+        LogFormat::Csv => unreachable!("returned above"),
+        LogFormat::MotecCsv => {
+            let session = telemetry::motec_csv::Session {
+                venue: track.into(),
+                vehicle: vehicle.into(),
+                driver: "simulated rider".into(),
+                device: "bike-aim".into(),
+                comment,
+                ..Default::default()
+            };
+            let f = std::fs::File::create(dir.join("telemetry.motec.csv")).into_diagnostic()?;
+            telemetry::motec_csv::write_motec_csv(
+                std::io::BufWriter::new(f),
+                &tel,
+                &session,
+                &beacons,
+            )
+            .into_diagnostic()?;
+            vec!["telemetry.motec.csv".into()]
+        }
+        LogFormat::Ld => {
+            let header = telemetry::ld::LdHeader {
+                venue: track.into(),
+                vehicle: vehicle.into(),
+                driver: "simulated rider".into(),
+                session: "Race".into(),
+                comment,
+                ..Default::default()
+            };
+            let f = std::fs::File::create(dir.join("telemetry.ld")).into_diagnostic()?;
+            let report = telemetry::ld::write_ld(std::io::BufWriter::new(f), &tel, &header)
+                .into_diagnostic()?;
+            if !report.float32.is_empty() {
+                println!(
+                    "  stored as float32 (7 digits): {}",
+                    report.float32.join(", ")
+                );
+            }
+            std::fs::write(
+                dir.join("telemetry.ldx"),
+                telemetry::ld::ldx::write_beacons(&beacons),
+            )
+            .into_diagnostic()?;
+            vec!["telemetry.ld".into(), "telemetry.ldx".into()]
+        }
+    };
+    std::fs::remove_file(&csv).into_diagnostic()?;
+    Ok(written)
+}
+
 /// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json`
 /// into `out`, all or nothing: a set-up or write failure leaves no files; a
 /// race that stops early (capsize, off track) keeps its telemetry up to the
@@ -56,6 +137,7 @@ pub fn simulate(
     laps: u32,
     seed: u64,
     aero: Option<runtime::forces::aero::AeroCoefficients>,
+    format: LogFormat,
     out: &Path,
 ) -> Result<()> {
     if laps == 0 {
@@ -114,6 +196,7 @@ pub fn simulate(
         serde_json::to_string_pretty(&json).into_diagnostic()?,
     )
     .into_diagnostic()?;
+    let files = write_format(stage.dir(), format, track, seed)?;
     stage.finish()?;
     println!(
         "{} laps of {track} (plan {planned:.2} s per lap):",
@@ -132,8 +215,9 @@ pub fn simulate(
         summary.drive_slip_straights
     );
     println!(
-        "wrote {}/telemetry.csv, truth.csv, summary.json",
-        out.display()
+        "wrote {}/{}, truth.csv, summary.json",
+        out.display(),
+        files.join(", ")
     );
     match outcome {
         None => Ok(()),

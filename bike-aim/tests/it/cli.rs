@@ -228,7 +228,7 @@ fn simulate_with_appendix_b_loads_stops_with_a_clear_error() {
 fn simulate_is_reproducible_and_refuses_bad_arguments() {
     let dir = std::env::temp_dir().join(format!("bike-aim-sim-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let run = |sub: &str| {
+    let run = |sub: &str, format: &str| {
         let out = dir.join(sub);
         let (ok, stdout, stderr) = bike_aim(
             &[
@@ -237,6 +237,8 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
                 "1",
                 "--seed",
                 "3",
+                "--format",
+                format,
                 "--out",
                 out.to_str().unwrap(),
             ],
@@ -245,13 +247,30 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
         assert!(ok, "{stdout}\n{stderr}");
         out
     };
-    let (a, b) = (run("a"), run("b"));
-    for f in ["telemetry.csv", "truth.csv", "summary.json"] {
+    // The second run writes the .ld: the same race, the same numbers.
+    let (a, b) = (run("a", "csv"), run("b", "ld"));
+    for f in ["truth.csv", "summary.json"] {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),
         );
         assert!(x == y, "{f} differs between two runs with the same seed");
+    }
+    assert!(!b.join("telemetry.csv").exists() && b.join("telemetry.ldx").is_file());
+    let names: Vec<&str> = telemetry::channels::all().map(|c| c.name).collect();
+    let read = |f: &str, ldx: Option<&str>| {
+        let bytes = std::fs::read(f).unwrap();
+        telemetry::import(bytes, f, &telemetry::ChannelMap::default(), &names, ldx)
+            .unwrap()
+            .telemetry
+    };
+    let csv = read(a.join("telemetry.csv").to_str().unwrap(), None);
+    let ld = read(b.join("telemetry.ld").to_str().unwrap(), None);
+    assert_eq!((csv.names.len(), csv.len()), (ld.names.len(), ld.len()));
+    for (k, n) in csv.names.iter().enumerate() {
+        for (x, y) in csv.columns[k].iter().zip(&ld.columns[k]) {
+            assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{n}: {x} vs {y}");
+        }
     }
     // Logger export layout: names row, units row, 100 Hz.
     let tel = std::fs::read_to_string(a.join("telemetry.csv")).unwrap();
@@ -365,7 +384,7 @@ fn identify_names_the_channel_and_row_of_bad_telemetry() {
     assert!(!ok && err.contains("-:4") && err.contains("aLean"), "{err}");
     let (ok, err) = identify("missing", csv(&rows, Some(lean)));
     assert!(
-        !ok && err.contains("missing channel") && err.contains("aLean"),
+        !ok && err.contains("1 of the 24") && err.contains("aLean: needed for the chassis' roll"),
         "{err}"
     );
     let (ok, _, err) = bike_aim(&["identify", dir.join("nope.csv").to_str().unwrap()], "");

@@ -4,6 +4,8 @@
 mod architecture;
 mod cli;
 mod common;
+mod formats;
 mod generality;
 mod interpreted;
+mod race;
 mod report;

@@ -5,33 +5,17 @@
 
 use identify::prep::REQUIRED;
 use identify::representative::representative_lap;
-use sim::race::output::{Logging, record_race};
-use sim::race::setup::Race;
-use telemetry::gps::Reference;
 use telemetry::{ChannelMap, read_csv};
 
 #[test]
 fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
-    let dir = std::env::temp_dir().join(format!("bike-aim-report-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let race = crate::race::sepang();
+    let dir = race.dir.join("report");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut race = Race::new("Sepang", 2).expect("race setup");
-    let gps = Reference {
-        lat: 2.76,
-        lon: 101.74,
-        alt: 20.0,
-    };
-    let logging = Logging {
-        gps,
-        seed: 2,
-        sensors: true,
-    };
-    let rec = record_race(&mut race, 3, &dir, &logging, &mut |_| {}, &mut |_| {}).unwrap();
-    assert!(rec.result.is_ok(), "{:?}", rec.result);
-    let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
+    let text = std::fs::read_to_string(race.dir.join("telemetry.csv")).unwrap();
     let tel = read_csv(&text, "telemetry.csv", &ChannelMap::default(), &REQUIRED).unwrap();
     let (lap, averaging) = representative_lap(&tel).unwrap();
-    let id = identify::identify(&lap, &race.bike, &rec.setup, &rec.driveline).unwrap();
+    let id = identify::identify(&lap, &race.bike, &race.rec.setup, &race.rec.driveline).unwrap();
     let report = dir.join("aim");
     report::write_report(&id, &averaging, &report, "telemetry.csv", &[]).unwrap();
     let mut figures = 0;

@@ -298,10 +298,14 @@ pub fn run(
         .map_err(|e| stop(Cause::Integration(e)))?;
         felt = first.expect("RK4 evaluates its first stage");
         if log {
+            // On the logger's clock ticks (k / log_rate, as a logger's file
+            // and a `.ld`'s implicit time base have them); the lap timer
+            // counts the same ticks.
+            let tick = |x: f64| (x * settings.log_rate).round() / settings.log_rate;
             snap(&Snapshot {
-                time: t,
+                time: (step / log_every) as f64 / settings.log_rate,
                 lap,
-                lap_time: t - lap_start,
+                lap_time: tick(t - lap_start),
                 state: &s,
                 zdot: k1.z,
                 loads: &felt,
@@ -318,8 +322,12 @@ pub fn run(
         gross += h * p.abs();
         distance += h * 0.5 * (s.z[0].hypot(s.z[1]) + next.z[0].hypot(next.z[1]));
         s = next;
-        t += h;
         step += 1;
+        // Time from the step count, not summed step by step: a logger's
+        // clock ticks exactly, and a sum drifts (3e-10 s after 437 s at
+        // 1 kHz), which a `.ld`'s implicit time base (sample / rate) would
+        // not reproduce.
+        t = step as f64 * h;
     }
     Ok(Finished {
         lap_times,

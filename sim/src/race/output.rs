@@ -245,7 +245,7 @@ impl Recorder {
                         + Normal::new(0.0, x.noise)
                             .expect("finite")
                             .sample(&mut self.rng);
-                    (noisy / x.step).round() * x.step
+                    x.quantise(noisy)
                 }
                 None => *v,
             };

@@ -9,7 +9,7 @@ use crate::channels;
 use crate::import::Import;
 use crate::layout::Format;
 use crate::table::{ChannelMap, TelemetryError};
-use crate::text_import::{assemble, derive_laps};
+use crate::text_import::{assemble, derive_laps, lap_derivable};
 use crate::timebase;
 
 /// What the header says of the session.
@@ -268,11 +268,10 @@ pub(crate) fn import_ld(
     beacons: Vec<f64>,
 ) -> Result<Import, TelemetryError> {
     let ld = LdFile::parse(bytes, file)?;
-    let lacks = |n: &str| ld.channel(map.column(n)).is_none();
-    // Time is the sample index over the rate; the lap channels may come from beacons.
-    let derived = |n: &&str| {
-        *n == "Time" || (!beacons.is_empty() && matches!(*n, "NLap" | "NTime") && lacks(n))
-    };
+    let has = |n: &str| ld.channel(map.column(n)).is_some();
+    // Time is the sample index over the rate; the lap channels may come
+    // from beacons or the lap counter.
+    let derived = |n: &&str| *n == "Time" || lap_derivable(n, &has, !beacons.is_empty(), required);
     let read: Vec<&str> = required.iter().copied().filter(|n| !derived(n)).collect();
     let mut missing = Vec::new();
     let mut absent = Vec::new();
@@ -330,8 +329,7 @@ pub(crate) fn import_ld(
     let mut columns = Vec::new();
     for (&name, c) in read.iter().zip(&picked) {
         let spec = channels::find(name).expect("required channels are known channels");
-        let convert = |v: f64| channels::convert(v, &c.unit, spec.unit);
-        if convert(1.0).is_none() {
+        let Some((scale, offset)) = channels::affine(&c.unit, spec.unit) else {
             return Err(TelemetryError::LdChannel {
                 file: file.into(),
                 channel: c.name.clone(),
@@ -340,18 +338,19 @@ pub(crate) fn import_ld(
                     c.unit, spec.unit
                 ),
             });
-        }
+        };
         let mut v = c.values(bytes);
         for (i, x) in v.iter_mut().enumerate() {
-            let y = convert(*x).unwrap_or(f64::NAN);
-            if !y.is_finite() || !(spec.min..=spec.max).contains(&y) {
+            let y = scale * *x + offset;
+            if !(spec.min..=spec.max).contains(&y) {
                 return Err(TelemetryError::LdChannel {
                     file: file.into(),
                     channel: c.name.clone(),
                     message: format!(
-                        "sample {i} (t = {} s): {y} {} is outside the plausible range {} .. {} {}",
+                        "sample {i} (t = {} s): {y} {} is {}outside the plausible range {} .. {} {}",
                         i as f64 / c.rate as f64,
                         spec.unit,
+                        if y.is_finite() { "" } else { "not finite, " },
                         spec.min,
                         spec.max,
                         spec.unit
@@ -378,7 +377,8 @@ pub(crate) fn import_ld(
     let mut named: Vec<(String, Vec<f64>)> =
         read.iter().map(|s| s.to_string()).zip(columns).collect();
     named.push(("Time".into(), grid.clone()));
-    named.extend(derive_laps(required, &read, &grid, &beacons, &mut notes));
+    let derived = derive_laps(required, &read, &named, &beacons, &mut notes);
+    named.extend(derived);
     let telemetry = assemble(named, required);
     let h = &ld.header;
     let meta = [

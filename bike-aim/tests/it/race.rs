@@ -1,0 +1,45 @@
+//! One simulated race shared by the tests that need a whole race (the
+//! report, the logger formats): Sepang, 3 laps, seed 2, raced once per test
+//! run.
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use runtime::bike::Bike;
+use sim::race::output::{Logging, Recorded, record_race};
+use sim::race::setup::Race;
+use telemetry::gps::Reference;
+
+/// The race's directory (telemetry.csv, truth.csv), bike and recording.
+pub struct Shared {
+    pub dir: PathBuf,
+    pub bike: Bike,
+    pub rec: Recorded,
+}
+
+/// The shared race (raced on first use).
+pub fn sepang() -> &'static Shared {
+    static RACE: OnceLock<Shared> = OnceLock::new();
+    RACE.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("bike-aim-race-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut race = Race::new("Sepang", 2).expect("race setup");
+        let logging = Logging {
+            gps: Reference {
+                lat: 2.76,
+                lon: 101.74,
+                alt: 20.0,
+            },
+            seed: 2,
+            sensors: true,
+        };
+        let rec = record_race(&mut race, 3, &dir, &logging, &mut |_| {}, &mut |_| {}).unwrap();
+        assert!(rec.result.is_ok(), "{:?}", rec.result);
+        Shared {
+            dir,
+            bike: race.bike.clone(),
+            rec,
+        }
+    })
+}
