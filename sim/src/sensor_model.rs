@@ -32,10 +32,11 @@ impl Sensor {
     pub fn quantise(&self, x: f64) -> f64 {
         let k = (x / self.step).round();
         let per_unit = (1.0 / self.step).round();
+        // `+ 0.0`: a reading of zero is 0, never -0.
         if per_unit >= 1.0 && ((per_unit * self.step) - 1.0).abs() < 1e-12 {
-            k / per_unit
+            k / per_unit + 0.0
         } else {
-            k * self.step
+            k * self.step + 0.0
         }
     }
 }

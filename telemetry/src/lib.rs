@@ -12,6 +12,7 @@
 
 pub mod channels;
 mod dialect;
+pub mod gates;
 pub mod gps;
 mod import;
 pub mod inventory;

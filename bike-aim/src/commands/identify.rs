@@ -10,6 +10,7 @@ use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
 use runtime::bike::{Bike, shipped_forces};
 use runtime::forces::driveline::Driveline;
+use telemetry::gates::Severity;
 use telemetry::gps::Reference;
 use telemetry::logger::LoggerSetup;
 use telemetry::{ChannelMap, TelemetryError};
@@ -81,6 +82,31 @@ pub fn run(
         println!("  {note}");
     }
     let tel = imported.telemetry;
+    // The whole file's plausibility, before anything is fitted.
+    let findings = telemetry::gates::check(&tel);
+    let errors: Vec<String> = findings
+        .iter()
+        .filter(|f| f.severity == Severity::Error)
+        .map(|f| f.to_string())
+        .collect();
+    if !errors.is_empty() && !force {
+        return Err(miette!(
+            "{name}: implausible telemetry (nothing written; --force identifies anyway):\n{}",
+            errors
+                .iter()
+                .map(|e| format!("  {e}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        ));
+    }
+    // What the report carries at its top: the gates' warnings, then what
+    // only --force let through.
+    let warnings: Vec<String> = findings
+        .iter()
+        .filter(|f| f.severity == Severity::Warning)
+        .map(|f| f.to_string())
+        .collect();
+    let mut forced: Vec<String> = errors.iter().map(|e| format!("implausible: {e}")).collect();
     let bike = Bike::default_racebike();
     let f = shipped_forces().map_err(|e| miette!("{e}"))?;
     // The preparation uses the logger's constants (shock ratio, swingarm
@@ -101,6 +127,7 @@ pub fn run(
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
     let problems = id.problems();
+    forced.extend(problems.iter().cloned());
     if !problems.is_empty() && !force {
         return Err(miette!(
             "{}: {} (nothing written; --force writes the report anyway)",
@@ -113,11 +140,14 @@ pub fn run(
         &averaging,
         stage.dir(),
         &file.display().to_string(),
-        &problems,
+        &[warnings.clone(), forced.clone()].concat(),
     )
     .map_err(|e| miette!("{e}"))?;
     let out = stage.finish()?;
-    for p in &problems {
+    for w in &warnings {
+        println!("WARNING: {w}");
+    }
+    for p in &forced {
         println!("WARNING (--force): {p}");
     }
     println!(

@@ -5,6 +5,7 @@ mod architecture;
 mod cli;
 mod common;
 mod formats;
+mod gates;
 mod generality;
 mod interpreted;
 mod race;

@@ -49,6 +49,22 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
     for name in ["coefficients.json", "aim.csv", "index.html"] {
         assert!(report.join(name).is_file(), "{name}");
     }
+    // An identification with no sample in the final AIM segment is no
+    // result: the library says why (the command refuses on it, below).
+    assert!(id.problems().is_empty(), "{:?}", id.problems());
+    let mut slow_lap = lap.clone();
+    for (name, c) in slow_lap.names.iter().zip(&mut slow_lap.columns) {
+        if matches!(name.as_str(), "vWhF" | "vWhR" | "cWheelFn" | "cWheelRn") {
+            c.iter_mut().for_each(|x| *x *= 0.3);
+        }
+    }
+    let slow_id =
+        identify::identify(&slow_lap, &race.bike, &race.rec.setup, &race.rec.driveline).unwrap();
+    assert!(
+        slow_id.problems()[0].starts_with("no sample lies in the final AIM segment"),
+        "{:?}",
+        slow_id.problems()
+    );
     // Nothing is overwritten: a second report into the same directory is refused.
     assert!(report::write_report(&id, &averaging, &report, "t", &[]).is_err());
     // A race whose wheel speeds never reach the final AIM segment (both at
@@ -83,10 +99,11 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
         "--out",
         out.to_str().unwrap(),
     ];
+    // The gates see it first: wheel speeds 0.3 times the GPS speed.
     let (ok, _, err) = crate::cli::bike_aim(&args, "");
+    let err = err.replace("\n  | ", " ");
     assert!(
-        // (miette wraps the line: match a part that stays on one.)
-        !ok && err.contains("no sample lies in the final AIM") && err.contains("nothing"),
+        !ok && err.contains("vWhF: reads 0.29") && err.contains("nothing written"),
         "{err}"
     );
     assert!(!out.exists(), "nothing is written");
@@ -106,7 +123,8 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
     let (ok, stdout, err) = crate::cli::bike_aim(&forced, "");
     assert!(ok, "{err}");
     assert!(
-        stdout.contains("WARNING (--force): no sample lies"),
+        stdout.contains("WARNING (--force): implausible: vWhF")
+            && stdout.contains("WARNING (--force): no sample lies"),
         "{stdout}"
     );
     let json = std::fs::read_to_string(out.join("coefficients.json")).unwrap();
