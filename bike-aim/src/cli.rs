@@ -91,6 +91,12 @@ pub enum Command {
         /// Channel map (TOML `[channels]` bike-aim name = "column") for other naming schemes.
         #[arg(long)]
         map: Option<PathBuf>,
+        /// The team's bike: a parameter file (`[parameters]` name = "value unit")
+        /// overriding any parameter of `model-spec/racebike.toml` (masses, CoG,
+        /// inertias, geometry, tyre radii) and of `model-spec/racebike-forces.toml`
+        /// (tyres, springs, drive line, logger constants).
+        #[arg(long)]
+        params: Option<PathBuf>,
         /// Output directory (default: next to the telemetry, `<name>-aim`).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -128,6 +134,7 @@ pub fn run(cli: Cli) -> Result<()> {
     let default_job = Command::Identify {
         telemetry: None,
         map: None,
+        params: None,
         out: None,
         force: false,
     };
@@ -139,11 +146,13 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Identify {
             telemetry,
             map,
+            params,
             out,
             force,
         } => crate::commands::identify::run(
             telemetry.as_deref(),
             map.as_deref(),
+            params.as_deref(),
             out.as_deref(),
             force,
         ),

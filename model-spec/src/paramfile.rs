@@ -223,6 +223,99 @@ impl ParamFile {
         ))
     }
 
+    /// `self` with the entries of `over` in place of its own: a team's
+    /// values for the shipped defaults. Names in `extra` (with their
+    /// dimensions: the multibody spec's parameters) may appear in `over`
+    /// too and are returned apart. Every name neither knows (with the
+    /// closest known one) and every dimension unlike the default's is an
+    /// error at its place in `over`; nothing is half applied.
+    pub fn overlay<'o>(
+        &self,
+        over: &'o ParamFile,
+        extra: &[(&str, Dim)],
+    ) -> Result<(ParamFile, Vec<&'o FileParam>), Box<SpecError>> {
+        let mut merged = ParamFile {
+            params: self.params.clone(),
+            tables: self.tables.clone(),
+            path: self.path.clone(),
+            src: self.src.clone(),
+        };
+        let mut apart = Vec::new();
+        let mut problems = Vec::new();
+        let known = || {
+            self.params
+                .iter()
+                .map(|p| p.name.as_str())
+                .chain(self.tables.iter().map(|t| t.name.as_str()))
+                .chain(extra.iter().map(|e| e.0))
+        };
+        let wrong_dim =
+            |name: &str, have: Dim, want: Dim, span: &std::ops::Range<usize>| Problem::Invalid {
+                message: format!("`{name}` is in {have} but the default is in {want}"),
+                at: (span.start, span.len()).into(),
+                label: format!("needs {want}"),
+            };
+        for p in &over.params {
+            let source = format!("{}: {}", over.path, p.source);
+            if let Some(base) = merged.params.iter_mut().find(|b| b.name == p.name) {
+                if base.dim != p.dim {
+                    problems.push(wrong_dim(&p.name, p.dim, base.dim, &p.span));
+                } else {
+                    *base = FileParam {
+                        source,
+                        span: base.span.clone(),
+                        ..p.clone()
+                    };
+                }
+            } else if let Some((_, dim)) = extra.iter().find(|e| e.0 == p.name) {
+                if *dim != p.dim {
+                    problems.push(wrong_dim(&p.name, p.dim, *dim, &p.span));
+                } else {
+                    apart.push(p);
+                }
+            } else {
+                problems.push(Problem::Invalid {
+                    message: format!("unknown parameter `{}`", p.name),
+                    at: (p.span.start, p.span.len()).into(),
+                    label: crate::validate::closest(&p.name, known(), "parameter"),
+                });
+            }
+        }
+        for t in &over.tables {
+            match merged.tables.iter_mut().find(|b| b.name == t.name) {
+                Some(base) if base.dims == t.dims => {
+                    *base = FileTable {
+                        source: format!("{}: {}", over.path, t.source),
+                        span: base.span.clone(),
+                        ..t.clone()
+                    };
+                }
+                Some(base) => problems.push(Problem::Invalid {
+                    message: format!(
+                        "table `{}` is in ({}, {}) but the default is in ({}, {})",
+                        t.name, t.dims.0, t.dims.1, base.dims.0, base.dims.1
+                    ),
+                    at: (t.span.start, t.span.len()).into(),
+                    label: "wrong units".into(),
+                }),
+                None => problems.push(Problem::Invalid {
+                    message: format!("unknown table `{}`", t.name),
+                    at: (t.span.start, t.span.len()).into(),
+                    label: crate::validate::closest(&t.name, known(), "parameter"),
+                }),
+            }
+        }
+        if !problems.is_empty() {
+            return Err(SpecError::new(&over.path, &over.src, problems));
+        }
+        Ok((merged, apart))
+    }
+
+    /// How messages name the file.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
     /// The SI value of `name`, which must have the dimension of `unit`
     /// (e.g. `"N/m"`).
     pub fn get(&self, name: &str, unit: &str) -> Result<f64, Box<SpecError>> {

@@ -90,13 +90,15 @@ pub const AIM_CSV_COLUMNS: [&str; 28] = [
 /// figures as SVG and PNG, index.html), refusing to overwrite earlier ones;
 /// `source` names the telemetry in the report, `warnings` (what makes the
 /// identification doubtful) go into coefficients.json and the top of
-/// index.html.
+/// index.html, `parameters` (every parameter of the bike used) into
+/// coefficients.json.
 pub fn write_report(
     id: &Identification,
     averaging: &Averaging,
     out: &Path,
     source: &str,
     warnings: &[String],
+    parameters: &serde_json::Value,
 ) -> Result<(), ReportError> {
     std::fs::create_dir_all(out).map_err(|e| ReportError::Directory {
         path: out.to_path_buf(),
@@ -113,6 +115,7 @@ pub fn write_report(
     };
     let report = serde_json::json!({
         "warnings": warnings,
+        "parameters": parameters,
         "representative_lap": averaging,
         "sensor_zeros": id.sensor_zeros,
         "load_failures": {

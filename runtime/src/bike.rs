@@ -91,7 +91,15 @@ pub fn shipped_forces() -> Result<&'static ParamFile, &'static model_spec::SpecE
 impl Bike {
     /// The racebike with the parameters of `model-spec/racebike-forces.toml`.
     pub fn from_file(f: &ParamFile) -> Result<Bike, Box<model_spec::SpecError>> {
-        let model = Model::default();
+        Bike::from_file_and_model(f, Model::default())
+    }
+
+    /// The racebike of `model` (its multibody parameters) with the force
+    /// elements of `f`.
+    pub fn from_file_and_model(
+        f: &ParamFile,
+        model: Model,
+    ) -> Result<Bike, Box<model_spec::SpecError>> {
         let p = model.params();
         Ok(Bike {
             tyre_h: TyreParams::from_file(f, "H", p.r_cH + p.rho_H)?,

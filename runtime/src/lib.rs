@@ -28,4 +28,5 @@ pub mod forces;
 pub mod geometry;
 pub mod integrate;
 pub mod mass_solve;
+pub mod team;
 pub mod track;

@@ -8,8 +8,9 @@ use miette::{IntoDiagnostic, Result, WrapErr, miette};
 
 use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
-use runtime::bike::{Bike, shipped_forces};
+use model_spec::paramfile::ParamFile;
 use runtime::forces::driveline::Driveline;
+use runtime::team::{TeamBike, TeamError, UsedParam, team_bike};
 use telemetry::gates::Severity;
 use telemetry::gps::Reference;
 use telemetry::logger::LoggerSetup;
@@ -24,6 +25,7 @@ use super::staged::Staged;
 pub fn run(
     telemetry: Option<&Path>,
     map: Option<&Path>,
+    params: Option<&Path>,
     out: Option<&Path>,
     force: bool,
 ) -> Result<()> {
@@ -60,6 +62,8 @@ pub fn run(
             (race_dir.join("telemetry.csv"), out)
         }
     };
+    // The team's parameters first: a bad file fails before a race is read.
+    let team = team(params)?;
     let stage = Staged::new(&out)?;
     let started = Instant::now();
     // `-` is standard input; any format and encoding a logger writes is read.
@@ -107,8 +111,15 @@ pub fn run(
         .map(|f| f.to_string())
         .collect();
     let mut forced: Vec<String> = errors.iter().map(|e| format!("implausible: {e}")).collect();
-    let bike = Bike::default_racebike();
-    let f = shipped_forces().map_err(|e| miette!("{e}"))?;
+    let (bike, f) = (&team.bike, &team.forces);
+    if let Some(p) = params {
+        let changed = team
+            .used
+            .iter()
+            .filter(|u| u.source.starts_with(&p.display().to_string()))
+            .count();
+        println!("  {changed} parameters from {}", p.display());
+    }
     // The preparation uses the logger's constants (shock ratio, swingarm
     // extension and length); its GPS reference is not needed (positions are
     // taken about the first fix), so any will do.
@@ -125,7 +136,7 @@ pub fn run(
     let driveline = Driveline::from_file(f).map_err(|e| miette!("{e}"))?;
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
-    let id = identify::identify(&lap, &bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
+    let id = identify::identify(&lap, bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
     let problems = id.problems();
     forced.extend(problems.iter().cloned());
     if !problems.is_empty() && !force {
@@ -141,6 +152,7 @@ pub fn run(
         stage.dir(),
         &file.display().to_string(),
         &[warnings.clone(), forced.clone()].concat(),
+        &parameters_json(&team.used),
     )
     .map_err(|e| miette!("{e}"))?;
     let out = stage.finish()?;
@@ -230,5 +242,43 @@ fn refusal(e: TelemetryError) -> miette::Report {
         REQUIRED.len(),
         if missing.len() == 1 { "is" } else { "are" },
         lines.join("\n")
+    )
+}
+
+/// The built-in bike with the team's parameter file, if any (errors name
+/// its file, line and column).
+fn team(params: Option<&Path>) -> Result<TeamBike> {
+    let over = match params {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .into_diagnostic()
+                .wrap_err_with(|| format!("cannot read {}", p.display()))?;
+            Some(
+                ParamFile::parse(&text, &p.display().to_string())
+                    .map_err(|e| miette::Report::new(*e))?,
+            )
+        }
+        None => None,
+    };
+    team_bike(over.as_ref()).map_err(|e| match e {
+        TeamError::File(e) => miette::Report::new(*e),
+        e => miette!("{e}"),
+    })
+}
+
+/// Every parameter the identification used, for coefficients.json.
+fn parameters_json(used: &[UsedParam]) -> serde_json::Value {
+    serde_json::Value::Array(
+        used.iter()
+            .map(|u| {
+                serde_json::json!({
+                    "name": u.name,
+                    "value": u.value,
+                    "unit": u.unit,
+                    "written": u.written,
+                    "source": u.source,
+                })
+            })
+            .collect(),
     )
 }

@@ -8,5 +8,6 @@ mod formats;
 mod gates;
 mod generality;
 mod interpreted;
+mod params;
 mod race;
 mod report;

@@ -17,7 +17,15 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     let id = identify::identify(&lap, &race.bike, &race.rec.setup, &race.rec.driveline).unwrap();
     let report = dir.join("aim");
-    report::write_report(&id, &averaging, &report, "telemetry.csv", &[]).unwrap();
+    report::write_report(
+        &id,
+        &averaging,
+        &report,
+        "telemetry.csv",
+        &[],
+        &serde_json::Value::Null,
+    )
+    .unwrap();
     let mut figures = 0;
     for entry in std::fs::read_dir(&report).unwrap() {
         let path = entry.unwrap().path();
@@ -66,7 +74,9 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
         slow_id.problems()
     );
     // Nothing is overwritten: a second report into the same directory is refused.
-    assert!(report::write_report(&id, &averaging, &report, "t", &[]).is_err());
+    assert!(
+        report::write_report(&id, &averaging, &report, "t", &[], &serde_json::Value::Null).is_err()
+    );
     // A race whose wheel speeds never reach the final AIM segment (both at
     // 0.3 times, below 30 m/s everywhere): `identify` refuses and writes
     // nothing; with --force it writes the report with the reason on top.

@@ -124,7 +124,7 @@ impl Ctx {
 }
 
 /// A help line naming the closest existing name, or listing what exists.
-pub(super) fn closest<'a>(
+pub(crate) fn closest<'a>(
     name: &str,
     candidates: impl Iterator<Item = &'a str>,
     kind: &str,

@@ -8,6 +8,7 @@
 
 mod bodies;
 mod ctx;
+pub(crate) use ctx::closest;
 mod joints;
 mod params;
 mod points;
