@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod fit;
 pub mod pipeline;
 pub mod prep;
+pub mod rate;
 pub mod representative;
 pub mod smooth;
 pub mod zeros;

@@ -134,6 +134,10 @@ pub fn run(
     )
     .map_err(|e| miette!("{e}"))?;
     let driveline = Driveline::from_file(f).map_err(|e| miette!("{e}"))?;
+    let (tel, resampled) = identify::rate::at_analysis_rate(&tel);
+    if let Some(note) = resampled {
+        println!("  {note}");
+    }
     let (lap, averaging) =
         representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
     let id = identify::identify(&lap, bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;

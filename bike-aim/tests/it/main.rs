@@ -10,4 +10,5 @@ mod generality;
 mod interpreted;
 mod params;
 mod race;
+mod rates;
 mod report;
