@@ -12,6 +12,7 @@
 pub mod aim;
 pub mod aim_loads;
 pub mod analysis;
+pub mod fallback;
 pub mod fit;
 pub mod pipeline;
 pub mod prep;

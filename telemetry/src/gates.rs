@@ -12,7 +12,7 @@
 use std::fmt;
 
 use crate::Telemetry;
-use crate::gps::Reference;
+use crate::gps_track::GpsTrack;
 use crate::timebase::median;
 
 /// How bad a finding is.
@@ -43,8 +43,6 @@ impl fmt::Display for Finding {
 
 /// GPS speeds below this (m/s) are not compared (pit lane, GPS noise).
 pub const GPS_MIN_SPEED: f64 = 15.0;
-/// Half-span of the GPS differences (s).
-pub const GPS_HALF_SPAN: f64 = 0.5;
 /// Wheel speed over GPS speed outside this band is a wrong unit or radius.
 pub const WHEEL_GPS_RATIO: (f64, f64) = (0.85, 1.15);
 /// Rolling radii (m) a motorcycle tyre can have.
@@ -74,7 +72,7 @@ const NOT_CHECKED: [&str; 7] = [
 pub fn check(tel: &Telemetry) -> Vec<Finding> {
     let mut out = Vec::new();
     constants(tel, &mut out);
-    let path = GpsPath::of(tel);
+    let path = GpsTrack::of(tel);
     if let Some(path) = &path {
         wheel_speeds(tel, path, &mut out);
         lean(tel, path, &mut out);
@@ -126,83 +124,18 @@ fn constants(tel: &Telemetry, out: &mut Vec<Finding>) {
     }
 }
 
-/// Speed and course rate along the GPS track.
-struct GpsPath {
-    /// Sample indices where the differences are taken.
-    at: Vec<usize>,
-    /// Ground speed (m/s).
-    speed: Vec<f64>,
-    /// Course rate (rad/s).
-    course_rate: Vec<f64>,
-    /// Distance travelled up to each sample (m).
-    distance: Vec<f64>,
+/// The samples of `path` at speed, as (index, index): the track has a
+/// value at every sample.
+fn fast(path: &GpsTrack) -> impl Iterator<Item = (usize, usize)> + '_ {
+    (0..path.speed.len())
+        .filter(|&i| path.speed[i] > GPS_MIN_SPEED)
+        .map(|i| (i, i))
 }
 
-impl GpsPath {
-    fn of(tel: &Telemetry) -> Option<GpsPath> {
-        let (t, lat, lon) = (
-            tel.column("Time")?,
-            tel.column("GPS_Latitude")?,
-            tel.column("GPS_Longitude")?,
-        );
-        let n = t.len();
-        if n < 3 {
-            return None;
-        }
-        let step = median(&t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>())?;
-        let k = ((GPS_HALF_SPAN / step).round() as usize).max(1);
-        let r = Reference {
-            lat: lat[0],
-            lon: lon[0],
-            alt: 0.0,
-        };
-        let xy: Vec<(f64, f64)> = (0..n)
-            .map(|i| {
-                let p = r.to_local(lat[i], lon[i], 0.0);
-                (p.0, p.1)
-            })
-            .collect();
-        let mut distance = vec![0.0; n];
-        for i in 1..n {
-            distance[i] = distance[i - 1] + (xy[i].0 - xy[i - 1].0).hypot(xy[i].1 - xy[i - 1].1);
-        }
-        let mut path = GpsPath {
-            at: Vec::new(),
-            speed: Vec::new(),
-            course_rate: Vec::new(),
-            distance,
-        };
-        for i in 2 * k..n.saturating_sub(2 * k) {
-            let v = |a: usize, b: usize| {
-                let dt = t[b] - t[a];
-                ((xy[b].0 - xy[a].0) / dt, (xy[b].1 - xy[a].1) / dt)
-            };
-            let (vx, vy) = v(i - k, i + k);
-            let (ax, ay) = v(i - 2 * k, i);
-            let (bx, by) = v(i, i + 2 * k);
-            let turn = (ax * by - ay * bx).atan2(ax * bx + ay * by);
-            path.at.push(i);
-            path.speed.push(vx.hypot(vy));
-            path.course_rate.push(turn / (t[i + k] - t[i - k]));
-        }
-        Some(path)
-    }
-
-    /// The samples at speed, as (index into `at`, sample index).
-    fn fast(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.at
-            .iter()
-            .enumerate()
-            .filter(|(j, _)| self.speed[*j] > GPS_MIN_SPEED)
-            .map(|(j, &i)| (j, i))
-    }
-}
-
-fn wheel_speeds(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
+fn wheel_speeds(tel: &Telemetry, path: &GpsTrack, out: &mut Vec<Finding>) {
     for name in ["vWhF", "vWhR"] {
         let Some(v) = tel.column(name) else { continue };
-        let ratios: Vec<f64> = path
-            .fast()
+        let ratios: Vec<f64> = fast(path)
             .map(|(j, i)| v[i] / 3.6 / path.speed[j])
             .collect();
         let Some(r) = median(&ratios) else { continue };
@@ -229,12 +162,12 @@ fn wheel_speeds(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
 /// The rolling radius the wheel revolutions imply: against the GPS speed
 /// when there is one (independent of the wheel-speed channels), else
 /// against the wheel's own speed channel.
-fn wheel_radius(tel: &Telemetry, path: Option<&GpsPath>, out: &mut Vec<Finding>) {
+fn wheel_radius(tel: &Telemetry, path: Option<&GpsTrack>, out: &mut Vec<Finding>) {
     for (revs, speed) in [("cWheelFn", "vWhF"), ("cWheelRn", "vWhR")] {
         let Some(n) = tel.column(revs) else { continue };
         let (radii, against): (Vec<f64>, &str) = match (path, tel.column(speed)) {
             (Some(p), _) => (
-                p.fast()
+                fast(p)
                     .map(|(j, i)| p.speed[j] / (std::f64::consts::TAU * n[i]))
                     .collect(),
                 "the GPS speed",
@@ -262,20 +195,20 @@ fn wheel_radius(tel: &Telemetry, path: Option<&GpsPath>, out: &mut Vec<Finding>)
     }
 }
 
-fn lean(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
+fn lean(tel: &Telemetry, path: &GpsTrack, out: &mut Vec<Finding>) {
     let Some(lean) = tel.column("aLean") else {
         return;
     };
     // The lean a steady turn needs: tan(lean) = v * course rate / g.
     let need = abs_quantile(
-        path.fast().map(|(j, _)| {
+        fast(path).map(|(j, _)| {
             (path.speed[j] * path.course_rate[j] / G)
                 .atan()
                 .to_degrees()
         }),
         0.95,
     );
-    let have = abs_quantile(path.fast().map(|(_, i)| lean[i]), 0.95);
+    let have = abs_quantile(fast(path).map(|(_, i)| lean[i]), 0.95);
     if let (Some(need), Some(have)) = (need, have)
         && need > 15.0
         && !(0.4 * need..=2.5 * need).contains(&have)
@@ -294,15 +227,15 @@ fn lean(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
     }
 }
 
-fn yaw_rate(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
+fn yaw_rate(tel: &Telemetry, path: &GpsTrack, out: &mut Vec<Finding>) {
     let Some(rate) = tel.column("IMU_RateZ") else {
         return;
     };
     let need = abs_quantile(
-        path.fast().map(|(j, _)| path.course_rate[j].to_degrees()),
+        fast(path).map(|(j, _)| path.course_rate[j].to_degrees()),
         0.95,
     );
-    let have = abs_quantile(path.fast().map(|(_, i)| rate[i]), 0.95);
+    let have = abs_quantile(fast(path).map(|(_, i)| rate[i]), 0.95);
     // The chassis' z rate is the course rate times the cosine of the lean,
     // so well below it at full lean, never far above.
     if let (Some(need), Some(have)) = (need, have)
@@ -341,7 +274,7 @@ fn gravity(tel: &Telemetry, out: &mut Vec<Finding>) {
     }
 }
 
-fn laps(tel: &Telemetry, path: &GpsPath, out: &mut Vec<Finding>) {
+fn laps(tel: &Telemetry, path: &GpsTrack, out: &mut Vec<Finding>) {
     let (Some(t), Some(lap)) = (tel.column("Time"), tel.column("NLap")) else {
         return;
     };

@@ -14,6 +14,7 @@ pub mod channels;
 mod dialect;
 pub mod gates;
 pub mod gps;
+pub mod gps_track;
 mod import;
 pub mod inventory;
 mod layout;

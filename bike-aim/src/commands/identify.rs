@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use miette::{IntoDiagnostic, Result, WrapErr, miette};
 
+use identify::fallback;
 use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
 use model_spec::paramfile::ParamFile;
@@ -79,8 +80,8 @@ pub fn run(
         None => ChannelMap::default(),
     };
     let name = file.display().to_string();
-    let imported = telemetry::import(bytes, &name, &channel_map, &REQUIRED, ldx.as_deref())
-        .map_err(refusal)?;
+    let (imported, stand_ins) =
+        read_telemetry(bytes, &name, &channel_map, ldx.as_deref(), &team.bike)?;
     println!("{name}: {}", imported.format.label());
     for note in &imported.notes {
         println!("  {note}");
@@ -105,10 +106,14 @@ pub fn run(
     }
     // What the report carries at its top: the gates' warnings, then what
     // only --force let through.
-    let warnings: Vec<String> = findings
-        .iter()
-        .filter(|f| f.severity == Severity::Warning)
-        .map(|f| f.to_string())
+    let warnings: Vec<String> = stand_ins
+        .into_iter()
+        .chain(
+            findings
+                .iter()
+                .filter(|f| f.severity == Severity::Warning)
+                .map(|f| f.to_string()),
+        )
         .collect();
     let mut forced: Vec<String> = errors.iter().map(|e| format!("implausible: {e}")).collect();
     let (bike, f) = (&team.bike, &team.forces);
@@ -218,20 +223,69 @@ pub fn run(
     Ok(())
 }
 
-/// The import's error as the user reads it; missing channels each with
-/// what the identification needs them for.
-fn refusal(e: TelemetryError) -> miette::Report {
-    let TelemetryError::MissingChannel {
-        file,
-        missing,
-        channels,
-    } = &e
-    else {
-        return miette!("{e}");
+/// The required channels of `bytes`, with stand-ins for those the file
+/// lacks and a stand-in exists for (`identify::fallback`; their notes
+/// returned for the report); a file lacking channels without one is
+/// refused, naming each and what it is needed for.
+fn read_telemetry(
+    bytes: Vec<u8>,
+    name: &str,
+    map: &ChannelMap,
+    ldx: Option<&str>,
+    bike: &runtime::bike::Bike,
+) -> Result<(telemetry::Import, Vec<String>)> {
+    let missing = match telemetry::import(bytes.clone(), name, map, &REQUIRED, ldx) {
+        Ok(imp) => return Ok((imp, Vec::new())),
+        Err(TelemetryError::MissingChannel {
+            missing, channels, ..
+        }) => (missing, channels),
+        Err(e) => return Err(miette!("{e}")),
     };
+    let stand_in = fallback::covered(&missing.1);
+    if stand_in.len() < missing.1.len() {
+        return Err(refusal(name, &missing.0, &missing.1, &stand_in));
+    }
+    let present: Vec<&str> = REQUIRED
+        .iter()
+        .copied()
+        .filter(|c| !stand_in.iter().any(|s| s == c))
+        .collect();
+    let mut imp = telemetry::import(bytes, name, map, &present, ldx).map_err(|e| miette!("{e}"))?;
+    let notes = fallback::fill(&mut imp.telemetry, &stand_in, bike);
+    for n in &notes {
+        println!("  {n}");
+    }
+    // In identify's channel order.
+    let tel = &imp.telemetry;
+    let order: Vec<usize> = REQUIRED
+        .iter()
+        .map(|c| {
+            tel.names
+                .iter()
+                .position(|n| n == c)
+                .expect("read or stood in")
+        })
+        .collect();
+    imp.telemetry = telemetry::Telemetry {
+        names: order.iter().map(|&i| tel.names[i].clone()).collect(),
+        units: order.iter().map(|&i| tel.units[i].clone()).collect(),
+        columns: order.iter().map(|&i| tel.columns[i].clone()).collect(),
+    };
+    Ok((imp, notes))
+}
+
+/// Missing channels as the user reads them: each that has no stand-in,
+/// with what the identification needs it for.
+fn refusal(
+    file: &str,
+    missing: &[String],
+    channels: &[String],
+    stand_in: &[String],
+) -> miette::Report {
     let lines: Vec<String> = missing
         .iter()
         .zip(channels)
+        .filter(|(_, ch)| !stand_in.contains(ch))
         .map(|(text, ch)| {
             let why = NEEDED_FOR
                 .iter()
@@ -241,11 +295,16 @@ fn refusal(e: TelemetryError) -> miette::Report {
         })
         .collect();
     miette!(
-        "{file}: cannot identify: {} of the {} channels the identification needs {} missing (map other names with --map):\n{}",
-        missing.len(),
+        "{file}: cannot identify: {} of the {} channels the identification needs {} missing with no stand-in (map other names with --map):\n{}{}",
+        lines.len(),
         REQUIRED.len(),
-        if missing.len() == 1 { "is" } else { "are" },
-        lines.join("\n")
+        if lines.len() == 1 { "is" } else { "are" },
+        lines.join("\n"),
+        if stand_in.is_empty() {
+            String::new()
+        } else {
+            format!("\n  ({} would have a stand-in)", stand_in.join(", "))
+        }
     )
 }
 

@@ -89,8 +89,12 @@ fn a_racechrono_export_is_refused_with_each_missing_channel_and_its_use() {
     assert!(!ok, "{stdout}");
     // (miette wraps lines: join them.)
     let err = err.replace("\n  | ", " ");
-    // The channels RaceChrono has are mapped; the 16 it lacks are named.
-    assert!(err.contains("16 of the 24 channels"), "{err}");
+    // The channels RaceChrono has are mapped; the 15 it lacks with no
+    // stand-in are named (the steering angle has one).
+    assert!(
+        err.contains("15 of the 24 channels") && err.contains("(aSteer would have a stand-in)"),
+        "{err}"
+    );
     for (ch, why) in [
         ("vWhF", "the speed"),
         ("xSuspF", "the fork"),

@@ -5,16 +5,11 @@
 //! other wrong unit a gate looks for; the clean race passes them all; and
 //! `identify` refuses such a file, or with --force reports it at the top.
 
+use telemetry::Telemetry;
 use telemetry::gates::{Severity, check};
-use telemetry::{ChannelMap, Telemetry, import};
 
 fn race() -> Telemetry {
-    let dir = &crate::race::sepang().dir;
-    let names: Vec<&str> = telemetry::channels::all().map(|c| c.name).collect();
-    let bytes = std::fs::read(dir.join("telemetry.csv")).unwrap();
-    import(bytes, "t.csv", &ChannelMap::default(), &names, None)
-        .unwrap()
-        .telemetry
+    crate::race::telemetry(&[])
 }
 
 fn with(tel: &Telemetry, name: &str, f: impl Fn(usize, f64) -> f64) -> Telemetry {

@@ -4,6 +4,8 @@
 mod architecture;
 mod cli;
 mod common;
+mod curves;
+mod fallbacks;
 mod formats;
 mod gates;
 mod generality;

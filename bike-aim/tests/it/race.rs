@@ -43,3 +43,20 @@ pub fn sepang() -> &'static Shared {
         }
     })
 }
+
+/// The shared race's telemetry: the channels `names` (every known one when
+/// empty), read as a user's file is.
+pub fn telemetry(names: &[&str]) -> telemetry::Telemetry {
+    let all: Vec<&str> = telemetry::channels::all().map(|c| c.name).collect();
+    let names = if names.is_empty() { &all[..] } else { names };
+    let bytes = std::fs::read(sepang().dir.join("telemetry.csv")).unwrap();
+    telemetry::import(
+        bytes,
+        "telemetry.csv",
+        &telemetry::ChannelMap::default(),
+        names,
+        None,
+    )
+    .unwrap()
+    .telemetry
+}
