@@ -107,5 +107,12 @@ pub(crate) fn field_text(rec: &csv::ByteRecord, i: usize) -> String {
 /// A CSV field as a number (surrounding blanks allowed); `None` when it is
 /// not one.
 pub(crate) fn parse_field(bytes: &[u8]) -> Option<f64> {
-    std::str::from_utf8(bytes.trim_ascii()).ok()?.parse().ok()
+    // Straight from the bytes (a UTF-8 check per field was a tenth of a
+    // race's read time); the whole field must be the number, as with
+    // `str::parse` (which also reads `inf` and `NaN`, left to the caller).
+    let b = bytes.trim_ascii();
+    match fast_float2::parse_partial::<f64, _>(b) {
+        Ok((v, n)) if n == b.len() && !b.is_empty() => Some(v),
+        _ => std::str::from_utf8(b).ok()?.parse().ok(),
+    }
 }

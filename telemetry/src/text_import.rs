@@ -314,6 +314,10 @@ pub(crate) fn derive_laps(
     beacons: &[f64],
     notes: &mut Vec<String>,
 ) -> Vec<(String, Vec<f64>)> {
+    let wanted = |n: &str| required.contains(&n) && !read.contains(&n);
+    if !wanted("NLap") && !wanted("NTime") {
+        return Vec::new();
+    }
     let column = |n: &str| {
         named
             .iter()

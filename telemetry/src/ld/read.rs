@@ -10,6 +10,8 @@ use crate::import::Import;
 use crate::layout::Format;
 use crate::table::{ChannelMap, TelemetryError};
 use crate::text_import::{assemble, derive_laps, lap_derivable};
+use rayon::prelude::*;
+
 use crate::timebase;
 
 /// What the header says of the session.
@@ -326,47 +328,15 @@ pub(crate) fn import_ld(
     let span = if span.is_finite() { span } else { 0.0 };
     let grid = timebase::grid(0.0, span, rate);
     let mut notes = Vec::new();
-    let mut columns = Vec::new();
-    for (&name, c) in read.iter().zip(&picked) {
-        let spec = channels::find(name).expect("required channels are known channels");
-        let Some((scale, offset)) = channels::affine(&c.unit, spec.unit) else {
-            return Err(TelemetryError::LdChannel {
-                file: file.into(),
-                channel: c.name.clone(),
-                message: format!(
-                    "unit `{}` cannot be converted to `{}` ({name})",
-                    c.unit, spec.unit
-                ),
-            });
-        };
-        let mut v = c.values(bytes);
-        for (i, x) in v.iter_mut().enumerate() {
-            let y = scale * *x + offset;
-            if !(spec.min..=spec.max).contains(&y) {
-                return Err(TelemetryError::LdChannel {
-                    file: file.into(),
-                    channel: c.name.clone(),
-                    message: format!(
-                        "sample {i} (t = {} s): {y} {} is {}outside the plausible range {} .. {} {}",
-                        i as f64 / c.rate as f64,
-                        spec.unit,
-                        if y.is_finite() { "" } else { "not finite, " },
-                        spec.min,
-                        spec.max,
-                        spec.unit
-                    ),
-                });
-            }
-            *x = y;
-        }
-        if f64::from(c.rate) == rate {
-            v.truncate(grid.len());
-        } else {
-            let t: Vec<f64> = (0..v.len()).map(|i| i as f64 / c.rate as f64).collect();
-            v = timebase::onto(&t, &v, &grid, timebase::interpolation(name));
-        }
-        columns.push(v);
-    }
+    // Channel by channel in parallel (decoding and checking is the read
+    // time); the first failing channel in file order is reported.
+    let columns: Vec<Vec<f64>> = read
+        .par_iter()
+        .zip(&picked)
+        .map(|(&name, c)| channel_on_grid(bytes, file, name, c, rate, &grid))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect::<Result<_, _>>()?;
     let rates: Vec<u16> = picked.iter().map(|c| c.rate).collect();
     if rates.iter().any(|&r| f64::from(r) != rate) {
         let lo = rates.iter().min().copied().unwrap_or(0);
@@ -402,4 +372,54 @@ pub(crate) fn import_ld(
         beacons,
         notes,
     })
+}
+
+/// One channel's samples in the channel's unit, each checked against its
+/// plausible range, on the time base `grid` at `rate` Hz.
+fn channel_on_grid(
+    bytes: &[u8],
+    file: &str,
+    name: &str,
+    c: &LdChannel,
+    rate: f64,
+    grid: &[f64],
+) -> Result<Vec<f64>, TelemetryError> {
+    let spec = channels::find(name).expect("required channels are known channels");
+    let Some((scale, offset)) = channels::affine(&c.unit, spec.unit) else {
+        return Err(TelemetryError::LdChannel {
+            file: file.into(),
+            channel: c.name.clone(),
+            message: format!(
+                "unit `{}` cannot be converted to `{}` ({name})",
+                c.unit, spec.unit
+            ),
+        });
+    };
+    let mut v = c.values(bytes);
+    for (i, x) in v.iter_mut().enumerate() {
+        let y = scale * *x + offset;
+        if !(spec.min..=spec.max).contains(&y) {
+            return Err(TelemetryError::LdChannel {
+                file: file.into(),
+                channel: c.name.clone(),
+                message: format!(
+                    "sample {i} (t = {} s): {y} {} is {}outside the plausible range {} .. {} {}",
+                    i as f64 / c.rate as f64,
+                    spec.unit,
+                    if y.is_finite() { "" } else { "not finite, " },
+                    spec.min,
+                    spec.max,
+                    spec.unit
+                ),
+            });
+        }
+        *x = y;
+    }
+    if f64::from(c.rate) == rate {
+        v.truncate(grid.len());
+    } else {
+        let t: Vec<f64> = (0..v.len()).map(|i| i as f64 / c.rate as f64).collect();
+        v = timebase::onto(&t, &v, grid, timebase::interpolation(name));
+    }
+    Ok(v)
 }
