@@ -5,7 +5,7 @@
 //! base ([`crate::timebase`]).
 
 use crate::channels::{self, Channel};
-use crate::dialect::{Dialect, LineCounter, field_text};
+use crate::dialect::{Dialect, LineCounter};
 use crate::import::Import;
 use crate::layout::{Format, Layout};
 use crate::table::{ChannelMap, Telemetry, TelemetryError};
@@ -35,10 +35,11 @@ impl Rows<'_> {
         Ok(())
     }
 
-    /// Appends one sample row's required values, converted and checked.
-    fn push(
+    /// Appends one sample row's required values, converted and checked
+    /// (`field(i)`: the row's field `i`).
+    fn push<'r>(
         &self,
-        rec: &csv::ByteRecord,
+        field: impl Fn(usize) -> &'r [u8],
         line: u64,
         affine: &[(f64, f64)],
         columns: &mut [Vec<f64>],
@@ -48,13 +49,10 @@ impl Rows<'_> {
                 file: self.file.into(),
                 line,
                 channel: self.required[k].into(),
-                text: field_text(rec, i),
+                text: String::from_utf8_lossy(field(i).trim_ascii()).into_owned(),
                 not_a_number,
             };
-            let v: f64 = self
-                .dialect
-                .number(rec.get(i).unwrap_or(b""))
-                .ok_or_else(|| bad(true))?;
+            let v: f64 = self.dialect.number(field(i)).ok_or_else(|| bad(true))?;
             if !v.is_finite() {
                 return Err(bad(false));
             }
@@ -74,6 +72,56 @@ impl Rows<'_> {
             columns[k].push(v);
         }
         Ok(())
+    }
+
+    /// The rows of `part` without quotes (every logger's sample rows):
+    /// lines and fields split by byte search, only the required fields
+    /// touched; the same checks and file lines as the csv reader's path
+    /// (empty lines skipped, CR before LF dropped).
+    fn parse_plain(
+        &self,
+        part: &str,
+        base: u64,
+        affine: &[(f64, f64)],
+    ) -> Result<(Vec<Vec<f64>>, Vec<u64>), TelemetryError> {
+        let bytes = part.as_bytes();
+        let d = self.dialect.delimiter;
+        let rows_guess = bytes.len() / (self.width * 4).max(1) + 1;
+        let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(rows_guess); self.cols.len()];
+        let mut lines = Vec::with_capacity(rows_guess);
+        let mut bounds: Vec<(usize, usize)> = Vec::with_capacity(self.width + 1);
+        for (line, raw) in (base..).zip(memchr_lines(bytes)) {
+            let row = raw.strip_suffix(b"\r").unwrap_or(raw);
+            if !row.is_empty() {
+                bounds.clear();
+                // A plain loop: fields are a few bytes, too short for
+                // vectorised search to pay.
+                let mut start = 0;
+                for (i, &b) in row.iter().enumerate() {
+                    if b == d {
+                        bounds.push((start, i));
+                        start = i + 1;
+                    }
+                }
+                bounds.push((start, row.len()));
+                if bounds.len() != self.width {
+                    return Err(TelemetryError::RowLength {
+                        file: self.file.into(),
+                        line,
+                        found: bounds.len(),
+                        expected: self.width,
+                    });
+                }
+                self.push(
+                    |i| &row[bounds[i].0..bounds[i].1],
+                    line,
+                    affine,
+                    &mut columns,
+                )?;
+                lines.push(line);
+            }
+        }
+        Ok((columns, lines))
     }
 
     /// The sample rows from the layout's first one: in two halves split at
@@ -96,17 +144,20 @@ impl Rows<'_> {
             .iter()
             .position(|&b| b == b'\n')
             .map_or(rest.len(), |i| rest.len() / 2 + i + 1);
-        let quotes = rest.as_bytes()[..mid]
-            .iter()
-            .filter(|&&b| b == b'"')
-            .count();
+        let quotes = memchr::memchr_iter(b'"', &rest.as_bytes()[..mid]).count();
         let mid = if quotes % 2 == 0 { mid } else { rest.len() };
         let (first_half, second_half) = rest.split_at(mid);
-        let base_2 = base + first_half.matches('\n').count() as u64;
-        let (r1, r2) = rayon::join(
-            || self.parse(first_half, base, affine),
-            || self.parse(second_half, base_2, affine),
-        );
+        let base_2 = base + memchr::memchr_iter(b'\n', first_half.as_bytes()).count() as u64;
+        // Without quotes the rows are plain: split by byte search.
+        let plain = quotes == 0 && memchr::memchr(b'"', &rest.as_bytes()[mid..]).is_none();
+        let run = |part: &str, base: u64| {
+            if plain {
+                self.parse_plain(part, base, affine)
+            } else {
+                self.parse(part, base, affine)
+            }
+        };
+        let (r1, r2) = rayon::join(|| run(first_half, base), || run(second_half, base_2));
         let (mut columns, mut lines) = r1?;
         let (c2, l2) = r2?;
         for (c, p) in columns.iter_mut().zip(c2) {
@@ -135,7 +186,7 @@ impl Rows<'_> {
             })?;
             let line = base + counter.line_of(&rec) - 1;
             self.check_length(&rec, line)?;
-            self.push(&rec, line, affine, &mut columns)?;
+            self.push(|i| rec.get(i).unwrap_or(b""), line, affine, &mut columns)?;
             lines.push(line);
         }
         Ok((columns, lines))
@@ -447,4 +498,26 @@ pub(crate) fn missing_text<'a>(
         ));
     }
     text
+}
+
+/// The lines of `bytes` (without their LF), found by vectorised search.
+fn memchr_lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let mut at = 0;
+    let mut done = false;
+    std::iter::from_fn(move || {
+        if done {
+            return None;
+        }
+        match memchr::memchr(b'\n', &bytes[at..]) {
+            Some(i) => {
+                let line = &bytes[at..at + i];
+                at += i + 1;
+                Some(line)
+            }
+            None => {
+                done = true;
+                Some(&bytes[at..])
+            }
+        }
+    })
 }

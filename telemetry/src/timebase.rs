@@ -147,9 +147,12 @@ pub(crate) fn regularise(
 
 /// Median of `x` (`None` when empty).
 pub(crate) fn median(x: &[f64]) -> Option<f64> {
+    if x.is_empty() {
+        return None;
+    }
     let mut s = x.to_vec();
-    s.sort_by(f64::total_cmp);
-    s.get(s.len() / 2).copied()
+    let k = s.len() / 2;
+    Some(*s.select_nth_unstable_by(k, f64::total_cmp).1)
 }
 
 /// Rows with the time of the row before become one: the mean of a
