@@ -96,9 +96,11 @@ fn error(channel: &str, message: String) -> Finding {
 /// The `q`-quantile of the absolute values of `x`.
 fn abs_quantile(x: impl Iterator<Item = f64>, q: f64) -> Option<f64> {
     let mut v: Vec<f64> = x.map(f64::abs).collect();
-    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return None;
+    }
     let i = ((v.len() as f64 - 1.0) * q).round() as usize;
-    v.get(i).copied()
+    Some(*v.select_nth_unstable_by(i, f64::total_cmp).1)
 }
 
 fn constants(tel: &Telemetry, out: &mut Vec<Finding>) {
