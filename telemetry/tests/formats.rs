@@ -9,9 +9,8 @@ use telemetry::ld::{LdFile, LdHeader, ldx, write_ld};
 use telemetry::motec_csv::{Session, write_motec_csv};
 use telemetry::{ChannelMap, Format, Telemetry, TelemetryError, import};
 
-const LD: &str = "../../shared/data/telemetry/motec_ld_dfr_fsae/output.ld";
-const RC: &str =
-    "../../shared/data/telemetry/racechrono_tianma/session_20251231_111318_tianma_lap9_v3.csv";
+const LD: &str = "tests/data/motec_ld_dfr_fsae/output.ld";
+const RC: &str = "tests/data/racechrono_tianma/session_20251231_111318_tianma_lap9_v3.csv";
 
 fn fixture(rel: &str) -> Vec<u8> {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);

@@ -10,8 +10,9 @@ use telemetry::ld::{LdHeader, ldx, write_ld};
 use telemetry::motec_csv::{Session, write_motec_csv};
 use telemetry::{ChannelMap, Format, import};
 
+/// The RaceChrono fixture the telemetry crate ships for its tests.
 const RC: &str =
-    "../../shared/data/telemetry/racechrono_tianma/session_20251231_111959_tianma_lap13_v3.csv";
+    "../telemetry/tests/data/racechrono_tianma/session_20251231_111318_tianma_lap9_v3.csv";
 
 /// Coefficients of every fit of an identification of `bytes`.
 fn coefficients(bytes: Vec<u8>, file: &str, ldx: Option<&str>, want: Format) -> Vec<Vec<f64>> {
