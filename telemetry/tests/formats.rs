@@ -536,3 +536,44 @@ fn repeated_times_merge_and_irregular_times_resample() {
     assert_eq!(t[0], 0.0);
     assert!((t[1] - 0.01).abs() < 1e-6);
 }
+
+#[test]
+fn the_inventory_reads_every_format() {
+    let inv = telemetry::inventory::inventory_of(fixture(LD), "output.ld").unwrap();
+    assert_eq!(
+        (inv.format, inv.columns.len(), inv.rows),
+        (Format::MotecLd, 29, 11507)
+    );
+    let (duration, rate) = inv.time.unwrap();
+    assert!(
+        (duration - 548.0).abs() < 1.0 && rate == 21.0,
+        "{duration} {rate}"
+    );
+    let brake = inv
+        .columns
+        .iter()
+        .find(|c| c.name == "Front Brakes Pres")
+        .unwrap();
+    assert_eq!((brake.unit.as_str(), brake.rate), ("psi", Some(10.0)));
+    let inv = telemetry::inventory::inventory_of(fixture(RC), "lap9.csv").unwrap();
+    assert_eq!(
+        (inv.format, inv.columns.len(), inv.rows, inv.laps),
+        (Format::RaceChronoV3, 26, 3850, Some(3))
+    );
+    assert!(
+        inv.columns
+            .iter()
+            .any(|c| c.name == "speed (calc)" && c.unit == "m/s")
+    );
+    let (duration, _) = inv.time.unwrap();
+    assert!((duration - 84.28).abs() < 0.01, "{duration}");
+    let tel = quantised(300, 100.0);
+    let mut buf = Vec::new();
+    write_motec_csv(&mut buf, &tel, &Session::default(), &beacons_of(&tel)).unwrap();
+    let inv = telemetry::inventory::inventory_of(buf, "m.csv").unwrap();
+    assert_eq!(
+        (inv.format, inv.columns.len(), inv.rows, inv.laps),
+        (Format::MotecCsv, 6, 300, Some(2))
+    );
+    assert_eq!(inv.columns[2].unit, "km/h");
+}

@@ -292,11 +292,19 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
     let (ok, stdout, err) = bike_aim(&["channels", a.join("telemetry.csv").to_str().unwrap()], "");
     assert!(ok, "{err}");
     assert!(
-        stdout.contains(": 29 columns,") && stdout.contains("100.0 Hz"),
+        stdout.contains(": CSV (names row, units row), 29 columns,") && stdout.contains("100.0 Hz"),
         "{stdout}"
     );
     assert!(
         stdout.contains("every channel identify needs is present"),
+        "{stdout}"
+    );
+    // And the .ld of the same race: its channels with their rates, time implicit.
+    let (ok, stdout, err) = bike_aim(&["channels", b.join("telemetry.ld").to_str().unwrap()], "");
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains(": MoTeC .ld, 28 channels,")
+            && stdout.contains("every channel identify needs is present"),
         "{stdout}"
     );
     // Existing results are never overwritten.
