@@ -19,10 +19,11 @@ use telemetry::{ChannelMap, TelemetryError};
 
 use super::staged::Staged;
 
-/// Identifies `telemetry` (with an optional channel map) into `out`, all
-/// or nothing. Fails (nothing written) when no sample lies in the final AIM
-/// segment or a drag fit fails, unless `force`, which writes the report
-/// with those problems at its top.
+/// Identifies `telemetry` (with an optional channel map and the team's
+/// parameter file) into `out`, all or nothing. Fails (nothing written) when
+/// the file is implausible, no sample lies in the final AIM segment or a
+/// drag fit fails, unless `force`, which writes the report with those
+/// problems at its top.
 pub fn run(
     telemetry: Option<&Path>,
     map: Option<&Path>,
@@ -30,39 +31,7 @@ pub fn run(
     out: Option<&Path>,
     force: bool,
 ) -> Result<()> {
-    let (file, out) = match telemetry {
-        Some(f) => (
-            f.to_path_buf(),
-            out.map(Path::to_path_buf).unwrap_or_else(|| {
-                let stem = if f == Path::new("-") {
-                    PathBuf::from("stdin")
-                } else {
-                    f.with_extension("")
-                };
-                crate::commands::simulate::next_free(PathBuf::from(format!(
-                    "{}-aim",
-                    stem.display()
-                )))
-            }),
-        ),
-        None => {
-            // The built-in default: race it first.
-            let track = sim::race::setup::DEFAULT_TRACK;
-            let race_dir = crate::commands::simulate::fresh_dir(track, 21, 1);
-            crate::commands::simulate::simulate(
-                track,
-                21,
-                1,
-                None,
-                crate::commands::simulate::LogFormat::Csv,
-                &race_dir,
-            )?;
-            let out = out
-                .map(Path::to_path_buf)
-                .unwrap_or_else(|| race_dir.join("aim"));
-            (race_dir.join("telemetry.csv"), out)
-        }
-    };
+    let (file, out) = paths(telemetry, out)?;
     // The team's parameters first: a bad file fails before a race is read.
     let team = team(params)?;
     let stage = Staged::new(&out)?;
@@ -70,15 +39,7 @@ pub fn run(
     // `-` is standard input; any format and encoding a logger writes is read.
     let bytes = super::read_bytes(&file)?;
     let ldx = super::ldx_beside(&file)?;
-    let channel_map = match map {
-        Some(p) => {
-            let t = std::fs::read_to_string(p)
-                .into_diagnostic()
-                .wrap_err_with(|| format!("cannot read {}", p.display()))?;
-            ChannelMap::from_toml(&t, &p.display().to_string()).map_err(|e| miette!("{e}"))?
-        }
-        None => ChannelMap::default(),
-    };
+    let channel_map = channel_map(map)?;
     let name = file.display().to_string();
     let (imported, stand_ins) =
         read_telemetry(bytes, &name, &channel_map, ldx.as_deref(), &team.bike)?;
@@ -87,44 +48,17 @@ pub fn run(
         println!("  {note}");
     }
     let tel = imported.telemetry;
-    // The whole file's plausibility, before anything is fitted.
-    let findings = telemetry::gates::check(&tel);
-    let errors: Vec<String> = findings
-        .iter()
-        .filter(|f| f.severity == Severity::Error)
-        .map(|f| f.to_string())
-        .collect();
-    if !errors.is_empty() && !force {
-        return Err(miette!(
-            "{name}: implausible telemetry (nothing written; --force identifies anyway):\n{}",
-            errors
-                .iter()
-                .map(|e| format!("  {e}"))
-                .collect::<Vec<_>>()
-                .join("\n")
-        ));
-    }
-    // What the report carries at its top: the gates' warnings, then what
-    // only --force let through.
-    let warnings: Vec<String> = stand_ins
-        .into_iter()
-        .chain(
-            findings
-                .iter()
-                .filter(|f| f.severity == Severity::Warning)
-                .map(|f| f.to_string()),
-        )
-        .collect();
-    let mut forced: Vec<String> = errors.iter().map(|e| format!("implausible: {e}")).collect();
-    let (bike, f) = (&team.bike, &team.forces);
+    let (warnings, mut forced) = gate(&tel, &name, stand_ins, force)?;
     if let Some(p) = params {
+        let from = p.display().to_string();
         let changed = team
             .used
             .iter()
-            .filter(|u| u.source.starts_with(&p.display().to_string()))
+            .filter(|u| u.source.starts_with(&from))
             .count();
-        println!("  {changed} parameters from {}", p.display());
+        println!("  {changed} parameters from {from}");
     }
+    let (bike, f) = (&team.bike, &team.forces);
     // The preparation uses the logger's constants (shock ratio, swingarm
     // extension and length); its GPS reference is not needed (positions are
     // taken about the first fix), so any will do.
@@ -143,15 +77,13 @@ pub fn run(
     if let Some(note) = resampled {
         println!("  {note}");
     }
-    let (lap, averaging) =
-        representative_lap(&tel).map_err(|e| miette!("{}: {e}", file.display()))?;
+    let (lap, averaging) = representative_lap(&tel).map_err(|e| miette!("{name}: {e}"))?;
     let id = identify::identify(&lap, bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
     let problems = id.problems();
     forced.extend(problems.iter().cloned());
     if !problems.is_empty() && !force {
         return Err(miette!(
-            "{}: {} (nothing written; --force writes the report anyway)",
-            file.display(),
+            "{name}: {} (nothing written; --force writes the report anyway)",
             problems.join("; ")
         ));
     }
@@ -159,7 +91,7 @@ pub fn run(
         &id,
         &averaging,
         stage.dir(),
-        &file.display().to_string(),
+        &name,
         &[warnings.clone(), forced.clone()].concat(),
         &parameters_json(&team.used),
     )
@@ -171,15 +103,119 @@ pub fn run(
     for p in &forced {
         println!("WARNING (--force): {p}");
     }
+    print_result(&id, &averaging, &name, started);
     println!(
-        "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {} in {:.2?}",
+        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG and PNG)",
+        out.display()
+    );
+    Ok(())
+}
+
+/// The telemetry file and the output directory: the given ones, or (no
+/// telemetry) the built-in default race, raced first.
+fn paths(telemetry: Option<&Path>, out: Option<&Path>) -> Result<(PathBuf, PathBuf)> {
+    Ok(match telemetry {
+        Some(f) => (
+            f.to_path_buf(),
+            out.map(Path::to_path_buf).unwrap_or_else(|| {
+                let stem = if f == Path::new("-") {
+                    PathBuf::from("stdin")
+                } else {
+                    f.with_extension("")
+                };
+                crate::commands::simulate::next_free(PathBuf::from(format!(
+                    "{}-aim",
+                    stem.display()
+                )))
+            }),
+        ),
+        None => {
+            let track = sim::race::setup::DEFAULT_TRACK;
+            let race_dir = crate::commands::simulate::fresh_dir(track, 21, 1);
+            crate::commands::simulate::simulate(
+                track,
+                21,
+                1,
+                None,
+                crate::commands::simulate::LogFormat::Csv,
+                &race_dir,
+            )?;
+            let out = out
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| race_dir.join("aim"));
+            (race_dir.join("telemetry.csv"), out)
+        }
+    })
+}
+
+/// The channel map of `--map`, or none.
+fn channel_map(map: Option<&Path>) -> Result<ChannelMap> {
+    match map {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .into_diagnostic()
+                .wrap_err_with(|| format!("cannot read {}", p.display()))?;
+            ChannelMap::from_toml(&t, &p.display().to_string()).map_err(|e| miette!("{e}"))
+        }
+        None => Ok(ChannelMap::default()),
+    }
+}
+
+/// The whole file's plausibility, before anything is fitted: refuses on an
+/// error unless `force`; returns what the report carries at its top (the
+/// stand-ins' notes and the gates' warnings), and the errors `force` let
+/// through.
+fn gate(
+    tel: &telemetry::Telemetry,
+    name: &str,
+    stand_ins: Vec<String>,
+    force: bool,
+) -> Result<(Vec<String>, Vec<String>)> {
+    let findings = telemetry::gates::check(tel);
+    let errors: Vec<String> = findings
+        .iter()
+        .filter(|f| f.severity == Severity::Error)
+        .map(|f| f.to_string())
+        .collect();
+    if !errors.is_empty() && !force {
+        return Err(miette!(
+            "{name}: implausible telemetry (nothing written; --force identifies anyway):\n{}",
+            errors
+                .iter()
+                .map(|e| format!("  {e}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        ));
+    }
+    let warnings = stand_ins
+        .into_iter()
+        .chain(
+            findings
+                .iter()
+                .filter(|f| f.severity == Severity::Warning)
+                .map(|f| f.to_string()),
+        )
+        .collect();
+    let forced = errors.iter().map(|e| format!("implausible: {e}")).collect();
+    Ok((warnings, forced))
+}
+
+/// The identification as the command prints it: the lap, the samples, the
+/// sensor zeros and every fit.
+fn print_result(
+    id: &identify::Identification,
+    averaging: &identify::representative::Averaging,
+    name: &str,
+    started: Instant,
+) {
+    println!(
+        "representative lap of {} laps ({} left out: {:?}), {} segments; identified {} samples ({} in the final AIM segment) from {name} in {:.2?}",
         averaging.laps_used.len(),
         averaging.laps_left_out.len(),
         averaging.laps_left_out,
         averaging.segments,
         id.samples.len(),
         id.samples.iter().filter(|s| s.aim_segment).count(),
-        file.display(),
         started.elapsed()
     );
     if !id.load_failures.is_empty() {
@@ -216,11 +252,6 @@ pub fn run(
             coeffs.join(", ")
         );
     }
-    println!(
-        "wrote {}/coefficients.json, aim.csv, index.html and the figures (SVG and PNG)",
-        out.display()
-    );
-    Ok(())
 }
 
 /// The required channels of `bytes`, with stand-ins for those the file
