@@ -154,7 +154,10 @@ fn gps_laps(tel: &Telemetry, tr: &GpsTrack) -> Vec<f64> {
 /// Time since the lap counter last stepped (the first lap from the start).
 fn lap_time(tel: &Telemetry) -> Vec<f64> {
     let (t, lap) = (col(tel, "Time"), col(tel, "NLap"));
-    let mut start = t[0];
+    let Some(&first) = t.first() else {
+        return Vec::new();
+    };
+    let mut start = first;
     (0..t.len())
         .map(|i| {
             if i > 0 && lap[i] != lap[i - 1] {

@@ -288,15 +288,17 @@ fn read_telemetry(
     }
     // In identify's channel order.
     let tel = &imp.telemetry;
+    // (A stand-in can fail on a file too short for a GPS track.)
     let order: Vec<usize> = REQUIRED
         .iter()
         .map(|c| {
-            tel.names
-                .iter()
-                .position(|n| n == c)
-                .expect("read or stood in")
+            tel.names.iter().position(|n| n == c).ok_or_else(|| {
+                miette!(
+                    "{name}: {c} is missing and its stand-in could not be made (too few samples)"
+                )
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     imp.telemetry = telemetry::Telemetry {
         names: order.iter().map(|&i| tel.names[i].clone()).collect(),
         units: order.iter().map(|&i| tel.units[i].clone()).collect(),

@@ -385,6 +385,13 @@ fn channel_on_grid(
     grid: &[f64],
 ) -> Result<Vec<f64>, TelemetryError> {
     let spec = channels::find(name).expect("required channels are known channels");
+    if c.count < 2 {
+        return Err(TelemetryError::LdChannel {
+            file: file.into(),
+            channel: c.name.clone(),
+            message: format!("{} samples: too few to use ({name})", c.count),
+        });
+    }
     let Some((scale, offset)) = channels::affine(&c.unit, spec.unit) else {
         return Err(TelemetryError::LdChannel {
             file: file.into(),
