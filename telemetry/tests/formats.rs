@@ -577,3 +577,86 @@ fn the_inventory_reads_every_format() {
     );
     assert_eq!(inv.columns[2].unit, "km/h");
 }
+
+/// Damage anywhere in a `.ld` is an error or a file that still reads,
+/// never a panic: 2,000 copies of the fixture with random bytes changed in
+/// the header and channel blocks (a seeded generator), parsed and imported.
+#[test]
+fn random_damage_to_an_ld_never_panics() {
+    let bytes = fixture(LD);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let meta_end = 4276 + 29 * 124;
+    let mut errors = 0;
+    for _ in 0..2000 {
+        let mut b = bytes.clone();
+        for _ in 0..(1 + next() % 8) {
+            let at = (next() as usize) % meta_end;
+            b[at] = next() as u8;
+        }
+        if next() % 10 == 0 {
+            b.truncate((next() as usize) % b.len());
+        }
+        match LdFile::parse(&b, "x.ld") {
+            Ok(ld) => {
+                for c in &ld.channels {
+                    let _ = c.values(&b);
+                }
+                let names: Vec<&str> = ld
+                    .channels
+                    .iter()
+                    .filter_map(|c| telemetry::channels::find(&c.name).map(|k| k.name))
+                    .collect();
+                let _ = import(b, "x.ld", &ChannelMap::default(), &names, None);
+            }
+            Err(e) => {
+                assert!(e.to_string().starts_with("x.ld: "), "{e}");
+                errors += 1;
+            }
+        }
+    }
+    assert!(errors > 100, "the damage is seen: {errors} errors");
+}
+
+/// The same for text exports: random bytes changed anywhere in a MoTeC CSV
+/// export and in the RaceChrono fixture give errors or telemetry, never a
+/// panic.
+#[test]
+fn random_damage_to_a_text_export_never_panics() {
+    let tel = quantised(400, 100.0);
+    let mut motec = Vec::new();
+    write_motec_csv(&mut motec, &tel, &Session::default(), &beacons_of(&tel)).unwrap();
+    let names: Vec<&str> = tel.names.iter().map(String::as_str).collect();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let pool = b",;\t\"\r\n.-0123456789eE \xb0\xc3abcNaN";
+    for (src, map) in [
+        (motec, ChannelMap::default()),
+        (fixture(RC), racechrono_map()),
+    ] {
+        let req: Vec<&str> = if src.starts_with(b"This file") {
+            vec!["Time", "NLap", "GPS_Latitude", "aLean"]
+        } else {
+            names.clone()
+        };
+        for _ in 0..100 {
+            let mut b = src.clone();
+            for _ in 0..(1 + next() % 6) {
+                let at = (next() as usize) % b.len();
+                b[at] = pool[(next() as usize) % pool.len()];
+            }
+            let _ = import(b.clone(), "x.csv", &map, &req, None);
+            let _ = telemetry::inventory::inventory_of(b, "x.csv");
+        }
+    }
+}

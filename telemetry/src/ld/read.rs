@@ -210,7 +210,7 @@ impl LdChannel {
         let (div, mul_dec) = if self.dec >= 0 {
             (self.scale as f64 * 10f64.powi(self.dec as i32), 1.0)
         } else {
-            (self.scale as f64, 10f64.powi(-self.dec as i32))
+            (self.scale as f64, 10f64.powi(-i32::from(self.dec)))
         };
         let (shift, mul) = (self.shift as f64, self.mul as f64);
         let plain = div == 1.0 && mul_dec == 1.0 && shift == 0.0 && mul == 1.0;
