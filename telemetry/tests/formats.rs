@@ -660,3 +660,49 @@ fn random_damage_to_a_text_export_never_panics() {
         }
     }
 }
+
+/// The `.ld` writer checked by an independent reader: the motec-i2 crate
+/// reads the header and every channel of a written file to the same
+/// values (its own layout code, its own scaling).
+#[test]
+fn motec_i2_reads_the_written_ld() {
+    let tel = quantised(500, 100.0);
+    let mut buf = Vec::new();
+    let header = LdHeader {
+        venue: "Sepang".into(),
+        driver: "rider".into(),
+        vehicle: "bike".into(),
+        ..LdHeader::default()
+    };
+    write_ld(&mut buf, &tel, &header).unwrap();
+    let mut cursor = std::io::Cursor::new(&buf[..]);
+    let mut r = motec_i2::LDReader::new(&mut cursor);
+    let h = r.read_header().unwrap();
+    assert_eq!(
+        (h.venue.as_str(), h.driver.as_str(), h.vehicleid.as_str()),
+        ("Sepang", "rider", "bike")
+    );
+    let chans = r.read_channels().unwrap();
+    assert_eq!(chans.len(), tel.names.len() - 1, "every channel but Time");
+    for c in &chans {
+        let k = tel.names.iter().position(|n| *n == c.name).unwrap();
+        assert_eq!(
+            (c.unit.as_str(), c.sample_rate),
+            (tel.units[k].as_str(), 100)
+        );
+        let got: Vec<f64> = r
+            .channel_data(c)
+            .unwrap()
+            .iter()
+            .map(|s| s.decode_f64(c))
+            .collect();
+        let tol = if c.name == "IMU_AccZ" { 1e-6 } else { 1e-12 };
+        for (a, b) in got.iter().zip(&tel.columns[k]) {
+            assert!(
+                (a - b).abs() <= tol * b.abs().max(1.0),
+                "{}: {a} vs {b}",
+                c.name
+            );
+        }
+    }
+}
