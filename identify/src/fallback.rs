@@ -14,6 +14,7 @@ use runtime::geometry::StaticGeometry;
 use telemetry::Telemetry;
 use telemetry::gates::LAP_MIN_S;
 use telemetry::gps_track::GpsTrack;
+use telemetry::timebase::laps_from_beacons;
 
 /// One stand-in.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,17 +154,5 @@ fn gps_laps(tel: &Telemetry, tr: &GpsTrack) -> Vec<f64> {
 
 /// Time since the lap counter last stepped (the first lap from the start).
 fn lap_time(tel: &Telemetry) -> Vec<f64> {
-    let (t, lap) = (col(tel, "Time"), col(tel, "NLap"));
-    let Some(&first) = t.first() else {
-        return Vec::new();
-    };
-    let mut start = first;
-    (0..t.len())
-        .map(|i| {
-            if i > 0 && lap[i] != lap[i - 1] {
-                start = t[i];
-            }
-            t[i] - start
-        })
-        .collect()
+    laps_from_beacons(col(tel, "Time"), &tel.lap_beacons()).1
 }

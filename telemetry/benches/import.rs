@@ -57,6 +57,8 @@ fn race() -> Telemetry {
     }
 }
 
+/// The channels `identify` reads (`identify::prep::REQUIRED`; a telemetry
+/// bench may not depend on the identification).
 const REQUIRED: [&str; 24] = [
     "Time",
     "NLap",

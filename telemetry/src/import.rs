@@ -23,21 +23,23 @@ pub struct Import {
 }
 
 /// Imports `bytes` of file `file` (`ldx`: the text of the `.ldx` beside a
-/// `.ld`, if any): the `required` channels under the names of `map`.
+/// `.ld`, if any): the `required` channels under the names of `map`. The
+/// bytes are only borrowed: a caller may import the same file again.
 pub fn import(
-    bytes: Vec<u8>,
+    bytes: impl AsRef<[u8]>,
     file: &str,
     map: &ChannelMap,
     required: &[&str],
     ldx: Option<&str>,
 ) -> Result<Import, TelemetryError> {
-    if crate::ld::read::is_ld(&bytes) {
+    let bytes = bytes.as_ref();
+    if crate::ld::read::is_ld(bytes) {
         let beacons = match ldx {
             Some(text) => crate::ld::ldx::beacons(text, &format!("{file}x"))?,
             None => Vec::new(),
         };
-        return crate::ld::read::import_ld(&bytes, file, map, required, beacons);
+        return crate::ld::read::import_ld(bytes, file, map, required, beacons);
     }
-    let (text, _) = crate::text::decode(bytes);
+    let (text, _) = crate::text::decode_borrowed(bytes);
     crate::text_import::import_text(&text, file, map, required)
 }

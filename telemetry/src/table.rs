@@ -243,10 +243,7 @@ impl Telemetry {
         let (Some(t), Some(lap)) = (self.column("Time"), self.column("NLap")) else {
             return Vec::new();
         };
-        (1..t.len())
-            .filter(|&i| lap[i] != lap[i - 1])
-            .map(|i| t[i])
-            .collect()
+        crate::timebase::lap_steps(t, lap)
     }
 
     /// Writes logger-style CSV: a names row, a units row, then the samples.

@@ -27,3 +27,17 @@ pub fn decode(mut bytes: Vec<u8>) -> (String, Encoding) {
         ),
     }
 }
+
+/// The text of borrowed `bytes`, as [`decode`]: valid UTF-8 is borrowed
+/// (no copy of a race's tens of MB), anything else decoded into a new
+/// string.
+pub fn decode_borrowed(bytes: &[u8]) -> (std::borrow::Cow<'_, str>, Encoding) {
+    let body = bytes.strip_prefix(&[0xEF, 0xBB, 0xBF]).unwrap_or(bytes);
+    match std::str::from_utf8(body) {
+        Ok(t) => (std::borrow::Cow::Borrowed(t), Encoding::Utf8),
+        Err(_) => (
+            std::borrow::Cow::Owned(body.iter().map(|&b| b as char).collect()),
+            Encoding::Latin1,
+        ),
+    }
+}

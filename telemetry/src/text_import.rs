@@ -9,7 +9,7 @@ use crate::dialect::{Dialect, LineCounter};
 use crate::import::Import;
 use crate::layout::{Format, Layout};
 use crate::table::{ChannelMap, Telemetry, TelemetryError};
-use crate::timebase;
+use crate::timebase::{self, lap_steps, laps_from_beacons};
 
 /// How the sample rows of one file are read: the required columns, their
 /// channels and the row width.
@@ -378,11 +378,7 @@ pub(crate) fn derive_laps(
     let t = column("Time").unwrap_or(&[]);
     let (starts, source) = match column("NLap") {
         Some(lap) if beacons.is_empty() => {
-            let starts = (1..t.len())
-                .filter(|&i| lap[i] != lap[i - 1])
-                .map(|i| t[i])
-                .collect();
-            (starts, "the lap counter's steps".to_string())
+            (lap_steps(t, lap), "the lap counter's steps".to_string())
         }
         _ => (
             beacons.to_vec(),
@@ -398,20 +394,6 @@ pub(crate) fn derive_laps(
         }
     }
     out
-}
-
-/// Lap number and time into the lap at each time of `t`.
-pub(crate) fn laps_from_beacons(t: &[f64], beacons: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let t0 = t.first().copied().unwrap_or(0.0);
-    let mut lap = Vec::with_capacity(t.len());
-    let mut lap_time = Vec::with_capacity(t.len());
-    for &x in t {
-        let k = beacons.partition_point(|&b| b <= x);
-        let start = if k == 0 { t0 } else { beacons[k - 1] };
-        lap.push((k + 1) as f64);
-        lap_time.push(x - start);
-    }
-    (lap, lap_time)
 }
 
 /// Telemetry of named columns in `required`'s order, in the channels'
@@ -437,8 +419,8 @@ pub(crate) fn assemble(mut named: Vec<(String, Vec<f64>)>, required: &[&str]) ->
 
 /// The column of each required channel (under its mapped name); every
 /// missing one is named at once.
-fn column_indices(
-    header: &[String],
+pub(crate) fn column_indices<H: AsRef<str>>(
+    header: &[H],
     map: &ChannelMap,
     required: &[&str],
     file: &str,
@@ -451,7 +433,7 @@ fn column_indices(
         let mut at = header
             .iter()
             .enumerate()
-            .filter(|(_, h)| *h == col)
+            .filter(|(_, h)| h.as_ref() == col)
             .map(|(i, _)| i);
         match (at.next(), at.next()) {
             (Some(i), None) => cols.push(i),
@@ -464,7 +446,7 @@ fn column_indices(
                 });
             }
             (None, _) => {
-                missing.push(missing_text(name, col, header.iter().map(String::as_str)));
+                missing.push(missing_text(name, col, header.iter().map(AsRef::as_ref)));
                 absent.push(name.to_string());
             }
         }

@@ -185,3 +185,25 @@ fn merge_duplicates(names: &[&str], columns: &mut [Vec<f64>], time: usize, lines
     }
     *lines = runs.iter().map(|&(a, _)| lines[a]).collect();
 }
+
+/// The times of `t` at which the lap counter `lap` steps (a lap's start).
+pub fn lap_steps(t: &[f64], lap: &[f64]) -> Vec<f64> {
+    (1..t.len().min(lap.len()))
+        .filter(|&i| lap[i] != lap[i - 1])
+        .map(|i| t[i])
+        .collect()
+}
+
+/// Lap number and time into the lap at each time of `t`.
+pub fn laps_from_beacons(t: &[f64], beacons: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let t0 = t.first().copied().unwrap_or(0.0);
+    let mut lap = Vec::with_capacity(t.len());
+    let mut lap_time = Vec::with_capacity(t.len());
+    for &x in t {
+        let k = beacons.partition_point(|&b| b <= x);
+        let start = if k == 0 { t0 } else { beacons[k - 1] };
+        lap.push((k + 1) as f64);
+        lap_time.push(x - start);
+    }
+    (lap, lap_time)
+}

@@ -300,15 +300,6 @@ fn racechrono_v3_loads_with_unix_time_merged_rows_and_one_rate() {
     );
 }
 
-/// The times at which the lap counter steps (the beacons of `tel`).
-fn beacons_of(tel: &Telemetry) -> Vec<f64> {
-    let (t, lap) = (tel.column("Time").unwrap(), tel.column("NLap").unwrap());
-    (1..t.len())
-        .filter(|&i| lap[i] != lap[i - 1])
-        .map(|i| t[i])
-        .collect()
-}
-
 fn quantised(n: usize, rate: f64) -> Telemetry {
     // As the simulated logger writes: time accumulated step by step, values
     // quantised to powers of ten, a lap counter, one channel unquantised.
@@ -370,7 +361,7 @@ fn ld_and_ldx_round_trip() {
     }
     // Beacons: written, read back, and the lap counter from them when the
     // log has none.
-    let beacons = beacons_of(&tel);
+    let beacons = tel.lap_beacons();
     assert_eq!(beacons.len(), 4);
     let text = ldx::write_beacons(&beacons);
     let read = ldx::beacons(&text, "race.ldx").unwrap();
@@ -407,7 +398,7 @@ fn motec_csv_round_trips_and_gives_laps_from_its_beacons() {
         venue: "Sepang".into(),
         ..Session::default()
     };
-    let beacons = beacons_of(&tel);
+    let beacons = tel.lap_beacons();
     write_motec_csv(&mut buf, &tel, &session, &beacons).unwrap();
     let text = String::from_utf8(buf.clone()).unwrap();
     assert!(
@@ -569,7 +560,7 @@ fn the_inventory_reads_every_format() {
     assert!((duration - 84.28).abs() < 0.01, "{duration}");
     let tel = quantised(300, 100.0);
     let mut buf = Vec::new();
-    write_motec_csv(&mut buf, &tel, &Session::default(), &beacons_of(&tel)).unwrap();
+    write_motec_csv(&mut buf, &tel, &Session::default(), &tel.lap_beacons()).unwrap();
     let inv = telemetry::inventory::inventory_of(buf, "m.csv").unwrap();
     assert_eq!(
         (inv.format, inv.columns.len(), inv.rows, inv.laps),
@@ -630,7 +621,7 @@ fn random_damage_to_an_ld_never_panics() {
 fn random_damage_to_a_text_export_never_panics() {
     let tel = quantised(400, 100.0);
     let mut motec = Vec::new();
-    write_motec_csv(&mut motec, &tel, &Session::default(), &beacons_of(&tel)).unwrap();
+    write_motec_csv(&mut motec, &tel, &Session::default(), &tel.lap_beacons()).unwrap();
     let names: Vec<&str> = tel.names.iter().map(String::as_str).collect();
     let mut state = 0x2545_f491_4f6c_dd1du64;
     let mut next = move || {

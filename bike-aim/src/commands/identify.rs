@@ -265,7 +265,7 @@ fn read_telemetry(
     ldx: Option<&str>,
     bike: &runtime::bike::Bike,
 ) -> Result<(telemetry::Import, Vec<String>)> {
-    let missing = match telemetry::import(bytes.clone(), name, map, &REQUIRED, ldx) {
+    let missing = match telemetry::import(&bytes, name, map, &REQUIRED, ldx) {
         Ok(imp) => return Ok((imp, Vec::new())),
         Err(TelemetryError::MissingChannel {
             missing, channels, ..
@@ -281,7 +281,8 @@ fn read_telemetry(
         .copied()
         .filter(|c| !stand_in.iter().any(|s| s == c))
         .collect();
-    let mut imp = telemetry::import(bytes, name, map, &present, ldx).map_err(|e| miette!("{e}"))?;
+    let mut imp =
+        telemetry::import(&bytes, name, map, &present, ldx).map_err(|e| miette!("{e}"))?;
     let notes = fallback::fill(&mut imp.telemetry, &stand_in, bike);
     for n in &notes {
         println!("  {n}");

@@ -9,7 +9,7 @@ use crate::channels;
 use crate::import::Import;
 use crate::layout::Format;
 use crate::table::{ChannelMap, TelemetryError};
-use crate::text_import::{assemble, derive_laps, lap_derivable};
+use crate::text_import::{assemble, column_indices, derive_laps, lap_derivable};
 use rayon::prelude::*;
 
 use crate::timebase;
@@ -275,44 +275,13 @@ pub(crate) fn import_ld(
     // from beacons or the lap counter.
     let derived = |n: &&str| *n == "Time" || lap_derivable(n, &has, !beacons.is_empty(), required);
     let read: Vec<&str> = required.iter().copied().filter(|n| !derived(n)).collect();
-    let mut missing = Vec::new();
-    let mut absent = Vec::new();
-    let mut picked = Vec::new();
-    for &name in &read {
-        let col = map.column(name);
-        let mut at = ld
-            .channels
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.name == col)
-            .map(|(i, _)| i);
-        match (at.next(), at.next()) {
-            (Some(i), None) => picked.push(&ld.channels[i]),
-            (Some(a), Some(b)) => {
-                return Err(TelemetryError::DuplicateColumn {
-                    file: file.into(),
-                    name: col.into(),
-                    first: a + 1,
-                    second: b + 1,
-                });
-            }
-            (None, _) => {
-                missing.push(crate::text_import::missing_text(
-                    name,
-                    col,
-                    ld.channels.iter().map(|c| c.name.as_str()),
-                ));
-                absent.push(name.to_string());
-            }
-        }
-    }
-    if !missing.is_empty() {
-        return Err(TelemetryError::MissingChannel {
-            file: file.into(),
-            missing,
-            channels: absent,
-        });
-    }
+    // The channel blocks by name, as a text file's header: one lookup with
+    // the same missing and duplicate errors.
+    let names: Vec<&str> = ld.channels.iter().map(|c| c.name.as_str()).collect();
+    let picked: Vec<&LdChannel> = column_indices(&names, map, &read, file)?
+        .into_iter()
+        .map(|i| &ld.channels[i])
+        .collect();
     // The time base: the fastest rate over the shortest span of the
     // channels read (of all channels, when only derived ones are asked).
     let basis: Vec<&LdChannel> = if picked.is_empty() {
