@@ -124,11 +124,18 @@ pub fn write_report(
         },
         "fits": id.fits,
     });
-    serde_json::to_writer_pretty(create("coefficients.json")?, &report)
-        .map_err(|e| encode("coefficients.json")(e.into()))?;
-    write_aim_csv(id, create("aim.csv")?).map_err(|e| encode("aim.csv")(e.into()))?;
     let plots = figures::plots(id);
-    let pngs = raster::png_all(&plots);
+    // The tables are written while the figures are rasterised (a race's
+    // aim.csv is megabytes of numbers; rasterising is most of the time).
+    let (tables, pngs) = rayon::join(
+        || -> Result<(), ReportError> {
+            serde_json::to_writer_pretty(create("coefficients.json")?, &report)
+                .map_err(|e| encode("coefficients.json")(e.into()))?;
+            write_aim_csv(id, create("aim.csv")?).map_err(|e| encode("aim.csv")(e.into()))
+        },
+        || raster::png_all(&plots),
+    );
+    tables?;
     for ((name, svg), png) in plots.iter().zip(pngs) {
         create(name)?
             .write_all(svg.as_bytes())

@@ -98,7 +98,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .throughput(Throughput::Bytes(csv.len() as u64));
     g.bench_function("bike-aim import (24 of 29 channels)", |b| {
-        b.iter(|| import(black_box(csv.clone()), "race.csv", &map, &REQUIRED, None).unwrap())
+        b.iter(|| import(black_box(&csv[..]), "race.csv", &map, &REQUIRED, None).unwrap())
     });
     g.bench_function("baseline: csv crate records only", |b| {
         b.iter(|| {
@@ -119,7 +119,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10)
         .throughput(Throughput::Bytes(ld.len() as u64));
     g.bench_function("bike-aim import (24 of 29 channels)", |b| {
-        b.iter(|| import(black_box(ld.clone()), "race.ld", &map, &REQUIRED, None).unwrap())
+        b.iter(|| import(black_box(&ld[..]), "race.ld", &map, &REQUIRED, None).unwrap())
     });
     g.bench_function("baseline: motec-i2 decode of the same channels", |b| {
         b.iter(|| {

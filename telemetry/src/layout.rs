@@ -78,26 +78,33 @@ impl Layout {
     /// The layout of `text`; `None` when it has no row at all.
     pub(crate) fn detect(text: &str) -> Option<Layout> {
         let dialect = Dialect::detect(text);
-        let mut rows = Vec::new();
-        let mut start = 0;
-        for (k, raw) in text.split_inclusive('\n').take(HEADER_ROWS).enumerate() {
-            rows.push(Row {
-                fields: split(raw, dialect.delimiter),
-                start,
-                line: k as u64 + 1,
-            });
-            start += raw.len();
-        }
-        if rows.iter().all(Row::blank) {
-            return None;
-        }
         let numeric = |r: &Row| {
             r.fields.iter().any(|f| !f.is_empty())
                 && r.fields
                     .iter()
                     .all(|f| f.is_empty() || dialect.number(f.as_bytes()).is_some())
         };
-        let data = rows.iter().position(numeric);
+        // Rows up to the first of numbers (nothing below it is header).
+        let mut rows = Vec::new();
+        let mut start = 0;
+        let mut data = None;
+        for (k, raw) in text.split_inclusive('\n').take(HEADER_ROWS).enumerate() {
+            let row = Row {
+                fields: split(raw, dialect.delimiter),
+                start,
+                line: k as u64 + 1,
+            };
+            start += raw.len();
+            let is_data = numeric(&row);
+            rows.push(row);
+            if is_data {
+                data = Some(k);
+                break;
+            }
+        }
+        if rows.iter().all(Row::blank) {
+            return None;
+        }
         // The header run: the non-blank rows directly above the samples
         // (empty rows between them and the samples skipped); names are the
         // run's first row, or the third from its end when a preamble runs

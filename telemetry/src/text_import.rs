@@ -11,6 +11,8 @@ use crate::layout::{Format, Layout};
 use crate::table::{ChannelMap, Telemetry, TelemetryError};
 use crate::timebase::{self, lap_steps, laps_from_beacons};
 
+mod plain;
+
 /// How the sample rows of one file are read: the required columns, their
 /// channels and the row width.
 struct Rows<'a> {
@@ -45,83 +47,57 @@ impl Rows<'_> {
         columns: &mut [Vec<f64>],
     ) -> Result<(), TelemetryError> {
         for (k, &i) in self.cols.iter().enumerate() {
-            let bad = |not_a_number| TelemetryError::BadValue {
-                file: self.file.into(),
-                line,
-                channel: self.required[k].into(),
-                text: String::from_utf8_lossy(field(i).trim_ascii()).into_owned(),
-                not_a_number,
-            };
-            let v: f64 = self.dialect.number(field(i)).ok_or_else(|| bad(true))?;
-            if !v.is_finite() {
-                return Err(bad(false));
-            }
-            let v = affine[k].0 * v + affine[k].1;
-            let spec = self.specs[k];
-            if !(spec.min..=spec.max).contains(&v) {
-                return Err(TelemetryError::OutOfRange {
-                    file: self.file.into(),
-                    line,
-                    channel: self.required[k].into(),
-                    value: v,
-                    unit: spec.unit.into(),
-                    min: spec.min,
-                    max: spec.max,
-                });
-            }
-            columns[k].push(v);
+            let text = field(i);
+            let v: f64 = self
+                .dialect
+                .number(text)
+                .ok_or_else(|| self.bad_value(line, k, text, true))?;
+            columns[k].push(self.checked(k, v, line, text, affine)?);
         }
         Ok(())
     }
 
-    /// The rows of `part` without quotes (every logger's sample rows):
-    /// lines and fields split by byte search, only the required fields
-    /// touched; the same checks and file lines as the csv reader's path
-    /// (empty lines skipped, CR before LF dropped).
-    fn parse_plain(
+    /// Required column `k`'s value `v` (read from `text` on `line`) in its
+    /// channel's unit, when it is finite and plausible.
+    #[inline]
+    fn checked(
         &self,
-        part: &str,
-        base: u64,
+        k: usize,
+        v: f64,
+        line: u64,
+        text: &[u8],
         affine: &[(f64, f64)],
-    ) -> Result<(Vec<Vec<f64>>, Vec<u64>), TelemetryError> {
-        let bytes = part.as_bytes();
-        let d = self.dialect.delimiter;
-        let rows_guess = bytes.len() / (self.width * 4).max(1) + 1;
-        let mut columns: Vec<Vec<f64>> = vec![Vec::with_capacity(rows_guess); self.cols.len()];
-        let mut lines = Vec::with_capacity(rows_guess);
-        let mut bounds: Vec<(usize, usize)> = Vec::with_capacity(self.width + 1);
-        for (line, raw) in (base..).zip(memchr_lines(bytes)) {
-            let row = raw.strip_suffix(b"\r").unwrap_or(raw);
-            if !row.is_empty() {
-                bounds.clear();
-                // A plain loop: fields are a few bytes, too short for
-                // vectorised search to pay.
-                let mut start = 0;
-                for (i, &b) in row.iter().enumerate() {
-                    if b == d {
-                        bounds.push((start, i));
-                        start = i + 1;
-                    }
-                }
-                bounds.push((start, row.len()));
-                if bounds.len() != self.width {
-                    return Err(TelemetryError::RowLength {
-                        file: self.file.into(),
-                        line,
-                        found: bounds.len(),
-                        expected: self.width,
-                    });
-                }
-                self.push(
-                    |i| &row[bounds[i].0..bounds[i].1],
-                    line,
-                    affine,
-                    &mut columns,
-                )?;
-                lines.push(line);
-            }
+    ) -> Result<f64, TelemetryError> {
+        if !v.is_finite() {
+            return Err(self.bad_value(line, k, text, false));
         }
-        Ok((columns, lines))
+        let v = affine[k].0 * v + affine[k].1;
+        let spec = self.specs[k];
+        if !(spec.min..=spec.max).contains(&v) {
+            return Err(TelemetryError::OutOfRange {
+                file: self.file.into(),
+                line,
+                channel: self.required[k].into(),
+                value: v,
+                unit: spec.unit.into(),
+                min: spec.min,
+                max: spec.max,
+            });
+        }
+        Ok(v)
+    }
+
+    /// The error for required column `k`'s `text` on `line`: not a number,
+    /// or not finite.
+    #[cold]
+    fn bad_value(&self, line: u64, k: usize, text: &[u8], not_a_number: bool) -> TelemetryError {
+        TelemetryError::BadValue {
+            file: self.file.into(),
+            line,
+            channel: self.required[k].into(),
+            text: String::from_utf8_lossy(text.trim_ascii()).into_owned(),
+            not_a_number,
+        }
     }
 
     /// The sample rows from the layout's first one: in two halves split at
@@ -148,16 +124,16 @@ impl Rows<'_> {
         let mid = if quotes % 2 == 0 { mid } else { rest.len() };
         let (first_half, second_half) = rest.split_at(mid);
         let base_2 = base + memchr::memchr_iter(b'\n', first_half.as_bytes()).count() as u64;
-        // Without quotes the rows are plain: split by byte search.
+        // Without quotes the rows are plain: split by byte search, each
+        // half straight into its share of the columns (no joining copy).
         let plain = quotes == 0 && memchr::memchr(b'"', &rest.as_bytes()[mid..]).is_none();
-        let run = |part: &str, base: u64| {
-            if plain {
-                self.parse_plain(part, base, affine)
-            } else {
-                self.parse(part, base, affine)
-            }
-        };
-        let (r1, r2) = rayon::join(|| run(first_half, base), || run(second_half, base_2));
+        if plain {
+            return self.parse_plain_halves(first_half, second_half, base, base_2, affine);
+        }
+        let (r1, r2) = rayon::join(
+            || self.parse(first_half, base, affine),
+            || self.parse(second_half, base_2, affine),
+        );
         let (mut columns, mut lines) = r1?;
         let (c2, l2) = r2?;
         for (c, p) in columns.iter_mut().zip(c2) {
@@ -480,26 +456,4 @@ pub(crate) fn missing_text<'a>(
         ));
     }
     text
-}
-
-/// The lines of `bytes` (without their LF), found by vectorised search.
-fn memchr_lines(bytes: &[u8]) -> impl Iterator<Item = &[u8]> {
-    let mut at = 0;
-    let mut done = false;
-    std::iter::from_fn(move || {
-        if done {
-            return None;
-        }
-        match memchr::memchr(b'\n', &bytes[at..]) {
-            Some(i) => {
-                let line = &bytes[at..at + i];
-                at += i + 1;
-                Some(line)
-            }
-            None => {
-                done = true;
-                Some(&bytes[at..])
-            }
-        }
-    })
 }

@@ -98,10 +98,11 @@ pub(crate) fn regularise(
             t_prev: t[i],
         });
     }
-    let mut lines = lines.to_vec();
+    // The file lines are copied only when rows are merged.
+    let mut lines = std::borrow::Cow::Borrowed(lines);
     let duplicates = t.windows(2).filter(|w| w[1] == w[0]).count();
     if duplicates > 0 {
-        merge_duplicates(names, columns, time, &mut lines);
+        merge_duplicates(names, columns, time, lines.to_mut());
         notes.push(format!(
             "{duplicates} rows repeat the time of the row before: merged (values averaged, counters take the last)"
         ));

@@ -294,3 +294,61 @@ fn the_inventory_lists_columns_units_rate_duration_and_laps() {
     let e = telemetry::inventory::inventory("Time,vWhF\ns,km/h\n0,1\n0.01\n", "t.csv").unwrap_err();
     assert_eq!(e.to_string(), "t.csv:4: 1 fields, the header has 2");
 }
+
+/// The fast path for rows without quotes and the csv reader's path (taken
+/// when any field is quoted) read the same messy file to the same values
+/// and report the same errors at the same lines: CRLF line ends, empty
+/// lines in both halves, exponents, blanks, a sign, numbers beyond the
+/// exact fast range, and an unused column.
+#[test]
+fn rows_without_quotes_read_as_the_csv_reader_reads_them() {
+    let mut text = String::from("Time,note,vWhF,aLean,xSuspF\r\ns,,km/h,deg,mm\r\n");
+    let n = 400;
+    for i in 0..n {
+        let lean = match i % 5 {
+            0 => format!("-{}.{:03}", i % 50, i),
+            1 => format!("{}e-1", i % 400),
+            2 => format!(" {}.5 ", i % 60),
+            3 => format!("+{}", i % 60),
+            _ => "12.34567890123456789".to_string(),
+        };
+        text.push_str(&format!(
+            "{},{i}.0,{}.{},{lean},31.25\r\n",
+            i as f64 / 100.0,
+            100 + i % 250,
+            i % 10
+        ));
+        if i == 57 || i == 301 {
+            text.push_str("\r\n");
+        }
+    }
+    let quote = |t: &str| t.replacen(",3.0,", ",\"3.0\",", 1);
+    let quoted = quote(&text);
+    let map = ChannelMap::default();
+    let plain = telemetry::read_csv(&text, "t.csv", &map, &REQ).unwrap();
+    let csv = telemetry::read_csv(&quoted, "t.csv", &map, &REQ).unwrap();
+    assert_eq!(plain.columns[0].len(), n);
+    for (a, b) in plain.columns.iter().zip(&csv.columns) {
+        let bits = |c: &Vec<f64>| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(a), bits(b));
+    }
+    assert_eq!(plain.column("aLean").unwrap()[0], 0.0);
+    assert_eq!(plain.column("aLean").unwrap()[1], 0.1);
+    // A bad value and a short row in the second half: the same line
+    // (header 2 lines, empty lines after rows 57 and 301).
+    for (from, to, want) in [
+        (",350.0,200.0,", ",350.0,200.0x,", "t.csv:355:"),
+        (",350.0,200.0,", ",350.0,", "t.csv:355:"),
+        (",20.0,120.0,", ",20.0,120.0,1,2,", "t.csv:23:"),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        let e1 = telemetry::read_csv(&bad, "t.csv", &map, &REQ)
+            .unwrap_err()
+            .to_string();
+        let e2 = telemetry::read_csv(&quote(&bad), "t.csv", &map, &REQ)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e1, e2);
+        assert!(e1.contains(want), "{e1}");
+    }
+}

@@ -372,24 +372,35 @@ fn channel_on_grid(
         });
     };
     let mut v = c.values(bytes);
-    for (i, x) in v.iter_mut().enumerate() {
-        let y = scale * *x + offset;
-        if !(spec.min..=spec.max).contains(&y) {
-            return Err(TelemetryError::LdChannel {
-                file: file.into(),
-                channel: c.name.clone(),
-                message: format!(
-                    "sample {i} (t = {} s): {y} {} is {}outside the plausible range {} .. {} {}",
-                    i as f64 / c.rate as f64,
-                    spec.unit,
-                    if y.is_finite() { "" } else { "not finite, " },
-                    spec.min,
-                    spec.max,
-                    spec.unit
-                ),
-            });
-        }
-        *x = y;
+    // Converted, then checked: two plain loops (vectorised), the error
+    // looked up only when there is one.
+    for x in v.iter_mut() {
+        *x = scale * *x + offset;
+    }
+    let bad = v
+        .iter()
+        .fold(false, |bad, y| bad | !(spec.min..=spec.max).contains(y));
+    if let Some((i, &y)) = bad
+        .then(|| {
+            v.iter()
+                .enumerate()
+                .find(|(_, y)| !(spec.min..=spec.max).contains(*y))
+        })
+        .flatten()
+    {
+        return Err(TelemetryError::LdChannel {
+            file: file.into(),
+            channel: c.name.clone(),
+            message: format!(
+                "sample {i} (t = {} s): {y} {} is {}outside the plausible range {} .. {} {}",
+                i as f64 / c.rate as f64,
+                spec.unit,
+                if y.is_finite() { "" } else { "not finite, " },
+                spec.min,
+                spec.max,
+                spec.unit
+            ),
+        });
     }
     if f64::from(c.rate) == rate {
         v.truncate(grid.len());
