@@ -370,112 +370,89 @@ fn fit_report(
 /// The six coefficient fits against lean (Appendix B) and the drag fit
 /// against speed (Eq. 6.1) over the final AIM segment.
 fn fits(samples: &[AimSample]) -> Vec<FitReport> {
+    use rayon::prelude::*;
     let seg: Vec<&AimSample> = samples.iter().filter(|s| s.aim_segment).collect();
     let lean: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
-    let mut out = Vec::new();
-    // True when the fit exists and determines its coefficients.
-    let mut one = |quantity: &str,
-                   against: &str,
-                   equation: &str,
-                   form: Form,
-                   x: &[f64],
-                   y: Vec<f64>,
-                   segment: &str|
-     -> bool {
-        let report = fit_report(quantity, against, equation, form, x, &y, segment);
-        let ok = report.failed.is_none();
-        out.push(report);
-        ok
-    };
     let final_seg = format!("final AIM segment: {}", analysis::AIM_SEGMENT);
-    let final_seg = final_seg.as_str();
     let by = |k: usize, moment: bool| -> Vec<f64> {
         seg.iter()
             .map(|s| if moment { s.c_moment[k] } else { s.c_force[k] })
             .collect()
     };
-    one(
-        "c_D",
-        "lean angle, rad",
-        "B.1",
-        Form::ExpPair,
-        &lean,
-        by(0, false),
-        final_seg,
-    );
-    one(
-        "c_Y",
-        "lean angle, rad",
-        "B.2",
-        Form::ExpPair,
-        &lean,
-        by(1, false),
-        final_seg,
-    );
-    let lift_fitted = one(
-        "c_L",
-        "lean angle, rad",
-        "B.3",
-        Form::ExpPair,
-        &lean,
-        by(2, false),
-        final_seg,
-    );
-    // B.3 degenerates on a lift that hardly varies with lean (a ~ -c,
-    // b -> 0; a singular Jacobian or bounds far wider than the
-    // coefficients): then a quadratic in lean stands in, marked as such.
-    if !lift_fitted {
-        one(
-            "c_L",
-            "lean angle, rad",
-            "quadratic (B.3 degenerate)",
-            Form::Poly(2),
-            &lean,
-            by(2, false),
-            final_seg,
-        );
-    }
-    one(
-        "c_roll",
-        "lean angle, rad",
-        "B.4",
-        Form::Poly(3),
-        &lean,
-        by(0, true),
-        final_seg,
-    );
-    one(
-        "c_pitch",
-        "lean angle, rad",
-        "B.5",
-        Form::Poly(3),
-        &lean,
-        by(1, true),
-        final_seg,
-    );
-    one(
-        "c_yaw",
-        "lean angle, rad",
-        "B.6",
-        Form::Poly(1),
-        &lean,
-        by(2, true),
-        final_seg,
-    );
     // Drag against speed at small lean (lean group 1), Eq. 6.1.
     let upright: Vec<&&AimSample> = seg.iter().filter(|s| s.lean_deg.abs() < 20.0).collect();
     let v: Vec<f64> = upright.iter().map(|s| s.v).collect();
     let cd: Vec<f64> = upright.iter().map(|s| s.c_force[0]).collect();
-    one(
-        "c_D",
-        "speed, m/s",
-        "6.1",
-        Form::ExpSaturation,
-        &v,
-        cd,
-        "final AIM segment with |lean| < 20 deg",
-    );
+    let lean_fit = |quantity, equation, form, y| FitJob {
+        quantity,
+        against: "lean angle, rad",
+        equation,
+        form,
+        x: &lean,
+        y,
+        segment: &final_seg,
+    };
+    let jobs = [
+        lean_fit("c_D", "B.1", Form::ExpPair, by(0, false)),
+        lean_fit("c_Y", "B.2", Form::ExpPair, by(1, false)),
+        lean_fit("c_L", "B.3", Form::ExpPair, by(2, false)),
+        lean_fit("c_roll", "B.4", Form::Poly(3), by(0, true)),
+        lean_fit("c_pitch", "B.5", Form::Poly(3), by(1, true)),
+        lean_fit("c_yaw", "B.6", Form::Poly(1), by(2, true)),
+        FitJob {
+            quantity: "c_D",
+            against: "speed, m/s",
+            equation: "6.1",
+            form: Form::ExpSaturation,
+            x: &v,
+            y: cd,
+            segment: "final AIM segment with |lean| < 20 deg",
+        },
+    ];
+    // The fits are independent (the nonlinear ones iterate): in parallel,
+    // reported in this order.
+    let mut out: Vec<FitReport> = jobs.par_iter().map(FitJob::run).collect();
+    // B.3 degenerates on a lift that hardly varies with lean (a ~ -c,
+    // b -> 0; a singular Jacobian or bounds far wider than the
+    // coefficients): then a quadratic in lean stands in, marked as such,
+    // after it.
+    if let Some(i) = out.iter().position(|r| r.equation == "B.3")
+        && out[i].failed.is_some()
+    {
+        let quadratic = lean_fit(
+            "c_L",
+            "quadratic (B.3 degenerate)",
+            Form::Poly(2),
+            by(2, false),
+        );
+        out.insert(i + 1, quadratic.run());
+    }
     out
+}
+
+/// One curve to fit: what against what, in which form, over which samples.
+struct FitJob<'a> {
+    quantity: &'static str,
+    against: &'static str,
+    equation: &'static str,
+    form: Form,
+    x: &'a [f64],
+    y: Vec<f64>,
+    segment: &'a str,
+}
+
+impl FitJob<'_> {
+    fn run(&self) -> FitReport {
+        fit_report(
+            self.quantity,
+            self.against,
+            self.equation,
+            self.form,
+            self.x,
+            &self.y,
+            self.segment,
+        )
+    }
 }
 
 /// Identifies the AIM loads of `tel`.

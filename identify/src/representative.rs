@@ -6,6 +6,8 @@
 //! normalised segment time. The identification runs on the result: the
 //! lap-to-lap scatter and the sensors' white noise average out.
 
+use rayon::prelude::*;
+
 use crate::analysis::{average_laps, extrema, has_wheelie, top_speed_peaks};
 use telemetry::Telemetry;
 
@@ -108,13 +110,16 @@ pub fn representative_lap(tel: &Telemetry) -> Result<(Telemetry, Averaging), Ave
         return Err(AveragingError::NoLap(why.join("; ")));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let mut columns = Vec::with_capacity(tel.names.len());
-    for (name, c) in tel.names.iter().zip(&tel.columns) {
-        columns.push(match name.as_str() {
+    // Channel by channel in parallel (each is laps x samples of work).
+    let mut columns: Vec<Vec<f64>> = tel
+        .names
+        .par_iter()
+        .zip(&tel.columns)
+        .map(|(name, c)| match name.as_str() {
             "Time" | "NTime" | "NLap" => Vec::new(),
             _ => average_laps(c, &kept),
-        });
-    }
+        })
+        .collect();
     let n = columns.iter().map(|c| c.len()).max().unwrap_or(0);
     for (name, c) in tel.names.iter().zip(columns.iter_mut()) {
         match name.as_str() {

@@ -64,7 +64,20 @@ pub fn savitzky_golay(x: &[f64], dt: f64, h: usize, order: usize) -> Smoothed {
     if n == 0 {
         return out;
     }
-    let apply = |w: &[f64], start: usize| -> f64 { (0..width).map(|k| w[k] * x[start + k]).sum() };
+    // The three dot products of a window in one pass: three independent
+    // sums that the processor overlaps (each in the order of a plain
+    // sequential sum, so the results are those of three separate ones).
+    let apply = |w: &[Vec<f64>; 3], start: usize| -> [f64; 3] {
+        let (w0, w1, w2) = (&w[0][..width], &w[1][..width], &w[2][..width]);
+        let xs = &x[start..start + width];
+        let mut acc = [-0.0f64; 3];
+        for k in 0..width {
+            acc[0] += w0[k] * xs[k];
+            acc[1] += w1[k] * xs[k];
+            acc[2] += w2[k] * xs[k];
+        }
+        acc
+    };
     for i in 0..n {
         let (start, w) = if i >= h && i + h < n {
             (i - h, None)
@@ -76,10 +89,10 @@ pub fn savitzky_golay(x: &[f64], dt: f64, h: usize, order: usize) -> Smoothed {
                 Some(weights(h, order, i as f64 - (start + h) as f64, dt)),
             )
         };
-        let w = w.as_ref().unwrap_or(&centre);
-        out.value[i] = apply(&w[0], start);
-        out.d1[i] = apply(&w[1], start);
-        out.d2[i] = apply(&w[2], start);
+        let [value, d1, d2] = apply(w.as_ref().unwrap_or(&centre), start);
+        out.value[i] = value;
+        out.d1[i] = d1;
+        out.d2[i] = d2;
     }
     out
 }
