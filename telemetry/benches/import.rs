@@ -3,7 +3,12 @@
 //! against the bare csv crate splitting the same text into records (the
 //! floor of any reader built on it), and MoTeC `.ld` against the motec-i2
 //! crate decoding the same file. The race: 29 channels at 100 Hz for 20
-//! minutes, quantised as the simulated logger writes them.
+//! minutes, quantised as the simulated logger writes them. The bytes are
+//! borrowed, as `identify` imports them. Between iterations glibc hands the
+//! columns' pages back to the kernel, so each import pays the page faults a
+//! one-shot command pays; run the binary with
+//! `GLIBC_TUNABLES=glibc.malloc.mmap_threshold=268435456:glibc.malloc.trim_threshold=1073741824:glibc.malloc.arena_max=1`
+//! for the readers' speed on a kept heap (README, "Logger files").
 
 use std::hint::black_box;
 
