@@ -72,6 +72,13 @@ pub enum Command {
         /// Sec. 6.5).
         #[arg(long, value_enum, default_value_t = Aero::Default)]
         aero: Aero,
+        /// The race's true bike: the nominal one the identification assumes,
+        /// or its toleranced parameters drawn for the seed
+        /// (`model-spec/racebike-tolerances.toml`; the draw is listed in
+        /// summary.json). Nominal by default while the rider cannot ride
+        /// every drawn bike (README, "The true bike").
+        #[arg(long, value_enum, default_value_t = crate::commands::simulate::Truth::Nominal)]
+        truth: crate::commands::simulate::Truth,
         /// Telemetry file format: bike-aim CSV, MoTeC i2's CSV export, or
         /// MoTeC `.ld` (with its `.ldx` of lap beacons) to open in MoTeC i2.
         #[arg(long, value_enum, default_value_t = LogFormat::Csv)]
@@ -161,6 +168,7 @@ pub fn run(cli: Cli) -> Result<()> {
             laps,
             seed,
             aero,
+            truth,
             format,
             out,
         } => {
@@ -170,7 +178,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 Aero::Default => None,
                 Aero::AppendixB => Some(runtime::forces::aero::AeroCoefficients::AppendixB),
             };
-            crate::commands::simulate::simulate(&track, laps, seed, aero, format, &out)
+            crate::commands::simulate::simulate(&track, laps, seed, aero, truth, format, &out)
         }
     }
 }

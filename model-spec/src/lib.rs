@@ -22,6 +22,7 @@ pub mod error;
 pub mod paramfile;
 mod raw;
 pub mod spec;
+pub mod tolerances;
 pub mod units;
 mod validate;
 

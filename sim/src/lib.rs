@@ -16,3 +16,4 @@ pub mod sensor_model;
 pub mod sensors;
 pub mod stability;
 pub mod trim;
+pub mod truth;

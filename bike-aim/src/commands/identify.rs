@@ -137,6 +137,7 @@ fn paths(telemetry: Option<&Path>, out: Option<&Path>) -> Result<(PathBuf, PathB
                 21,
                 1,
                 None,
+                crate::commands::simulate::Truth::Nominal,
                 crate::commands::simulate::LogFormat::Csv,
                 &race_dir,
             )?;

@@ -47,6 +47,26 @@ pub fn next_free(base: PathBuf) -> PathBuf {
     dir
 }
 
+/// A failed draw as a diagnostic: a bad tolerance file with its place.
+fn truth_report(e: sim::truth::TruthError) -> miette::Report {
+    match e {
+        sim::truth::TruthError::Tolerances(e) => miette::Report::new(*e),
+        sim::truth::TruthError::Bike(runtime::team::TeamError::File(e)) => miette::Report::new(*e),
+        e => miette!("{e}"),
+    }
+}
+
+/// Which bike a race rides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Truth {
+    /// Each toleranced parameter drawn for the seed from
+    /// `model-spec/racebike-tolerances.toml` (listed in summary.json); the
+    /// identification knows only the nominal values.
+    Drawn,
+    /// The shipped (nominal) parameters exactly.
+    Nominal,
+}
+
 /// The file format of the simulated telemetry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum LogFormat {
@@ -137,6 +157,7 @@ pub fn simulate(
     laps: u32,
     seed: u64,
     aero: Option<runtime::forces::aero::AeroCoefficients>,
+    truth: Truth,
     format: LogFormat,
     out: &Path,
 ) -> Result<()> {
@@ -146,7 +167,19 @@ pub fn simulate(
     let stage = Staged::new(out)?;
     let summary_path = stage.dir().join("summary.json");
     eprintln!("setting up: trims and regulators of the rider, lap plan on {track} ...");
-    let mut race = Race::with_aero(track, seed, aero).map_err(|e| miette!("{e}"))?;
+    let (mut bike, drawn) = match truth {
+        Truth::Nominal => (runtime::bike::Bike::default_racebike(), Vec::new()),
+        Truth::Drawn => {
+            let (team, drawn) = sim::truth::shipped_tolerances()
+                .and_then(|t| sim::truth::drawn_bike(&t, seed))
+                .map_err(truth_report)?;
+            (team.bike, drawn)
+        }
+    };
+    if let Some(a) = aero {
+        bike.aero = a;
+    }
+    let mut race = Race::with_bike(track, seed, bike).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(
@@ -188,6 +221,15 @@ pub fn simulate(
         Err(stop) => Some(stop.clone()),
     };
     let mut json = serde_json::to_value(&summary).into_diagnostic()?;
+    // The race's true bike: what the identification is measured against.
+    json["truth"] = serde_json::Value::String(
+        match truth {
+            Truth::Drawn => "drawn within model-spec/racebike-tolerances.toml",
+            Truth::Nominal => "nominal",
+        }
+        .into(),
+    );
+    json["true_parameters"] = serde_json::to_value(&drawn).into_diagnostic()?;
     if let Some(stop) = &outcome {
         json["stopped"] = serde_json::Value::String(stop.to_string());
     }

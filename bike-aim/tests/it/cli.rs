@@ -239,6 +239,8 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
                 "3",
                 "--format",
                 format,
+                "--truth",
+                "drawn",
                 "--out",
                 out.to_str().unwrap(),
             ],
@@ -257,6 +259,20 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
         assert!(x == y, "{f} differs between two runs with the same seed");
     }
     assert!(!b.join("telemetry.csv").exists() && b.join("telemetry.ldx").is_file());
+    // The race's true bike is drawn for the seed within the shipped
+    // tolerances and listed: every toleranced parameter, within 2.5
+    // standard deviations of its nominal value, not all at it.
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["truth"].as_str().unwrap().starts_with("drawn"));
+    let drawn = summary["true_parameters"].as_array().unwrap();
+    let tolerances = sim::truth::shipped_tolerances().unwrap();
+    assert_eq!(drawn.len(), tolerances.entries.len());
+    let z = |p: &serde_json::Value| {
+        (p["value"].as_f64().unwrap() - p["nominal"].as_f64().unwrap()) / p["sd"].as_f64().unwrap()
+    };
+    assert!(drawn.iter().all(|p| z(p).abs() <= 2.5));
+    assert!(drawn.iter().filter(|p| z(p).abs() > 0.1).count() > drawn.len() / 2);
     let names: Vec<&str> = telemetry::channels::all().map(|c| c.name).collect();
     let read = |f: &str, ldx: Option<&str>| {
         let bytes = std::fs::read(f).unwrap();

@@ -85,16 +85,24 @@ impl Race {
         seed: u64,
         aero: Option<runtime::forces::aero::AeroCoefficients>,
     ) -> Result<Race, SetupError> {
+        let mut bike = Bike::default_racebike();
+        if let Some(a) = aero {
+            bike.aero = a;
+        }
+        Self::with_bike(name, seed, bike)
+    }
+
+    /// A race of `bike` (a race's true bike, [`crate::truth::drawn_bike`],
+    /// or any other) on circuit `name`, as [`Race::new`]: the rider's
+    /// trims, regulators and lap plan are made with this bike, as a rider
+    /// who knows it.
+    pub fn with_bike(name: &str, seed: u64, bike: Bike) -> Result<Race, SetupError> {
         let centre = track::load(name)?;
         let line = match track::race_line(name) {
             Ok(l) => l,
             Err(TrackError::Unknown { .. }) => centre.clone(),
             Err(e) => return Err(e.into()),
         };
-        let mut bike = Bike::default_racebike();
-        if let Some(a) = aero {
-            bike.aero = a;
-        }
         // The regulators are designed for the control period the race loop
         // runs the rider at; the grid's reach and density are the rider's.
         let style = RiderStyle::from_file(shipped_rider().map_err(SetupError::Shipped)?)?;

@@ -1,0 +1,124 @@
+//! The recovery matrix: how far the identification lies from the
+//! simulator's truth on races written by `bike-aim simulate` (any circuit,
+//! seed, truth drawn or nominal). For each race directory the telemetry is
+//! identified as `bike-aim identify` does, with the nominal bike only; the
+//! same forms are fitted to the coefficients the simulator applied
+//! (truth.csv, averaged over the same laps and segments) over the same
+//! samples, and the two are compared: c_D at zero lean in per cent, the
+//! other curves as their largest difference over -0.8..0.8 rad.
+//!
+//! Run: `cargo run --release -p identify --example recovery -- RACE_DIR ...`
+
+use identify::analysis::average_laps;
+use identify::fit::{self, Form};
+use identify::prep::REQUIRED;
+use identify::rate::at_analysis_rate;
+use identify::representative::representative_lap;
+use runtime::forces::driveline::Driveline;
+use runtime::team::team_bike;
+use telemetry::gps::Reference;
+use telemetry::logger::LoggerSetup;
+use telemetry::{ChannelMap, import};
+
+/// The largest difference of two fitted curves at -0.8, -0.4, 0, 0.4, 0.8 rad.
+fn worst(form: Form, a: &[f64], b: &[f64]) -> f64 {
+    [-0.8, -0.4, 0.0, 0.4, 0.8]
+        .iter()
+        .map(|&l| (form.eval(a, l) - form.eval(b, l)).abs())
+        .fold(0.0, f64::max)
+}
+
+fn main() {
+    let team = team_bike(None).expect("the shipped bike");
+    let (bike, f) = (&team.bike, &team.forces);
+    let setup = LoggerSetup::from_file(
+        f,
+        bike.swingarm_length(),
+        Reference {
+            lat: 0.0,
+            lon: 0.0,
+            alt: 0.0,
+        },
+    )
+    .expect("logger constants");
+    let driveline = Driveline::from_file(f).expect("drive line");
+    println!(
+        "race | truth | laps | c_D(0) | c_L | c_Y | roll | pitch | yaw (largest difference over -0.8..0.8 rad)"
+    );
+    for dir in std::env::args().skip(1) {
+        let dir = std::path::Path::new(&dir);
+        let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+        let truth = if summary.contains("\"truth\": \"nominal\"") {
+            "nominal"
+        } else if summary.contains("\"truth\": \"drawn") {
+            "drawn"
+        } else {
+            "nominal (before draws)"
+        };
+        let bytes = std::fs::read(dir.join("telemetry.csv")).expect("telemetry.csv");
+        let imported = import(
+            &bytes,
+            "telemetry.csv",
+            &ChannelMap::default(),
+            &REQUIRED,
+            None,
+        )
+        .expect("readable telemetry");
+        let (tel, _) = at_analysis_rate(&imported.telemetry);
+        let Ok((lap, averaging)) = representative_lap(&tel) else {
+            println!("{} | {truth} | no lap to average", dir.display());
+            continue;
+        };
+        let id = identify::identify(&lap, bike, &setup, &driveline).expect("identification");
+        let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
+        let h = rdr.headers().expect("header").clone();
+        let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.expect("row")).collect();
+        let applied = |name: &str| {
+            let k = h.iter().position(|c| c == name).expect("truth column");
+            let col: Vec<f64> = rows.iter().map(|r| r[k].parse().expect("number")).collect();
+            average_laps(&col, &averaging.ranges)
+        };
+        // Samples of the representative lap at 100 Hz (the analysis rate).
+        let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
+        let x: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
+        let at = |tr: &[f64]| -> Vec<f64> {
+            seg.iter()
+                .map(|s| tr[((s.t / 0.01).round() as usize).min(tr.len() - 1)])
+                .collect()
+        };
+        let mut cells = Vec::new();
+        for (q, name, form, moment) in [
+            (0, "c_x", Form::ExpPair, false),
+            (2, "c_z", Form::Poly(2), false),
+            (1, "c_y", Form::Poly(3), false),
+            (0, "c_mx", Form::Poly(3), true),
+            (1, "c_my", Form::Poly(3), true),
+            (2, "c_mz", Form::Poly(1), true),
+        ] {
+            let yi: Vec<f64> = seg
+                .iter()
+                .map(|s| if moment { s.c_moment[q] } else { s.c_force[q] })
+                .collect();
+            let yt = at(&applied(name));
+            cells.push(match (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
+                (Ok(fi), Ok(ft)) if name == "c_x" => {
+                    let (a, b) = (
+                        form.eval(&fi.coefficients, 0.0),
+                        form.eval(&ft.coefficients, 0.0),
+                    );
+                    format!("{:+.2} %", 100.0 * (a / b - 1.0))
+                }
+                (Ok(fi), Ok(ft)) => {
+                    format!("{:.4}", worst(form, &fi.coefficients, &ft.coefficients))
+                }
+                _ => "fit failed".into(),
+            });
+        }
+        println!(
+            "{} | {truth} | {} | {}",
+            dir.display(),
+            averaging.laps_used.len(),
+            cells.join(" | ")
+        );
+    }
+}
