@@ -5,7 +5,10 @@
 //! same forms are fitted to the coefficients the simulator applied
 //! (truth.csv, averaged over the same laps and segments) over the same
 //! samples, and the two are compared: c_D at zero lean in per cent, the
-//! other curves as their largest difference over -0.8..0.8 rad.
+//! other curves as their largest difference over -0.8..0.8 rad; and how
+//! often the applied curve lies inside the identified one's 95 % band, with
+//! independent and with correlated residuals (9 leans per curve over the
+//! samples' range).
 //!
 //! Run: `cargo run --release -p identify --example recovery -- RACE_DIR ...`
 
@@ -45,6 +48,12 @@ fn main() {
     println!(
         "race | truth | laps | c_D(0) | c_L | c_Y | roll | pitch | yaw (largest difference over -0.8..0.8 rad)"
     );
+    let mut all_coverage = [0usize; 3];
+    let names = ["c_D", "c_L", "c_Y", "roll", "pitch", "yaw"];
+    let mut by_curve = [[0usize; 3]; 6];
+    // Per curve: sums of the correlated band's half-width and of the
+    // squared actual error at the checkpoints.
+    let mut widths = [[0.0f64; 2]; 6];
     for dir in std::env::args().skip(1) {
         let dir = std::path::Path::new(&dir);
         let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
@@ -87,19 +96,50 @@ fn main() {
                 .collect()
         };
         let mut cells = Vec::new();
-        for (q, name, form, moment) in [
+        // Coverage: is the applied curve inside the identified curve's 95 %
+        // band (independent residuals; correlated residuals) at 9 leans
+        // over the samples' range?
+        let (lo, hi) = x
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let mut coverage = [0usize; 3];
+        for (curve, (q, name, form, moment)) in [
             (0, "c_x", Form::ExpPair, false),
             (2, "c_z", Form::Poly(2), false),
             (1, "c_y", Form::Poly(3), false),
             (0, "c_mx", Form::Poly(3), true),
             (1, "c_my", Form::Poly(3), true),
             (2, "c_mz", Form::Poly(1), true),
-        ] {
+        ]
+        .into_iter()
+        .enumerate()
+        {
             let yi: Vec<f64> = seg
                 .iter()
                 .map(|s| if moment { s.c_moment[q] } else { s.c_force[q] })
                 .collect();
             let yt = at(&applied(name));
+            if let (Ok(fi), Ok(ft)) = (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
+                for k in 0..9 {
+                    let l = lo + (hi - lo) * (0.5 + k as f64) / 9.0;
+                    let truth = ft.eval(l);
+                    let inside = |(a, b): (f64, f64)| (a..=b).contains(&truth);
+                    let hit = [
+                        1,
+                        inside(fi.band(l)) as usize,
+                        inside(fi.band_correlated(l)) as usize,
+                    ];
+                    for j in 0..3 {
+                        coverage[j] += hit[j];
+                        by_curve[curve][j] += hit[j];
+                    }
+                    let (a, b) = fi.band_correlated(l);
+                    widths[curve][0] += 0.5 * (b - a);
+                    widths[curve][1] += (fi.eval(l) - truth).powi(2);
+                }
+            }
             cells.push(match (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
                 (Ok(fi), Ok(ft)) if name == "c_x" => {
                     let (a, b) = (
@@ -114,11 +154,31 @@ fn main() {
                 _ => "fit failed".into(),
             });
         }
+        for (all, c) in all_coverage.iter_mut().zip(coverage) {
+            *all += c;
+        }
         println!(
-            "{} | {truth} | {} | {}",
+            "{} | {truth} | {} | {} | {}/{}/{}",
             dir.display(),
             averaging.laps_used.len(),
-            cells.join(" | ")
+            cells.join(" | "),
+            coverage[1],
+            coverage[2],
+            coverage[0]
+        );
+    }
+    println!(
+        "truth inside the 95 % band at {} of {} checkpoints with independent residuals, {} with correlated ones",
+        all_coverage[1], all_coverage[0], all_coverage[2]
+    );
+    for ((name, c), w) in names.iter().zip(by_curve).zip(widths) {
+        let n = c[0].max(1) as f64;
+        println!(
+            "  {name}: {} / {} / {} (independent / correlated / checkpoints); correlated half-width {:.2} times the rms error",
+            c[1],
+            c[2],
+            c[0],
+            (w[0] / n) / (w[1] / n).sqrt()
         );
     }
 }

@@ -101,6 +101,12 @@ pub struct Fit {
     pub covariance: DMatrix<f64>,
     /// The t quantile of the 95 % bounds (0.975, n - p degrees of freedom).
     pub t_975: f64,
+    /// Covariance of the coefficients for residuals correlated from
+    /// sample to sample ([`correlated_covariance`]); `covariance` assumes
+    /// them independent.
+    pub covariance_correlated: DMatrix<f64>,
+    /// The lags of residual correlation it takes in (samples).
+    pub correlation_lags: usize,
 }
 
 impl Fit {
@@ -116,13 +122,24 @@ impl Fit {
     /// the curve lies if the residuals are independent; it does not cover
     /// errors common to all samples (sensor offsets, model assumptions).
     pub fn band(&self, x: f64) -> (f64, f64) {
+        self.band_of(&self.covariance, x)
+    }
+
+    /// The 95 % band of [`Fit::band`] with the covariance for correlated
+    /// residuals: wider by about the square root of the residuals'
+    /// correlation length in samples.
+    pub fn band_correlated(&self, x: f64) -> (f64, f64) {
+        self.band_of(&self.covariance_correlated, x)
+    }
+
+    fn band_of(&self, cov: &DMatrix<f64>, x: f64) -> (f64, f64) {
         let p = self.coefficients.len();
         let mut g = [0.0; MAX_P];
         self.form.gradient(&self.coefficients, x, &mut g);
         let mut var = 0.0;
         for i in 0..p {
             for j in 0..p {
-                var += g[i] * self.covariance[(i, j)] * g[j];
+                var += g[i] * cov[(i, j)] * g[j];
             }
         }
         let (f, h) = (self.eval(x), self.t_975 * var.max(0.0).sqrt());
@@ -318,6 +335,8 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
         .collect();
     let mean = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
+    let (covariance_correlated, correlation_lags) =
+        correlated_covariance(form, &c, x, y, &(&cov / s2));
     Ok(Fit {
         form,
         coefficients: c,
@@ -327,5 +346,81 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
         n,
         covariance: cov,
         t_975: t,
+        covariance_correlated,
+        correlation_lags,
     })
+}
+
+/// The coefficients' covariance when the residuals are correlated from
+/// sample to sample (samples in time order), as Morelli and Klein correct
+/// the bounds of aircraft parameter estimates: `A S A` with `A = (J^T
+/// J)^-1` and `S = sum_i sum_j J_i R(i - j) J_j^T`, `R` the residuals'
+/// autocovariance; scaled by n / (n - p) as `s^2` is. The lags run to the
+/// first where the residual autocorrelation is no longer positive (the
+/// correlation length), at most n / 3, with Bartlett weights 1 - k / (L +
+/// 1), which keep `S` positive semi-definite (Newey-West). With independent
+/// residuals it is the sandwich form of `s^2 (J^T J)^-1`. Returns the
+/// covariance and the lags L.
+pub fn correlated_covariance(
+    form: Form,
+    c: &[f64],
+    x: &[f64],
+    y: &[f64],
+    jtj_inverse: &DMatrix<f64>,
+) -> (DMatrix<f64>, usize) {
+    let (n, p) = (x.len(), form.n_coefficients());
+    let r: Vec<f64> = x
+        .iter()
+        .zip(y)
+        .map(|(xi, yi)| yi - form.eval(c, *xi))
+        .collect();
+    // u_i = r_i J_i: S = sum_k w_k sum_i (u_i u_{i+k}^T + u_{i+k} u_i^T).
+    let mut g = [0.0; MAX_P];
+    let u: Vec<[f64; MAX_P]> = x
+        .iter()
+        .zip(&r)
+        .map(|(xi, ri)| {
+            form.gradient(c, *xi, &mut g);
+            let mut v = [0.0; MAX_P];
+            for a in 0..p {
+                v[a] = ri * g[a];
+            }
+            v
+        })
+        .collect();
+    let max_lag = n / 3;
+    let lags = (1..=max_lag)
+        .find(|&k| {
+            r[..n - k]
+                .iter()
+                .zip(&r[k..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                <= 0.0
+        })
+        .map_or(max_lag, |k| k - 1);
+    let mut s = DMatrix::<f64>::zeros(p, p);
+    for k in 0..=lags {
+        let w = if k == 0 {
+            1.0
+        } else {
+            2.0 * (1.0 - k as f64 / (lags + 1) as f64)
+        };
+        let mut m = [[0.0; MAX_P]; MAX_P];
+        for (ui, uk) in u[..n - k].iter().zip(&u[k..]) {
+            for a in 0..p {
+                for b in 0..p {
+                    m[a][b] += ui[a] * uk[b];
+                }
+            }
+        }
+        // The symmetric part: u_i u_{i+k}^T and its transpose share w.
+        for a in 0..p {
+            for b in 0..p {
+                s[(a, b)] += 0.5 * w * (m[a][b] + m[b][a]);
+            }
+        }
+    }
+    let cov = jtj_inverse * s * jtj_inverse * (n as f64 / (n - p) as f64);
+    (cov, lags)
 }

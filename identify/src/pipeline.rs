@@ -90,6 +90,13 @@ pub struct FitReport {
     /// the samples, 41 points `[x, lower, fit, upper]` (see
     /// [`fit::Fit::band`]); empty when the fit failed.
     pub band: Vec<[f64; 4]>,
+    /// 95 % bounds of each coefficient with the residuals' correlation
+    /// from sample to sample taken in ([`fit::correlated_covariance`]).
+    pub bounds_correlated: Vec<(f64, f64)>,
+    /// The fitted curve with that covariance's 95 % band, as `band`.
+    pub band_correlated: Vec<[f64; 4]>,
+    /// The residuals' correlation length it found, samples.
+    pub correlation_lags: usize,
 }
 
 impl FitReport {
@@ -314,6 +321,9 @@ fn fit_report(
         segment: segment.into(),
         failed: None,
         band: Vec::new(),
+        bounds_correlated: Vec::new(),
+        band_correlated: Vec::new(),
+        correlation_lags: 0,
     };
     let f = match fit::fit(form, x, y) {
         Ok(f) => f,
@@ -340,11 +350,22 @@ fn fit_report(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
-    report.band = (0..=40)
-        .map(|k| {
-            let v = lo + (hi - lo) * k as f64 / 40.0;
-            let (l, u) = f.band(v);
-            [v, l, f.eval(v), u]
+    let band = |of: &dyn Fn(f64) -> (f64, f64)| -> Vec<[f64; 4]> {
+        (0..=40)
+            .map(|k| {
+                let v = lo + (hi - lo) * k as f64 / 40.0;
+                let (l, u) = of(v);
+                [v, l, f.eval(v), u]
+            })
+            .collect()
+    };
+    report.band = band(&|v| f.band(v));
+    report.band_correlated = band(&|v| f.band_correlated(v));
+    report.correlation_lags = f.correlation_lags;
+    report.bounds_correlated = (0..f.coefficients.len())
+        .map(|i| {
+            let h = f.t_975 * f.covariance_correlated[(i, i)].max(0.0).sqrt();
+            (f.coefficients[i] - h, f.coefficients[i] + h)
         })
         .collect();
     // Determined: every 95 % bound within ten times its coefficient's
@@ -363,6 +384,7 @@ fn fit_report(
                 .into(),
         );
         report.band.clear();
+        report.band_correlated.clear();
     }
     report
 }

@@ -205,26 +205,41 @@ fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
     s.iter().step_by((s.len() / max.max(1)).max(1))
 }
 
-/// The fitted curve and its 95 % confidence band as three series, the
-/// band's edges first so that the curve is drawn over them.
-fn fit_series(f: &FitReport, name: String) -> [Series; 3] {
-    let line = |k: usize| f.band.iter().map(|b| (b[0], b[k])).collect();
+/// The fitted curve with its 95 % confidence bands as five series: the
+/// band for correlated residuals (red) and the one for independent
+/// residuals (grey) first, so that the curve is drawn over them.
+fn fit_series(f: &FitReport, name: String) -> [Series; 5] {
+    let edge = |band: &[[f64; 4]], k: usize| band.iter().map(|b| (b[0], b[k])).collect();
+    let pair = |band: &[[f64; 4]], label: &str, colour: &'static str| {
+        [
+            Series {
+                name: label.into(),
+                points: edge(band, 1),
+                line: true,
+                colour,
+            },
+            Series {
+                name: String::new(),
+                points: edge(band, 3),
+                line: true,
+                colour,
+            },
+        ]
+    };
+    let [c1, c2] = pair(
+        &f.band_correlated,
+        "95 % band, correlated residuals",
+        "#e8a0a0",
+    );
+    let [i1, i2] = pair(&f.band, "95 % band, independent residuals", "#aaa");
     [
-        Series {
-            name: "95 % band".into(),
-            points: line(1),
-            line: true,
-            colour: "#aaa",
-        },
-        Series {
-            name: String::new(),
-            points: line(3),
-            line: true,
-            colour: "#aaa",
-        },
+        c1,
+        c2,
+        i1,
+        i2,
         Series {
             name,
-            points: line(2),
+            points: edge(&f.band, 2),
             line: true,
             colour: "#000",
         },
@@ -421,25 +436,31 @@ pub fn index_html(
             id.load_failures[0]
         );
     }
-    h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>R&sup2;</th><th>samples</th></tr>");
+    h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>bounds, correlated residuals</th><th>R&sup2;</th><th>samples</th></tr>");
     for f in &id.fits {
         let c = match &f.failed {
             Some(why) => vec![format!("no fit: {why}")],
             None => f.coefficient_texts(),
         };
+        let correlated: Vec<String> = f
+            .bounds_correlated
+            .iter()
+            .map(|(lo, hi)| format!("({lo:.5}, {hi:.5})"))
+            .collect();
         let _ = write!(
             h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td>{:.4}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td style=\"text-align:left\">{}</td><td style=\"text-align:left\">{}</td><td>{:.4}</td><td>{}</td></tr>",
             esc(&f.quantity),
             esc(&f.against),
             f.equation,
             esc(&f.form),
             c.join("<br>"),
+            correlated.join("<br>"),
             f.r2,
             f.samples
         );
     }
-    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them. They assume independent residuals: errors common to all samples are not in them, in particular sensor zero offsets and the sideslip closure (the side force is taken as zero, c_Y = 0, because the telemetry has no heading; on a simulated lap that closure alone moves c_L by ~0.015, c_roll by ~0.006 and c_pitch, c_yaw by ~0.002 at large lean).</p><h2>Figures</h2>");
+    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them, for independent residuals. The residuals are correlated from sample to sample; the second bounds and the red bands take that in (Morelli and Klein's correction with Newey-West weights; on simulated races the red band of c_D against lean held the truth at 98 of 99 checkpoints, the grey one at 24). Neither covers errors common to all samples, in particular the bike's parameters (known to their tolerances, they move lift, roll, pitch and yaw well beyond both bands: README, section The true bike), sensor zero offsets and the sideslip closure (the side force is taken as zero, c_Y = 0, because the telemetry has no heading; on a simulated lap that closure alone moves c_L by ~0.015, c_roll by ~0.006 and c_pitch, c_yaw by ~0.002 at large lean).</p><h2>Figures</h2>");
     for (name, _) in plots {
         let _ = write!(h, "<img src=\"{name}\" alt=\"{name}\">");
     }

@@ -54,6 +54,32 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
         }
     }
     assert!(figures >= 10, "{figures} figures");
+    // Both bands of every determined fit are in coefficients.json and the
+    // figures; the race's residuals are correlated over many samples, so
+    // the band that takes it in is the wider one (B.1 mid-range, near zero
+    // lean: more than twice).
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(report.join("coefficients.json")).unwrap()).unwrap();
+    let b1 = json["fits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["equation"] == "B.1")
+        .unwrap();
+    let half = |band: &serde_json::Value| {
+        let rows = band.as_array().unwrap();
+        let mid = &rows[rows.len() / 2];
+        0.5 * (mid[3].as_f64().unwrap() - mid[1].as_f64().unwrap())
+    };
+    assert_eq!(b1["band_correlated"].as_array().unwrap().len(), 41);
+    assert!(
+        b1["correlation_lags"].as_u64().unwrap() > 10,
+        "{}",
+        b1["correlation_lags"]
+    );
+    assert!(half(&b1["band_correlated"]) > 2.0 * half(&b1["band"]));
+    let svg = std::fs::read_to_string(report.join("coefficient_c_D.svg")).unwrap();
+    assert!(svg.contains("correlated residuals") && svg.contains("independent residuals"));
     for name in ["coefficients.json", "aim.csv", "index.html"] {
         assert!(report.join(name).is_file(), "{name}");
     }

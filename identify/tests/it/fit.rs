@@ -158,3 +158,66 @@ fn bad_fit_input_is_reported() {
         Err(fit::FitError::Singular(_))
     ));
 }
+
+/// A standard normal number from a 64-bit state (xorshift, Box-Muller).
+fn gauss(state: &mut u64) -> f64 {
+    let mut next = || {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let (a, b) = (next(), next());
+    (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+}
+
+/// The covariance for correlated residuals against the spread of the
+/// estimates themselves (an independent path: 300 replicate data sets):
+/// a cubic in a slowly swinging lean, with AR(1) noise of correlation 0.95
+/// from sample to sample, as the AIM segment's residuals are. The
+/// independent-residual covariance understates the slope's spread by a
+/// factor of about six; the corrected one matches it within 25 % (15 %
+/// low: the Bartlett weights' bias); with
+/// white noise the two agree.
+#[test]
+fn correlated_residuals_widen_the_bounds_to_the_estimates_spread() {
+    let n = 3000;
+    let x: Vec<f64> = (0..n).map(|i| 0.8 * (i as f64 / 150.0).sin()).collect();
+    let truth = [0.01, -0.02, 0.03, 0.5];
+    let form = Form::Poly(3);
+    for phi in [0.95, 0.0] {
+        let mut state = 0x2545_F491_4F6C_DD1D_u64;
+        let (mut slopes, mut sd_plain, mut sd_corr) = (Vec::new(), 0.0, 0.0);
+        for _ in 0..300 {
+            let mut e = 0.0;
+            let y: Vec<f64> = x
+                .iter()
+                .map(|&xi| {
+                    e = phi * e + (1.0f64 - phi * phi).sqrt() * 0.01 * gauss(&mut state);
+                    form.eval(&truth, xi) + e
+                })
+                .collect();
+            let f = fit::fit(form, &x, &y).unwrap();
+            slopes.push(f.coefficients[2]);
+            sd_plain += f.covariance[(2, 2)].sqrt() / 300.0;
+            sd_corr += f.covariance_correlated[(2, 2)].sqrt() / 300.0;
+        }
+        let mean = slopes.iter().sum::<f64>() / 300.0;
+        let spread = (slopes.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / 299.0).sqrt();
+        eprintln!(
+            "phi {phi}: spread of the slope {spread:.3e}, independent-residual sd {sd_plain:.3e}, corrected {sd_corr:.3e}"
+        );
+        assert!(
+            (sd_corr / spread - 1.0).abs() < 0.25,
+            "{sd_corr} vs {spread}"
+        );
+        if phi > 0.0 {
+            assert!(sd_plain < 0.4 * spread, "{sd_plain} vs {spread}");
+        } else {
+            assert!(
+                (sd_plain / spread - 1.0).abs() < 0.15,
+                "{sd_plain} vs {spread}"
+            );
+        }
+    }
+}
