@@ -97,6 +97,10 @@ pub struct FitReport {
     pub band_correlated: Vec<[f64; 4]>,
     /// The residuals' correlation length it found, samples.
     pub correlation_lags: usize,
+    /// When this fit stands in for the thesis's form, which one and why
+    /// (B.3 on a lift curve it cannot represent): the reported curve is
+    /// this one, the only entry of its coefficient.
+    pub stand_in: Option<String>,
 }
 
 impl FitReport {
@@ -324,6 +328,7 @@ fn fit_report(
         bounds_correlated: Vec::new(),
         band_correlated: Vec::new(),
         correlation_lags: 0,
+        stand_in: None,
     };
     let f = match fit::fit(form, x, y) {
         Ok(f) => f,
@@ -434,20 +439,22 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     // The fits are independent (the nonlinear ones iterate): in parallel,
     // reported in this order.
     let mut out: Vec<FitReport> = jobs.par_iter().map(FitJob::run).collect();
-    // B.3 degenerates on a lift that hardly varies with lean (a ~ -c,
-    // b -> 0; a singular Jacobian or bounds far wider than the
-    // coefficients): then a quadratic in lean stands in, marked as such,
-    // after it.
+    // B.3 degenerates on a lift that hardly varies with lean or is concave
+    // (a ~ -c, b -> 0; a singular Jacobian or bounds far wider than the
+    // coefficients): then a quadratic in lean is the reported curve, in
+    // B.3's place, saying what it stands in for and why.
     if let Some(i) = out.iter().position(|r| r.equation == "B.3")
-        && out[i].failed.is_some()
+        && let Some(why) = out[i].failed.clone()
     {
-        let quadratic = lean_fit(
+        let mut quadratic = lean_fit(
             "c_L",
             "quadratic (B.3 degenerate)",
             Form::Poly(2),
             by(2, false),
-        );
-        out.insert(i + 1, quadratic.run());
+        )
+        .run();
+        quadratic.stand_in = Some(format!("B.3 ({}): {why}", out[i].form));
+        out[i] = quadratic;
     }
     out
 }

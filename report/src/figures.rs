@@ -345,12 +345,12 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
     ));
     // Fig. 6.5: the six coefficients against lean with their fits, each
     // picked by its name (Appendix B's fit, or the stand-in that replaces a
-    // fit the data do not determine).
+    // fit the data do not determine: one entry per coefficient).
     for (k, quantity) in identify::pipeline::COEFFICIENTS.iter().enumerate() {
         let Some(f) = id
             .fits
             .iter()
-            .find(|f| f.quantity == *quantity && f.equation.starts_with('B'))
+            .find(|f| f.quantity == *quantity && f.against.starts_with("lean"))
         else {
             continue;
         };
@@ -358,14 +358,7 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
             .iter()
             .filter_map(|x| Some((x.lean_deg.to_radians(), x.coefficient(quantity)?)))
             .collect();
-        let drawn = if f.failed.is_some() {
-            id.fits
-                .iter()
-                .find(|g| g.quantity == f.quantity && g.failed.is_none() && g.against == f.against)
-                .unwrap_or(f)
-        } else {
-            f
-        };
+        let drawn = f;
         let mut series = vec![Series {
             name: "samples".into(),
             points: pts,
@@ -438,10 +431,13 @@ pub fn index_html(
     }
     h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>bounds, correlated residuals</th><th>R&sup2;</th><th>samples</th></tr>");
     for f in &id.fits {
-        let c = match &f.failed {
+        let mut c = match &f.failed {
             Some(why) => vec![format!("no fit: {why}")],
             None => f.coefficient_texts(),
         };
+        if let Some(why) = &f.stand_in {
+            c.push(format!("(stands in for {})", esc(why)));
+        }
         let correlated: Vec<String> = f
             .bounds_correlated
             .iter()

@@ -252,6 +252,9 @@ fn print_result(
             fr.r2,
             coeffs.join(", ")
         );
+        if let Some(why) = &fr.stand_in {
+            println!("           stands in for {why}");
+        }
     }
 }
 

@@ -238,8 +238,8 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
     // Every fit reported as a result determines its coefficients (bounds
-    // within ten times their size); a stand-in for B.3 comes only after a
-    // B.3 flagged as failed. Samples the load solve could not do are counted.
+    // within ten times their size); a stand-in for B.3 replaces a B.3 the
+    // data do not determine. Samples the load solve could not do are counted.
     for f in id.fits.iter().filter(|f| f.failed.is_none()) {
         for ((n, c), (lo, hi)) in f.coefficients.iter().zip(&f.bounds) {
             assert!(
@@ -249,8 +249,17 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
             );
         }
     }
+    // One c_L entry: B.3, or the quadratic that stands in for it, saying so.
     let lift: Vec<_> = id.fits.iter().filter(|f| f.quantity == "c_L").collect();
-    assert!(lift.len() == 1 || lift[0].failed.is_some(), "{lift:#?}");
+    assert_eq!(lift.len(), 1, "{lift:#?}");
+    assert!(
+        lift[0].equation == "B.3"
+            || lift[0]
+                .stand_in
+                .as_deref()
+                .is_some_and(|w| w.starts_with("B.3")),
+        "{lift:#?}"
+    );
     assert!(
         id.load_failures.len() < id.samples.len() / 100,
         "{}",
