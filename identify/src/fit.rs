@@ -243,6 +243,25 @@ fn start(form: Form, x: &[f64], y: &[f64]) -> Vec<f64> {
     best.1
 }
 
+/// The dot product of two equally long slices, in four interleaved sums
+/// (the processor overlaps them; a race's fits take thousands of these).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for j in 0..4 {
+            acc[j] += x[j] * y[j];
+        }
+    }
+    acc[0] + acc[1] + acc[2] + acc[3] + tail
+}
+
 /// Fits `form` to (x, y).
 pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     let p = form.n_coefficients();
@@ -374,50 +393,34 @@ pub fn correlated_covariance(
         .zip(y)
         .map(|(xi, yi)| yi - form.eval(c, *xi))
         .collect();
-    // u_i = r_i J_i: S = sum_k w_k sum_i (u_i u_{i+k}^T + u_{i+k} u_i^T).
+    // u_a(i) = r_i J_ia, one column per coefficient:
+    // S = sum_k w_k sum_i (u(i) u(i+k)^T + u(i+k) u(i)^T) / 2 (k = 0 once).
     let mut g = [0.0; MAX_P];
-    let u: Vec<[f64; MAX_P]> = x
-        .iter()
-        .zip(&r)
-        .map(|(xi, ri)| {
-            form.gradient(c, *xi, &mut g);
-            let mut v = [0.0; MAX_P];
-            for a in 0..p {
-                v[a] = ri * g[a];
-            }
-            v
-        })
-        .collect();
+    let mut u = vec![vec![0.0; n]; p];
+    for (i, (xi, ri)) in x.iter().zip(&r).enumerate() {
+        form.gradient(c, *xi, &mut g);
+        for a in 0..p {
+            u[a][i] = ri * g[a];
+        }
+    }
     let max_lag = n / 3;
     let lags = (1..=max_lag)
-        .find(|&k| {
-            r[..n - k]
-                .iter()
-                .zip(&r[k..])
-                .map(|(a, b)| a * b)
-                .sum::<f64>()
-                <= 0.0
-        })
+        .find(|&k| dot(&r[..n - k], &r[k..]) <= 0.0)
         .map_or(max_lag, |k| k - 1);
     let mut s = DMatrix::<f64>::zeros(p, p);
     for k in 0..=lags {
         let w = if k == 0 {
-            1.0
+            0.5
         } else {
-            2.0 * (1.0 - k as f64 / (lags + 1) as f64)
+            1.0 - k as f64 / (lags + 1) as f64
         };
-        let mut m = [[0.0; MAX_P]; MAX_P];
-        for (ui, uk) in u[..n - k].iter().zip(&u[k..]) {
-            for a in 0..p {
-                for b in 0..p {
-                    m[a][b] += ui[a] * uk[b];
-                }
-            }
-        }
-        // The symmetric part: u_i u_{i+k}^T and its transpose share w.
         for a in 0..p {
-            for b in 0..p {
-                s[(a, b)] += 0.5 * w * (m[a][b] + m[b][a]);
+            for b in a..p {
+                let m = dot(&u[a][..n - k], &u[b][k..]) + dot(&u[b][..n - k], &u[a][k..]);
+                s[(a, b)] += w * m;
+                if b != a {
+                    s[(b, a)] += w * m;
+                }
             }
         }
     }
