@@ -336,10 +336,10 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     let (jtj, _, e) = normal(form, &c, x, y);
     let dof = (n - p) as f64;
     let s2 = e / dof;
-    let cov = jtj
+    let jtj_inverse = jtj
         .try_inverse()
-        .ok_or_else(|| FitError::Singular(form.formula()))?
-        * s2;
+        .ok_or_else(|| FitError::Singular(form.formula()))?;
+    let cov = &jtj_inverse * s2;
     let t = StudentsT::new(0.0, 1.0, dof)
         .expect("dof > 0")
         .inverse_cdf(0.975);
@@ -355,7 +355,7 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     let mean = y.iter().sum::<f64>() / n as f64;
     let sst: f64 = y.iter().map(|v| (v - mean).powi(2)).sum();
     let (covariance_correlated, correlation_lags) =
-        correlated_covariance(form, &c, x, y, &(&cov / s2));
+        correlated_covariance(form, &c, x, y, &jtj_inverse);
     Ok(Fit {
         form,
         coefficients: c,
@@ -394,7 +394,7 @@ pub fn correlated_covariance(
         .map(|(xi, yi)| yi - form.eval(c, *xi))
         .collect();
     // u_a(i) = r_i J_ia, one column per coefficient:
-    // S = sum_k w_k sum_i (u(i) u(i+k)^T + u(i+k) u(i)^T) / 2 (k = 0 once).
+    // S = M_0 + sum_{k >= 1} w_k (M_k + M_k^T), M_k = sum_i u(i) u(i+k)^T.
     let mut g = [0.0; MAX_P];
     let mut u = vec![vec![0.0; n]; p];
     for (i, (xi, ri)) in x.iter().zip(&r).enumerate() {
