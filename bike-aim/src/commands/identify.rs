@@ -240,9 +240,19 @@ fn print_result(
         }
     }
     for fr in &id.fits {
+        // Each coefficient's bounds for independent residuals, then for
+        // correlated ones (the honest of the two; README, "The true bike and
+        // honest bands").
         let coeffs = match &fr.failed {
             Some(why) => vec![format!("no fit: {why}")],
-            None => fr.coefficient_texts(),
+            None => fr
+                .coefficient_texts()
+                .iter()
+                .zip(&fr.bounds_correlated)
+                .map(|(t, (lo, hi))| {
+                    format!("{}; correlated {lo:.5}, {hi:.5})", t.trim_end_matches(')'))
+                })
+                .collect(),
         };
         println!(
             "  {:8} vs {:16} Eq. {:4} R^2 {:.3}  {}",
