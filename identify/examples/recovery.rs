@@ -17,10 +17,7 @@ use identify::fit::{self, Form};
 use identify::prep::REQUIRED;
 use identify::rate::at_analysis_rate;
 use identify::representative::representative_lap;
-use runtime::forces::driveline::Driveline;
 use runtime::team::team_bike;
-use telemetry::gps::Reference;
-use telemetry::logger::LoggerSetup;
 use telemetry::{ChannelMap, import};
 
 /// The largest difference of two fitted curves at -0.8, -0.4, 0, 0.4, 0.8 rad.
@@ -33,18 +30,9 @@ fn worst(form: Form, a: &[f64], b: &[f64]) -> f64 {
 
 fn main() {
     let team = team_bike(None).expect("the shipped bike");
-    let (bike, f) = (&team.bike, &team.forces);
-    let setup = LoggerSetup::from_file(
-        f,
-        bike.swingarm_length(),
-        Reference {
-            lat: 0.0,
-            lon: 0.0,
-            alt: 0.0,
-        },
-    )
-    .expect("logger constants");
-    let driveline = Driveline::from_file(f).expect("drive line");
+    let bike = &team.bike;
+    let (setup, driveline) =
+        identify::prep::logger_and_driveline(&team).expect("logger constants and drive line");
     println!(
         "race | truth | laps | c_D(0) | c_L | c_Y | roll | pitch | yaw (largest difference over -0.8..0.8 rad)"
     );

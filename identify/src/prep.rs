@@ -51,6 +51,24 @@ use telemetry::logger::LoggerSetup;
 /// against plain differences.
 pub const WINDOW_HALF: usize = 12;
 
+/// The logger's constants (shock ratio, swingarm extension and length) and
+/// the drive line of `team`'s force-element file, as the preparation uses
+/// them. The GPS reference is not needed (positions are taken about the
+/// first fix), so any will do.
+pub fn logger_and_driveline(
+    team: &runtime::team::TeamBike,
+) -> Result<(LoggerSetup, Driveline), String> {
+    let origin = Reference {
+        lat: 0.0,
+        lon: 0.0,
+        alt: 0.0,
+    };
+    let setup = LoggerSetup::from_file(&team.forces, team.bike.swingarm_length(), origin)
+        .map_err(|e| e.to_string())?;
+    let driveline = Driveline::from_file(&team.forces).map_err(|e| e.to_string())?;
+    Ok((setup, driveline))
+}
+
 /// Channels the preparation needs.
 pub const REQUIRED: [&str; 24] = [
     "Time",

@@ -10,11 +10,8 @@ use identify::fallback;
 use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
 use model_spec::paramfile::ParamFile;
-use runtime::forces::driveline::Driveline;
 use runtime::team::{TeamBike, TeamError, UsedParam, team_bike};
 use telemetry::gates::Severity;
-use telemetry::gps::Reference;
-use telemetry::logger::LoggerSetup;
 use telemetry::{ChannelMap, TelemetryError};
 
 use super::staged::Staged;
@@ -58,21 +55,9 @@ pub fn run(
             .count();
         println!("  {changed} parameters from {from}");
     }
-    let (bike, f) = (&team.bike, &team.forces);
-    // The preparation uses the logger's constants (shock ratio, swingarm
-    // extension and length); its GPS reference is not needed (positions are
-    // taken about the first fix), so any will do.
-    let setup = LoggerSetup::from_file(
-        f,
-        bike.swingarm_length(),
-        Reference {
-            lat: 0.0,
-            lon: 0.0,
-            alt: 0.0,
-        },
-    )
-    .map_err(|e| miette!("{e}"))?;
-    let driveline = Driveline::from_file(f).map_err(|e| miette!("{e}"))?;
+    let bike = &team.bike;
+    let (setup, driveline) =
+        identify::prep::logger_and_driveline(&team).map_err(|e| miette!("{e}"))?;
     let (tel, resampled) = identify::rate::at_analysis_rate(&tel);
     if let Some(note) = resampled {
         println!("  {note}");
