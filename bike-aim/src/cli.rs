@@ -111,6 +111,15 @@ pub enum Command {
         /// or a drag fit fails (the report says so; the exit status is 0).
         #[arg(long)]
         force: bool,
+        /// What the team knows of its bike and sensors: a tolerance file
+        /// (`[tolerances]` parameter = { sd, source }, `[sensor_zeros]`
+        /// channel = { sd, estimated_sd, source }) for the error budget
+        /// (default: `model-spec/racebike-tolerances.toml`).
+        #[arg(long)]
+        tolerances: Option<PathBuf>,
+        /// Leave the error budget out (no total bands; ~5x faster).
+        #[arg(long)]
+        no_budget: bool,
     },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
@@ -144,6 +153,8 @@ pub fn run(cli: Cli) -> Result<()> {
         params: None,
         out: None,
         force: false,
+        tolerances: None,
+        no_budget: false,
     };
     match cli.command.unwrap_or(default_job) {
         Command::Channels { file } => crate::commands::channels::run(&file),
@@ -156,12 +167,18 @@ pub fn run(cli: Cli) -> Result<()> {
             params,
             out,
             force,
+            tolerances,
+            no_budget,
         } => crate::commands::identify::run(
             telemetry.as_deref(),
-            map.as_deref(),
-            params.as_deref(),
-            out.as_deref(),
-            force,
+            &crate::commands::identify::Options {
+                map: map.as_deref(),
+                params: params.as_deref(),
+                out: out.as_deref(),
+                force,
+                tolerances: tolerances.as_deref(),
+                budget: !no_budget,
+            },
         ),
         Command::Simulate {
             track,

@@ -1,56 +1,64 @@
 //! The recovery matrix: how far the identification lies from the
 //! simulator's truth on races written by `bike-aim simulate` (any circuit,
-//! seed, truth drawn or nominal). For each race directory the telemetry is
-//! identified as `bike-aim identify` does, with the nominal bike only; the
-//! same forms are fitted to the coefficients the simulator applied
-//! (truth.csv, averaged over the same laps and segments) over the same
-//! samples, and the two are compared: c_D at zero lean in per cent, the
-//! other curves as their largest difference over -0.8..0.8 rad; and how
-//! often the applied curve lies inside the identified one's 95 % band, with
-//! independent and with correlated residuals (9 leans per curve over the
-//! samples' range).
+//! seed, truth drawn or nominal), and how often its bands hold the truth.
+//! For each race directory the telemetry is identified as `bike-aim
+//! identify` does, with the nominal bike and the shipped tolerances only;
+//! each reported curve's form is fitted to the coefficients the simulator
+//! applied (truth.csv, averaged over the same laps) over the same samples,
+//! and the two are compared: c_D at zero lean in per cent (Eq. 6.1 at 50
+//! m/s), the others as their largest difference over the checkpoints; and
+//! at 9 checkpoints per curve over its samples' range, whether the applied
+//! curve lies inside the identified one's 95 % band: the regression band
+//! for independent residuals, for correlated ones, and the total band of
+//! the error budget. Per curve it ends with the total band's mean
+//! half-width over the rms error at the checkpoints.
 //!
 //! Run: `cargo run --release -p identify --example recovery -- RACE_DIR ...`
 
 use identify::analysis::average_laps;
-use identify::fit::{self, Form};
+use identify::fit;
+use identify::pipeline::Curve;
 use identify::prep::REQUIRED;
 use identify::rate::at_analysis_rate;
 use identify::representative::representative_lap;
-use runtime::team::team_bike;
+use model_spec::tolerances::Tolerances;
+use runtime::team::{TOLERANCES_FILE, TOLERANCES_LABEL, team_bike};
 use telemetry::{ChannelMap, import};
 
-/// The largest difference of two fitted curves at -0.8, -0.4, 0, 0.4, 0.8 rad.
-fn worst(form: Form, a: &[f64], b: &[f64]) -> f64 {
-    [-0.8, -0.4, 0.0, 0.4, 0.8]
-        .iter()
-        .map(|&l| (form.eval(a, l) - form.eval(b, l)).abs())
-        .fold(0.0, f64::max)
+/// A band `[x, lower, fit, upper]` at `x`, linearly between its points.
+fn band_at(band: &[[f64; 4]], x: f64) -> (f64, f64) {
+    let k = band
+        .windows(2)
+        .position(|w| x <= w[1][0])
+        .unwrap_or(band.len() - 2);
+    let (a, b) = (band[k], band[k + 1]);
+    let s = ((x - a[0]) / (b[0] - a[0])).clamp(0.0, 1.0);
+    (a[1] + s * (b[1] - a[1]), a[3] + s * (b[3] - a[3]))
+}
+
+/// Per curve over all races: checkpoints, inside (independent, correlated,
+/// total), sum of the total half-widths, sum of squared errors.
+#[derive(Default, Clone, Copy)]
+struct Tally {
+    points: usize,
+    inside: [usize; 3],
+    half_width: f64,
+    error2: f64,
 }
 
 fn main() {
     let team = team_bike(None).expect("the shipped bike");
-    let bike = &team.bike;
-    let (setup, driveline) =
-        identify::prep::logger_and_driveline(&team).expect("logger constants and drive line");
-    println!(
-        "race | truth | laps | c_D(0) | c_L | c_Y | roll | pitch | yaw (largest difference over -0.8..0.8 rad)"
-    );
-    let mut all_coverage = [0usize; 3];
-    let names = ["c_D", "c_L", "c_Y", "roll", "pitch", "yaw"];
-    let mut by_curve = [[0usize; 3]; 6];
-    // Per curve: sums of the correlated band's half-width and of the
-    // squared actual error at the checkpoints.
-    let mut widths = [[0.0f64; 2]; 6];
+    let tolerances =
+        Tolerances::parse(TOLERANCES_FILE, TOLERANCES_LABEL).expect("the shipped tolerances");
+    println!("race | truth | laps | curve: error (inside independent/correlated/total of 9) ...");
+    let mut tally: Vec<(String, Tally)> = Vec::new();
     for dir in std::env::args().skip(1) {
         let dir = std::path::Path::new(&dir);
         let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
         let truth = if summary.contains("\"truth\": \"nominal\"") {
             "nominal"
-        } else if summary.contains("\"truth\": \"drawn") {
-            "drawn"
         } else {
-            "nominal (before draws)"
+            "drawn"
         };
         let bytes = std::fs::read(dir.join("telemetry.csv")).expect("telemetry.csv");
         let imported = import(
@@ -66,7 +74,9 @@ fn main() {
             println!("{} | {truth} | no lap to average", dir.display());
             continue;
         };
-        let id = identify::identify(&lap, bike, &setup, &driveline).expect("identification");
+        let started = std::time::Instant::now();
+        let id = identify::identify_with_budget(&lap, &team, &tolerances).expect("identification");
+        let took = started.elapsed();
         let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
         let h = rdr.headers().expect("header").clone();
         let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.expect("row")).collect();
@@ -75,98 +85,115 @@ fn main() {
             let col: Vec<f64> = rows.iter().map(|r| r[k].parse().expect("number")).collect();
             average_laps(&col, &averaging.ranges)
         };
-        // Samples of the representative lap at 100 Hz (the analysis rate).
-        let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
-        let x: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
-        let at = |tr: &[f64]| -> Vec<f64> {
-            seg.iter()
-                .map(|s| tr[((s.t / 0.01).round() as usize).min(tr.len() - 1)])
-                .collect()
-        };
-        let mut cells = Vec::new();
-        // Coverage: is the applied curve inside the identified curve's 95 %
-        // band (independent residuals; correlated residuals) at 9 leans
-        // over the samples' range?
-        let (lo, hi) = x
+        // The samples with the applied coefficients in place of the
+        // identified ones (truth.csv is at 100 Hz, the analysis rate).
+        let columns: Vec<Vec<f64>> = ["c_x", "c_y", "c_z", "c_mx", "c_my", "c_mz"]
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
-        let mut coverage = [0usize; 3];
-        for (curve, (q, name, form, moment)) in [
-            (0, "c_x", Form::ExpPair, false),
-            (2, "c_z", Form::Poly(2), false),
-            (1, "c_y", Form::Poly(3), false),
-            (0, "c_mx", Form::Poly(3), true),
-            (1, "c_my", Form::Poly(3), true),
-            (2, "c_mz", Form::Poly(1), true),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let yi: Vec<f64> = seg
-                .iter()
-                .map(|s| if moment { s.c_moment[q] } else { s.c_force[q] })
-                .collect();
-            let yt = at(&applied(name));
-            if let (Ok(fi), Ok(ft)) = (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
-                for k in 0..9 {
-                    let l = lo + (hi - lo) * (0.5 + k as f64) / 9.0;
-                    let truth = ft.eval(l);
-                    let inside = |(a, b): (f64, f64)| (a..=b).contains(&truth);
-                    let hit = [
-                        1,
-                        inside(fi.band(l)) as usize,
-                        inside(fi.band_correlated(l)) as usize,
-                    ];
-                    for j in 0..3 {
-                        coverage[j] += hit[j];
-                        by_curve[curve][j] += hit[j];
-                    }
-                    let (a, b) = fi.band_correlated(l);
-                    widths[curve][0] += 0.5 * (b - a);
-                    widths[curve][1] += (fi.eval(l) - truth).powi(2);
-                }
+            .map(|c| applied(c))
+            .collect();
+        let truth_samples: Vec<identify::AimSample> = id
+            .samples
+            .iter()
+            .map(|s| {
+                let k = ((s.t / 0.01).round() as usize).min(columns[0].len() - 1);
+                let mut t = s.clone();
+                t.c_force = [columns[0][k], columns[1][k], columns[2][k]];
+                t.c_moment = [columns[3][k], columns[4][k], columns[5][k]];
+                t
+            })
+            .collect();
+        let mut cells = Vec::new();
+        for r in &id.fits {
+            let label = format!("{} {}", r.quantity, r.equation);
+            let Some(curve) = Curve::of(r) else { continue };
+            if r.failed.is_some() || r.band_total.is_empty() {
+                cells.push(format!("{label}: no fit"));
+                continue;
             }
-            cells.push(match (fit::fit(form, &x, &yi), fit::fit(form, &x, &yt)) {
-                (Ok(fi), Ok(ft)) if name == "c_x" => {
-                    let (a, b) = (
-                        form.eval(&fi.coefficients, 0.0),
-                        form.eval(&ft.coefficients, 0.0),
-                    );
-                    format!("{:+.2} %", 100.0 * (a / b - 1.0))
+            let (x, yi) = curve.data(&id.samples);
+            let (_, yt) = curve.data(&truth_samples);
+            let (Ok(fi), Ok(ft)) = (fit::fit(curve.form, &x, &yi), fit::fit(curve.form, &x, &yt))
+            else {
+                cells.push(format!("{label}: fit failed"));
+                continue;
+            };
+            let (lo, hi) = x
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let entry = match tally.iter().position(|(n, _)| *n == label) {
+                Some(k) => k,
+                None => {
+                    tally.push((label.clone(), Tally::default()));
+                    tally.len() - 1
                 }
-                (Ok(fi), Ok(ft)) => {
-                    format!("{:.4}", worst(form, &fi.coefficients, &ft.coefficients))
+            };
+            let t = &mut tally[entry].1;
+            let mut inside = [0usize; 3];
+            for k in 0..9 {
+                let l = lo + (hi - lo) * (0.5 + k as f64) / 9.0;
+                let truth = ft.eval(l);
+                let within = |(a, b): (f64, f64)| (a..=b).contains(&truth) as usize;
+                let (a, b) = band_at(&r.band_total, l);
+                let hit = [
+                    within(fi.band(l)),
+                    within(fi.band_correlated(l)),
+                    within((a, b)),
+                ];
+                for j in 0..3 {
+                    inside[j] += hit[j];
+                    t.inside[j] += hit[j];
                 }
-                _ => "fit failed".into(),
-            });
-        }
-        for (all, c) in all_coverage.iter_mut().zip(coverage) {
-            *all += c;
+                t.points += 1;
+                t.half_width += 0.5 * (b - a);
+                t.error2 += (fi.eval(l) - truth).powi(2);
+            }
+            let error = if r.quantity == "c_D" {
+                let at = if curve.against.starts_with("speed") {
+                    50.0
+                } else {
+                    0.0
+                };
+                format!("{:+.2} %", 100.0 * (fi.eval(at) / ft.eval(at) - 1.0))
+            } else {
+                let worst = identify::budget::checkpoints(&curve)
+                    .iter()
+                    .map(|&l| (fi.eval(l) - ft.eval(l)).abs())
+                    .fold(0.0, f64::max);
+                format!("{worst:.4}")
+            };
+            cells.push(format!(
+                "{label}: {error} ({}/{}/{})",
+                inside[0], inside[1], inside[2]
+            ));
         }
         println!(
-            "{} | {truth} | {} | {} | {}/{}/{}",
+            "{} | {truth} | {} | {} | {:.2?}",
             dir.display(),
             averaging.laps_used.len(),
             cells.join(" | "),
-            coverage[1],
-            coverage[2],
-            coverage[0]
+            took
         );
+    }
+    let mut all = Tally::default();
+    for (name, t) in &tally {
+        let n = t.points.max(1) as f64;
+        println!(
+            "  {name}: inside {} / {} / {} of {} (independent / correlated / total); total half-width {:.2} times the rms error",
+            t.inside[0],
+            t.inside[1],
+            t.inside[2],
+            t.points,
+            (t.half_width / n) / (t.error2 / n).sqrt()
+        );
+        all.points += t.points;
+        for j in 0..3 {
+            all.inside[j] += t.inside[j];
+        }
     }
     println!(
-        "truth inside the 95 % band at {} of {} checkpoints with independent residuals, {} with correlated ones",
-        all_coverage[1], all_coverage[0], all_coverage[2]
+        "all curves: truth inside {} / {} / {} of {} checkpoints (independent / correlated / total band)",
+        all.inside[0], all.inside[1], all.inside[2], all.points
     );
-    for ((name, c), w) in names.iter().zip(by_curve).zip(widths) {
-        let n = c[0].max(1) as f64;
-        println!(
-            "  {name}: {} / {} / {} (independent / correlated / checkpoints); correlated half-width {:.2} times the rms error",
-            c[1],
-            c[2],
-            c[0],
-            (w[0] / n) / (w[1] / n).sqrt()
-        );
-    }
 }

@@ -3,7 +3,7 @@
 //! The AIM identification of thesis chapters 5-6, from telemetry alone:
 //! smoothing differentiation ([`smooth`]), data preparation ([`prep`]),
 //! sensor zeros ([`zeros`]), the tyre-load solve ([`aim_loads`]), the AIM
-//! core ([`aim`]), the representative lap ([`representative`]), race-data
+//! core ([`aim`]), the error budget of the curves ([`budget`]), the representative lap ([`representative`]), race-data
 //! analysis ([`analysis`]), regression fits ([`fit`]), and the whole
 //! pipeline ([`pipeline`], re-exported here). It never sees the simulator:
 //! what it knows of a race is a [`telemetry::Telemetry`].
@@ -11,6 +11,7 @@
 
 pub mod aim;
 pub mod aim_loads;
+pub mod budget;
 pub mod analysis;
 pub mod fallback;
 pub mod fit;
@@ -22,3 +23,4 @@ pub mod smooth;
 pub mod zeros;
 
 pub use pipeline::{AimSample, FitReport, Identification, IdentifyError, identify};
+pub use pipeline::{identify_prepared, identify_with_budget};

@@ -101,6 +101,13 @@ pub struct FitReport {
     /// (B.3 on a lift curve it cannot represent): the reported curve is
     /// this one, the only entry of its coefficient.
     pub stand_in: Option<String>,
+    /// The curve with its total 95 % band, as `band`: the correlated
+    /// regression band and every source of the error budget
+    /// ([`crate::budget`]); empty without a budget.
+    pub band_total: Vec<[f64; 4]>,
+    /// The error budget at three leans (0, 0.4, 0.8 rad) or speeds (30,
+    /// 50, 70 m/s); empty without a budget.
+    pub error_budget: Vec<crate::budget::Checkpoint>,
 }
 
 impl FitReport {
@@ -126,6 +133,8 @@ pub struct Identification {
     /// Times (s) of the samples whose tyre-load solve found no loads (left
     /// out of `samples`; reported, never dropped silently).
     pub load_failures: Vec<f64>,
+    /// What went into the error budget (`None`: no budget was made).
+    pub budget: Option<crate::budget::BudgetSummary>,
 }
 
 /// The six AIM coefficients of Eq. 4.50, in the order of
@@ -171,6 +180,9 @@ pub enum IdentifyError {
     /// The data preparation failed.
     #[error(transparent)]
     Prep(#[from] prep::PrepError),
+    /// The bike's logger constants or drive line cannot be read.
+    #[error("{0}")]
+    Bike(String),
 }
 
 /// The AIM load of one sample and what it was formed with.
@@ -329,6 +341,8 @@ fn fit_report(
         band_correlated: Vec::new(),
         correlation_lags: 0,
         stand_in: None,
+        band_total: Vec::new(),
+        error_budget: Vec::new(),
     };
     let f = match fit::fit(form, x, y) {
         Ok(f) => f,
@@ -378,11 +392,15 @@ fn fit_report(
     // bounds of +-1e4 on coefficients of ~3). An undetermined fit keeps
     // its numbers for inspection but is flagged as failed, so no reader
     // of coefficients.json takes it for a result.
-    let determined = f
-        .coefficients
-        .iter()
-        .zip(&f.bounds)
-        .all(|(c, (lo, hi))| 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9));
+    // Only the nonlinear forms can degenerate so: a polynomial is a linear
+    // least-squares fit, determined as a curve whenever it converges,
+    // however small one of its coefficients (a cubic roll moment's even
+    // terms are ~0 on a symmetric bike, and were flagged as failed).
+    let determined = matches!(form, Form::Poly(_))
+        || f.coefficients
+            .iter()
+            .zip(&f.bounds)
+            .all(|(c, (lo, hi))| 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9));
     if !determined {
         report.failed = Some(
             "not determined by the data: a 95 % bound is wider than ten times its coefficient"
@@ -394,51 +412,130 @@ fn fit_report(
     report
 }
 
+/// The samples a curve is fitted over.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Over {
+    /// The final AIM segment, against lean (rad).
+    Lean,
+    /// The final AIM segment at small lean, against speed (m/s).
+    Upright,
+}
+
+/// Largest |lean| of the samples Eq. 6.1 is fitted over, deg. The thesis
+/// takes 20 deg; at that width the lean shape of drag (B.1 of a simulated
+/// Sepang race rises 19 % from 0 to 20 deg) enters the speed fit as a
+/// trend, because the leaned samples are the slow ones (a joint fit of
+/// speed and lean trades the two off for the same reason). The shape is
+/// even in lean to first order, so at 5 deg it adds (5/20)^2 of that,
+/// ~1 %.
+pub const EQ_6_1_LEAN_DEG: f64 = 5.0;
+
+/// One curve the identification fits: a coefficient against lean or speed
+/// over its samples, in a form of the thesis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curve {
+    /// Coefficient (one of [`COEFFICIENTS`]).
+    pub quantity: &'static str,
+    /// What it is fitted against, as reported.
+    pub against: &'static str,
+    /// Equation of the thesis.
+    pub equation: &'static str,
+    /// The form.
+    pub form: Form,
+    over: Over,
+}
+
+impl Curve {
+    const fn lean(quantity: &'static str, equation: &'static str, form: Form) -> Curve {
+        Curve {
+            quantity,
+            against: "lean angle, rad",
+            equation,
+            form,
+            over: Over::Lean,
+        }
+    }
+
+    /// The samples' x and y this curve is fitted to.
+    pub fn data(&self, samples: &[AimSample]) -> (Vec<f64>, Vec<f64>) {
+        samples
+            .iter()
+            .filter(|s| {
+                s.aim_segment
+                    && (self.over == Over::Lean || s.lean_deg.abs() < EQ_6_1_LEAN_DEG)
+            })
+            .map(|s| {
+                let x = match self.over {
+                    Over::Lean => s.lean_deg.to_radians(),
+                    Over::Upright => s.v,
+                };
+                let y = s.coefficient(self.quantity).unwrap_or(f64::NAN);
+                (x, y)
+            })
+            .unzip()
+    }
+
+    fn segment(&self) -> String {
+        match self.over {
+            Over::Lean => format!("final AIM segment: {}", analysis::AIM_SEGMENT),
+            Over::Upright => {
+                format!("final AIM segment with |lean| < {EQ_6_1_LEAN_DEG} deg")
+            }
+        }
+    }
+
+    /// Fits this curve to `samples`, as reported.
+    fn report(&self, samples: &[AimSample]) -> FitReport {
+        let (x, y) = self.data(samples);
+        fit_report(
+            self.quantity,
+            self.against,
+            self.equation,
+            self.form,
+            &x,
+            &y,
+            &self.segment(),
+        )
+    }
+
+    /// The curve that was fitted for `report` (the stand-in's when it
+    /// stands in).
+    pub fn of(report: &FitReport) -> Option<Curve> {
+        CURVES
+            .iter()
+            .chain(std::iter::once(&LIFT_STAND_IN))
+            .find(|c| c.equation == report.equation && c.quantity == report.quantity)
+            .copied()
+    }
+}
+
 /// The six coefficient fits against lean (Appendix B) and the drag fit
-/// against speed (Eq. 6.1) over the final AIM segment.
+/// against speed (Eq. 6.1), in the order they are reported.
+pub const CURVES: [Curve; 7] = [
+    Curve::lean("c_D", "B.1", Form::ExpPair),
+    Curve::lean("c_Y", "B.2", Form::ExpPair),
+    Curve::lean("c_L", "B.3", Form::ExpPair),
+    Curve::lean("c_roll", "B.4", Form::Poly(3)),
+    Curve::lean("c_pitch", "B.5", Form::Poly(3)),
+    Curve::lean("c_yaw", "B.6", Form::Poly(1)),
+    Curve {
+        quantity: "c_D",
+        against: "speed, m/s",
+        equation: "6.1",
+        form: Form::ExpSaturation,
+        over: Over::Upright,
+    },
+];
+
+/// B.3's stand-in: a quadratic in lean where B.3 is not determined.
+pub const LIFT_STAND_IN: Curve = Curve::lean("c_L", "quadratic (B.3 degenerate)", Form::Poly(2));
+
+/// The fits of [`CURVES`] over the final AIM segment.
 fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     use rayon::prelude::*;
-    let seg: Vec<&AimSample> = samples.iter().filter(|s| s.aim_segment).collect();
-    let lean: Vec<f64> = seg.iter().map(|s| s.lean_deg.to_radians()).collect();
-    let final_seg = format!("final AIM segment: {}", analysis::AIM_SEGMENT);
-    let by = |k: usize, moment: bool| -> Vec<f64> {
-        seg.iter()
-            .map(|s| if moment { s.c_moment[k] } else { s.c_force[k] })
-            .collect()
-    };
-    // Drag against speed at small lean (lean group 1), Eq. 6.1.
-    let upright: Vec<&&AimSample> = seg.iter().filter(|s| s.lean_deg.abs() < 20.0).collect();
-    let v: Vec<f64> = upright.iter().map(|s| s.v).collect();
-    let cd: Vec<f64> = upright.iter().map(|s| s.c_force[0]).collect();
-    let lean_fit = |quantity, equation, form, y| FitJob {
-        quantity,
-        against: "lean angle, rad",
-        equation,
-        form,
-        x: &lean,
-        y,
-        segment: &final_seg,
-    };
-    let jobs = [
-        lean_fit("c_D", "B.1", Form::ExpPair, by(0, false)),
-        lean_fit("c_Y", "B.2", Form::ExpPair, by(1, false)),
-        lean_fit("c_L", "B.3", Form::ExpPair, by(2, false)),
-        lean_fit("c_roll", "B.4", Form::Poly(3), by(0, true)),
-        lean_fit("c_pitch", "B.5", Form::Poly(3), by(1, true)),
-        lean_fit("c_yaw", "B.6", Form::Poly(1), by(2, true)),
-        FitJob {
-            quantity: "c_D",
-            against: "speed, m/s",
-            equation: "6.1",
-            form: Form::ExpSaturation,
-            x: &v,
-            y: cd,
-            segment: "final AIM segment with |lean| < 20 deg",
-        },
-    ];
     // The fits are independent (the nonlinear ones iterate): in parallel,
     // reported in this order.
-    let mut out: Vec<FitReport> = jobs.par_iter().map(FitJob::run).collect();
+    let mut out: Vec<FitReport> = CURVES.par_iter().map(|c| c.report(samples)).collect();
     // B.3 degenerates on a lift that hardly varies with lean or is concave
     // (a ~ -c, b -> 0; a singular Jacobian or bounds far wider than the
     // coefficients): then a quadratic in lean is the reported curve, in
@@ -446,51 +543,60 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     if let Some(i) = out.iter().position(|r| r.equation == "B.3")
         && let Some(why) = out[i].failed.clone()
     {
-        let mut quadratic = lean_fit(
-            "c_L",
-            "quadratic (B.3 degenerate)",
-            Form::Poly(2),
-            by(2, false),
-        )
-        .run();
+        let mut quadratic = LIFT_STAND_IN.report(samples);
         quadratic.stand_in = Some(format!("B.3 ({}): {why}", out[i].form));
         out[i] = quadratic;
+    }
+    // The side force is not identified: the sideslip closure makes it zero
+    // at every sample (per_sample). Its fit would be a curve of ~1e-5
+    // with a band as narrow, which a reader would take for a measured
+    // c_Y = 0; on simulated races the applied c_Y is ~0.016 off it.
+    for r in out.iter_mut().filter(|r| r.quantity == "c_Y") {
+        r.failed = Some(C_Y_NOT_IDENTIFIED.into());
+        r.band.clear();
+        r.band_correlated.clear();
     }
     out
 }
 
-/// One curve to fit: what against what, in which form, over which samples.
-struct FitJob<'a> {
-    quantity: &'static str,
-    against: &'static str,
-    equation: &'static str,
-    form: Form,
-    x: &'a [f64],
-    y: Vec<f64>,
-    segment: &'a str,
+/// Why c_Y has no curve: the closure that stands in for the heading.
+pub const C_Y_NOT_IDENTIFIED: &str = "not identified: the telemetry has no heading, and the sideslip closure that stands in for it takes the side force as zero at every sample";
+
+/// The prepared samples of a lap with the sensor zeros estimated and taken
+/// off, and what every sample's AIM solve needs besides the bike.
+#[derive(Clone, Debug)]
+pub struct Preparation {
+    /// The prepared samples.
+    pub prepared: Vec<Prepared>,
+    /// The sensor zeros estimated and taken off.
+    pub zeros: SensorZeros,
+    /// Distance ridden per sample, m.
+    pub distance: Vec<f64>,
+    /// chi = dphi/dv per sample, rad per m/s.
+    pub chi: Vec<f64>,
 }
 
-impl FitJob<'_> {
-    fn run(&self) -> FitReport {
-        fit_report(
-            self.quantity,
-            self.against,
-            self.equation,
-            self.form,
-            self.x,
-            &self.y,
-            self.segment,
-        )
-    }
+/// Shifts of the estimated sensor zeros (in their logger units), for the
+/// error budget: the zero taken off is the estimate plus this, as if the
+/// estimate were off by as much. Zero for the identification itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ZeroShift {
+    /// Steering angle aSteer, deg.
+    pub a_steer: f64,
+    /// Vertical accelerometer IMU_AccZ, m/s^2.
+    pub imu_acc_z: f64,
 }
 
-/// Identifies the AIM loads of `tel`.
-pub fn identify(
+/// Prepares `tel` for the AIM solve (`identify::prep`, two passes for the
+/// tyres' deflection) and estimates and takes off the steering angle's and
+/// the vertical accelerometer's zeros (each off by `shift`).
+pub fn preparation(
     tel: &Telemetry,
     bike: &Bike,
     setup: &LoggerSetup,
     driveline: &Driveline,
-) -> Result<Identification, IdentifyError> {
+    shift: &ZeroShift,
+) -> Result<Preparation, IdentifyError> {
     // Two passes: the tyres' radial deflection sets where the closure puts
     // the wheels (8 mm at the rear change the longitudinal force inferred
     // from the drive torque by ~2 %), and it follows from the loads, which
@@ -499,7 +605,10 @@ pub fn identify(
     let first = prep::prepare(tel, &bike.model, setup, driveline)?;
     // The steering angle's zero from the first pass's straights, taken off
     // before the second pass (the closure and the slip angles use it).
-    let a_steer = zeros::steering(tel, &first);
+    let mut a_steer = zeros::steering(tel, &first);
+    if a_steer.not_estimated.is_none() {
+        a_steer.value += shift.a_steer;
+    }
     let corrected = zeros::without_steering_zero(tel, &a_steer);
     let tel = &corrected;
     let mut ellipse = None;
@@ -519,7 +628,10 @@ pub fn identify(
         .collect();
     let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
     // The vertical accelerometer's zero, from the straights.
-    let imu_acc_z = zeros::accelerometer_z(tel, &prepared, &bike.model);
+    let mut imu_acc_z = zeros::accelerometer_z(tel, &prepared, &bike.model);
+    if imu_acc_z.not_estimated.is_none() {
+        imu_acc_z.value += shift.imu_acc_z;
+    }
     zeros::take_off_accelerometer_z(&mut prepared, &imu_acc_z);
     let zeros = SensorZeros { a_steer, imu_acc_z };
     // The preparation refuses data shorter than one smoothing window.
@@ -528,24 +640,38 @@ pub fn identify(
     let t: Vec<f64> = prepared.iter().map(|p| p.t).collect();
     let v: Vec<f64> = prepared.iter().map(|p| p.v).collect();
     let lean: Vec<f64> = prepared.iter().map(|p| p.lean).collect();
-    let dist = analysis::path_integral(&t, &v);
+    let distance = analysis::path_integral(&t, &v);
     // chi = (dphi/dt) / (dv/dt) from the smoothed derivatives.
     let dphi = savitzky_golay(&lean, dt, prep::WINDOW_HALF, 3).d1;
-    let mut samples = Vec::with_capacity(n);
-    let mut load_failures = Vec::new();
-    let mut start = WarmStart::default();
-    for (i, p) in prepared.iter().enumerate() {
-        let Some((load, next)) = per_sample_from(bike, p, start) else {
-            load_failures.push(p.t);
-            continue;
-        };
-        start = next;
-        let chi = analysis::chi_of(dphi[i], p.a);
+    let chi = prepared
+        .iter()
+        .zip(&dphi)
+        .map(|(p, d)| analysis::chi_of(*d, p.a))
+        .collect();
+    Ok(Preparation {
+        prepared,
+        zeros,
+        distance,
+        chi,
+    })
+}
+
+impl Preparation {
+    /// Whether sample `i` lies in the final AIM segment.
+    pub fn in_aim_segment(&self, i: usize) -> bool {
+        let p = &self.prepared[i];
+        aim_segment(p.a, p.v, self.chi[i])
+    }
+
+    /// The AIM sample of prepared sample `i` from its load.
+    fn sample(&self, i: usize, load: &SampleLoad) -> AimSample {
+        let p = &self.prepared[i];
+        let chi = self.chi[i];
         let (cf, cm) = load.coefficients();
-        samples.push(AimSample {
+        AimSample {
             t: p.t,
             lap: p.lap,
-            distance: dist[i],
+            distance: self.distance[i],
             v: p.v,
             a: p.a,
             lean_deg: p.lean.to_degrees(),
@@ -555,7 +681,7 @@ pub fn identify(
                 analysis::chi_group(chi),
                 analysis::lean_group(p.lean)
             ),
-            aim_segment: aim_segment(p.a, p.v, chi),
+            aim_segment: self.in_aim_segment(i),
             force_p: load.aim.force_p.into(),
             moment_p: load.aim.moment_p.into(),
             c_force: cf,
@@ -565,13 +691,93 @@ pub fn identify(
             fz: load.loads.fz,
             fx: load.loads.fx,
             steer_torque: load.loads.steer_torque,
-        });
+        }
     }
+
+    /// Every sample's AIM load, each solve warm-started from the one
+    /// before: the samples, the times of those whose load solve failed,
+    /// and each sample's solution (`None` where it failed).
+    pub fn solve(&self, bike: &Bike) -> (Vec<AimSample>, Vec<f64>, Vec<Option<WarmStart>>) {
+        let n = self.prepared.len();
+        let mut samples = Vec::with_capacity(n);
+        let mut load_failures = Vec::new();
+        let mut solutions = Vec::with_capacity(n);
+        let mut start = WarmStart::default();
+        for (i, p) in self.prepared.iter().enumerate() {
+            let Some((load, next)) = per_sample_from(bike, p, start) else {
+                load_failures.push(p.t);
+                solutions.push(None);
+                continue;
+            };
+            start = next;
+            solutions.push(Some(next));
+            samples.push(self.sample(i, &load));
+        }
+        (samples, load_failures, solutions)
+    }
+
+    /// The AIM samples of the final AIM segment with `bike`, each solve
+    /// started from `starts` (another bike's solutions, [`Self::solve`]),
+    /// in parallel: a neighbouring bike's segment for the error budget.
+    pub fn solve_segment(&self, bike: &Bike, starts: &[Option<WarmStart>]) -> Vec<AimSample> {
+        use rayon::prelude::*;
+        (0..self.prepared.len())
+            .into_par_iter()
+            .filter(|&i| self.in_aim_segment(i))
+            .filter_map(|i| {
+                let start = starts.get(i).copied().flatten()?;
+                let (load, _) = per_sample_from(bike, &self.prepared[i], start)?;
+                Some(self.sample(i, &load))
+            })
+            .collect()
+    }
+}
+
+/// Identifies the AIM loads of `tel`.
+pub fn identify(
+    tel: &Telemetry,
+    bike: &Bike,
+    setup: &LoggerSetup,
+    driveline: &Driveline,
+) -> Result<Identification, IdentifyError> {
+    Ok(identify_prepared(tel, bike, setup, driveline, &ZeroShift::default())?.0)
+}
+
+/// [`identify`] with the estimated zeros shifted by `shift`, and the
+/// preparation and every sample's solution, for the error budget.
+pub fn identify_prepared(
+    tel: &Telemetry,
+    bike: &Bike,
+    setup: &LoggerSetup,
+    driveline: &Driveline,
+    shift: &ZeroShift,
+) -> Result<(Identification, Preparation, Vec<Option<WarmStart>>), IdentifyError> {
+    let prep = preparation(tel, bike, setup, driveline, shift)?;
+    let (samples, load_failures, solutions) = prep.solve(bike);
     let fits = fits(&samples);
-    Ok(Identification {
+    let id = Identification {
         samples,
         fits,
-        sensor_zeros: zeros,
+        sensor_zeros: prep.zeros.clone(),
         load_failures,
-    })
+        budget: None,
+    };
+    Ok((id, prep, solutions))
+}
+
+/// [`identify`] with the error budget of `tolerances` ([`crate::budget`]):
+/// every curve's total band and budget in its report, and the budget's
+/// sources in [`Identification::budget`]. `team` is the bike the
+/// identification knows.
+pub fn identify_with_budget(
+    tel: &Telemetry,
+    team: &runtime::team::TeamBike,
+    tolerances: &model_spec::tolerances::Tolerances,
+) -> Result<Identification, IdentifyError> {
+    let (setup, driveline) = prep::logger_and_driveline(team).map_err(IdentifyError::Bike)?;
+    let (mut id, prep, solutions) =
+        identify_prepared(tel, &team.bike, &setup, &driveline, &ZeroShift::default())?;
+    let summary = crate::budget::budget(tel, team, tolerances, &mut id, &prep, &solutions);
+    id.budget = Some(summary);
+    Ok(id)
 }

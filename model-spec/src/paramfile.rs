@@ -75,7 +75,7 @@ pub struct FileTable {
 }
 
 /// A parsed parameter file.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ParamFile {
     /// Parameters in file order.
     pub params: Vec<FileParam>,

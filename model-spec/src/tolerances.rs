@@ -6,10 +6,21 @@
 //! not tested on the very parameters it assumes (issue 11, "no inverse
 //! crime").
 //!
+//! The optional `[sensor_zeros]` table gives, per logger channel, the
+//! spread of its zero error (an absolute quantity in any unit of the
+//! channel's dimension) and, for a channel whose zero the identification
+//! estimates from the data, the spread left after the estimate
+//! (`estimated_sd`). The identification's error budget propagates both
+//! kinds of entry into its bands.
+//!
 //! ```toml
 //! [tolerances]
 //! m_C = { sd = "1.5 kg", source = "two scales, 0.5 kg each, and the fuel load" }
 //! tyre_H_c_z = { sd = "8 %", source = "pressure and temperature" }
+//!
+//! [sensor_zeros]
+//! IMU_AccX = { sd = "0.05 m/s^2", source = "accelerometer zero spread" }
+//! aSteer = { sd = "0.1 deg", estimated_sd = "0.01 deg", source = "zeroed on the straights" }
 //! ```
 
 use std::collections::BTreeMap;
@@ -29,8 +40,38 @@ struct RawTolerance {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
+struct RawZero {
+    sd: String,
+    estimated_sd: Option<String>,
+    source: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawFile {
     tolerances: BTreeMap<Spanned<String>, Spanned<RawTolerance>>,
+    #[serde(default)]
+    sensor_zeros: BTreeMap<Spanned<String>, Spanned<RawZero>>,
+}
+
+/// The spread of one logger channel's zero error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ZeroTolerance {
+    /// Channel name (Table 5.1, GPS or IMU).
+    pub channel: String,
+    /// One standard deviation of the zero, SI.
+    pub sd: f64,
+    /// The spread left when the identification estimates this zero from
+    /// the data, SI (`None`: it is never estimated).
+    pub estimated_sd: Option<f64>,
+    /// The dimension of both.
+    pub dim: Dim,
+    /// `sd` as written.
+    pub written: String,
+    /// Where the figures come from.
+    pub source: String,
+    /// Span of the name in the file.
+    pub span: std::ops::Range<usize>,
 }
 
 /// One standard deviation.
@@ -77,6 +118,8 @@ impl Tolerance {
 pub struct Tolerances {
     /// Tolerances in file order.
     pub entries: Vec<Tolerance>,
+    /// Sensor zero spreads in file order.
+    pub zeros: Vec<ZeroTolerance>,
     path: String,
     src: String,
 }
@@ -127,12 +170,63 @@ impl Tolerances {
                 }),
             }
         }
+        let mut zeros = Vec::new();
+        for (k, v) in &raw.sensor_zeros {
+            let at = (v.span().start, v.span().len()).into();
+            let quantity = |text: &str| match parse_quantity(text.trim()) {
+                Ok(q) if q.si > 0.0 => Ok(q),
+                Ok(_) => Err(Problem::Invalid {
+                    message: format!("zero spread of `{}` must be positive", k.get_ref()),
+                    at,
+                    label: "not positive".into(),
+                }),
+                Err(e) => Err(Problem::BadQuantity {
+                    text: text.trim().to_string(),
+                    reason: e.to_string(),
+                    at,
+                }),
+            };
+            let raw = v.get_ref();
+            let sd = quantity(&raw.sd);
+            let estimated = raw.estimated_sd.as_deref().map(quantity).transpose();
+            match (sd, estimated) {
+                (Ok(sd), Ok(est)) => {
+                    if let Some(e) = &est
+                        && e.dim != sd.dim
+                    {
+                        problems.push(Problem::Invalid {
+                            message: format!(
+                                "`{}`: estimated_sd is in {} but sd is in {}",
+                                k.get_ref(),
+                                e.dim,
+                                sd.dim
+                            ),
+                            at,
+                            label: format!("needs {}", sd.dim),
+                        });
+                        continue;
+                    }
+                    zeros.push(ZeroTolerance {
+                        channel: k.get_ref().clone(),
+                        sd: sd.si,
+                        estimated_sd: est.map(|e| e.si),
+                        dim: sd.dim,
+                        written: raw.sd.trim().to_string(),
+                        source: raw.source.clone(),
+                        span: k.span(),
+                    })
+                }
+                (Err(p), _) | (_, Err(p)) => problems.push(p),
+            }
+        }
         if !problems.is_empty() {
             return Err(fail(problems));
         }
         entries.sort_by_key(|t| t.span.start);
+        zeros.sort_by_key(|t| t.span.start);
         Ok(Tolerances {
             entries,
+            zeros,
             path: path.into(),
             src: src.into(),
         })
@@ -170,6 +264,41 @@ impl Tolerances {
                         });
                     }
                 }
+            }
+        }
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(SpecError::new(&self.path, &self.src, problems))
+        }
+    }
+
+    /// Checks every sensor zero against the channels that exist (`known`:
+    /// names with the dimension of their logger unit), as [`Self::check`]
+    /// does the parameters.
+    pub fn check_zeros(&self, known: &[(&str, Dim)]) -> Result<(), Box<SpecError>> {
+        let mut problems = Vec::new();
+        for z in &self.zeros {
+            let at = (z.span.start, z.span.len()).into();
+            match known.iter().find(|k| k.0 == z.channel) {
+                None => problems.push(Problem::Invalid {
+                    message: format!("unknown channel `{}`", z.channel),
+                    at,
+                    label: crate::validate::closest(
+                        &z.channel,
+                        known.iter().map(|k| k.0),
+                        "channel",
+                    ),
+                }),
+                Some((_, dim)) if *dim != z.dim => problems.push(Problem::Invalid {
+                    message: format!(
+                        "the zero spread of `{}` is in {} but the channel is in {dim}",
+                        z.channel, z.dim
+                    ),
+                    at,
+                    label: format!("needs {dim}"),
+                }),
+                Some(_) => {}
             }
         }
         if problems.is_empty() {
@@ -236,5 +365,38 @@ mod tests {
             text.contains("is in kg but the parameter is in m"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn sensor_zeros_are_read_in_si_and_checked_against_the_channels() {
+        let t = Tolerances::parse(
+            "[tolerances]\n[sensor_zeros]\nIMU_AccX = { sd = \"0.05 m/s^2\", source = \"s\" }\naSteer = { sd = \"0.1 deg\", estimated_sd = \"0.01 deg\", source = \"s\" }\n",
+            "t.toml",
+        )
+        .unwrap();
+        assert_eq!(t.zeros.len(), 2);
+        assert_eq!(t.zeros[0].channel, "IMU_AccX");
+        assert_eq!(t.zeros[0].sd, 0.05);
+        assert_eq!(t.zeros[0].estimated_sd, None);
+        assert!((t.zeros[1].sd - 0.1f64.to_radians()).abs() < 1e-15);
+        assert!((t.zeros[1].estimated_sd.unwrap() - 0.01f64.to_radians()).abs() < 1e-15);
+        let acc = parse_quantity("1 m/s^2").unwrap().dim;
+        t.check_zeros(&[("IMU_AccX", acc), ("aSteer", Dim::ANGLE)])
+            .unwrap();
+        let e = t
+            .check_zeros(&[("IMU_AccY", acc), ("aSteer", acc)])
+            .unwrap_err();
+        let text = format!("{:?}", miette::Report::new(*e));
+        assert!(text.contains("unknown channel `IMU_AccX`"), "{text}");
+        assert!(text.contains("IMU_AccY"), "{text}");
+        assert!(text.contains("but the channel is in"), "{text}");
+        let e = Tolerances::parse(
+            "[tolerances]\n[sensor_zeros]\naLean = { sd = \"0 deg\", source = \"s\" }\nx = { sd = \"1 mm\", estimated_sd = \"1 kg\", source = \"s\" }\n",
+            "t.toml",
+        )
+        .unwrap_err();
+        let text = format!("{:?}", miette::Report::new(*e));
+        assert!(text.contains("must be positive"), "{text}");
+        assert!(text.contains("estimated_sd is in kg"), "{text}");
     }
 }

@@ -205,10 +205,11 @@ fn thin(s: &[AimSample], max: usize) -> impl Iterator<Item = &AimSample> {
     s.iter().step_by((s.len() / max.max(1)).max(1))
 }
 
-/// The fitted curve with its 95 % confidence bands as five series: the
-/// band for correlated residuals (red) and the one for independent
-/// residuals (grey) first, so that the curve is drawn over them.
-fn fit_series(f: &FitReport, name: String) -> [Series; 5] {
+/// The fitted curve with its 95 % bands as series: the total band of the
+/// error budget (blue, when there is one), the band for correlated
+/// residuals (red) and the one for independent residuals (grey) first, so
+/// that the curve is drawn over them.
+fn fit_series(f: &FitReport, name: String) -> Vec<Series> {
     let edge = |band: &[[f64; 4]], k: usize| band.iter().map(|b| (b[0], b[k])).collect();
     let pair = |band: &[[f64; 4]], label: &str, colour: &'static str| {
         [
@@ -232,7 +233,11 @@ fn fit_series(f: &FitReport, name: String) -> [Series; 5] {
         "#e8a0a0",
     );
     let [i1, i2] = pair(&f.band, "95 % band, independent residuals", "#aaa");
-    [
+    let mut out = Vec::new();
+    if !f.band_total.is_empty() {
+        out.extend(pair(&f.band_total, "95 % total band (error budget)", "#8fb3e0"));
+    }
+    out.extend([
         c1,
         c2,
         i1,
@@ -243,7 +248,8 @@ fn fit_series(f: &FitReport, name: String) -> [Series; 5] {
             line: true,
             colour: "#000",
         },
-    ]
+    ]);
+    out
 }
 
 /// The plots as (file name, SVG).
@@ -337,7 +343,10 @@ pub fn plots(id: &Identification) -> Vec<(String, String)> {
     out.push((
         "drag_speed.svg".into(),
         svg_plot(
-            "Drag coefficient vs speed (Fig. 6.2; fit: |lean| < 20 deg)",
+            &format!(
+                "Drag coefficient vs speed (Fig. 6.2; fit: |lean| < {} deg)",
+                identify::pipeline::EQ_6_1_LEAN_DEG
+            ),
             "speed, m/s",
             "c_D (A_x = 1 m^2)",
             &series,
@@ -456,10 +465,75 @@ pub fn index_html(
             f.samples
         );
     }
-    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them, for independent residuals. The residuals are correlated from sample to sample; the second bounds and the red bands take that in (Morelli and Klein's correction with Newey-West weights; on simulated races the red band of c_D against lean held the truth at 98 of 99 checkpoints, the grey one at 24). Neither covers errors common to all samples, in particular the bike's parameters (known to their tolerances, they move lift, roll, pitch and yaw well beyond both bands: README, section The true bike), sensor zero offsets and the sideslip closure (the side force is taken as zero, c_Y = 0, because the telemetry has no heading; on a simulated lap that closure alone moves c_L by ~0.015, c_roll by ~0.006 and c_pitch, c_yaw by ~0.002 at large lean).</p><h2>Figures</h2>");
+    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them, for independent residuals. The residuals are correlated from sample to sample; the second bounds and the red bands take that in (Morelli and Klein's correction with Newey-West weights). Neither covers errors common to all samples: the bike's parameters, known only to their tolerances, and the sensors' zeros. The blue band is the total one: the red band and every source of the error budget below, each moved by one standard deviation (first order, sources independent). The side force c_Y is not identified: the telemetry has no heading, and the sideslip closure that stands in for it takes the side force as zero at every sample, so no c_Y curve is reported.</p>");
+    budget_tables(&mut h, id);
+    h.push_str("<h2>Figures</h2>");
     for (name, _) in plots {
         let _ = write!(h, "<img src=\"{name}\" alt=\"{name}\">");
     }
     h.push_str("</body></html>\n");
     h
+}
+
+/// The error budget's tables: per curve at its checkpoints the regression
+/// and total half-widths and the largest sources, and the sensitivity
+/// table (per source, its half-width of each curve at the middle
+/// checkpoint: which parameter to measure better).
+fn budget_tables(h: &mut String, id: &Identification) {
+    let Some(b) = &id.budget else {
+        h.push_str("<p>No error budget was made (--no-budget).</p>");
+        return;
+    };
+    let _ = write!(
+        h,
+        "<h2>Error budget</h2><p>Tolerances: {}; {} sources. Half-widths are 95 %; a share is the part of the total variance.</p>",
+        esc(&b.file),
+        b.sources.len()
+    );
+    for l in &b.left_out {
+        let _ = write!(h, "<p>Left out: {}</p>", esc(l));
+    }
+    h.push_str("<table><tr><th>curve</th><th>at</th><th>value</th><th>regression &plusmn;</th><th>total &plusmn;</th><th>largest sources (half-width, share)</th></tr>");
+    for f in id.fits.iter().filter(|f| !f.error_budget.is_empty()) {
+        for c in &f.error_budget {
+            let top: Vec<String> = c
+                .contributions
+                .iter()
+                .take(4)
+                .map(|k| format!("{} {:.4} ({:.0} %)", esc(&k.source), k.half_width, 100.0 * k.share))
+                .collect();
+            let _ = write!(
+                h,
+                "<tr><td>{} (Eq. {})</td><td>{}{}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td style=\"text-align:left\">{}</td></tr>",
+                esc(&f.quantity),
+                esc(&f.equation),
+                c.x,
+                if c.extrapolated { " (beyond the samples)" } else { "" },
+                c.value,
+                c.regression,
+                c.total,
+                top.join(", ")
+            );
+        }
+    }
+    h.push_str("</table><h3>Sensitivity: each source's 95 % half-width at 0.4 rad (Eq. 6.1: 50 m/s)</h3><table><tr><th>source</th><th>sd</th>");
+    let curves: Vec<&FitReport> = id.fits.iter().filter(|f| f.error_budget.len() == 3).collect();
+    for f in &curves {
+        let _ = write!(h, "<th>{} ({})</th>", esc(&f.quantity), esc(&f.equation));
+    }
+    h.push_str("</tr>");
+    for s in &b.sources {
+        let _ = write!(h, "<tr><td style=\"text-align:left\">{} ({})</td><td>{}</td>", esc(&s.name), esc(&s.kind), esc(&s.written));
+        for f in &curves {
+            let c = &f.error_budget[1];
+            match c.contributions.iter().find(|k| k.source == s.name) {
+                Some(k) => {
+                    let _ = write!(h, "<td>{:.4} ({:.0} %)</td>", k.half_width, 100.0 * k.share);
+                }
+                None => h.push_str("<td>-</td>"),
+            }
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</table>");
 }

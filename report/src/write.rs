@@ -123,6 +123,7 @@ pub fn write_report(
             "times_s": id.load_failures,
         },
         "fits": id.fits,
+        "error_budget": id.budget,
     });
     let plots = figures::plots(id);
     // The tables are written while the figures are rasterised (a race's

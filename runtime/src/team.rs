@@ -124,6 +124,76 @@ pub fn team_bike(over: Option<&ParamFile>) -> Result<TeamBike, TeamError> {
     Ok(TeamBike { bike, forces, used })
 }
 
+/// The shipped tolerances of the parameters and the sensor zeros (what a
+/// team knows of each value: `model_spec::tolerances`): the simulator draws
+/// a race's true bike within them, the identification's error budget
+/// carries them into its bands.
+pub const TOLERANCES_FILE: &str = include_str!("../../model-spec/racebike-tolerances.toml");
+/// How messages name it.
+pub const TOLERANCES_LABEL: &str = "model-spec/racebike-tolerances.toml";
+
+impl TeamBike {
+    /// Every parameter in use with its dimension (the spec's and the
+    /// force-element file's), as a tolerance file is checked against.
+    pub fn dims(&self) -> Vec<(&str, Dim)> {
+        let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
+            .expect("the shipped spec parses (tested)");
+        self.used
+            .iter()
+            .filter_map(|u| {
+                let dim = spec
+                    .params
+                    .iter()
+                    .find(|p| p.name == u.name)
+                    .map(|p| p.dim)
+                    .or_else(|| {
+                        self.forces
+                            .params
+                            .iter()
+                            .find(|p| p.name == u.name)
+                            .map(|p| p.dim)
+                    })?;
+                Some((u.name.as_str(), dim))
+            })
+            .collect()
+    }
+
+    /// This bike with parameter `name` (of the multibody spec or the
+    /// force-element file) at `value` (SI), the rest as they are: a
+    /// neighbouring bike, for sensitivities.
+    pub fn with_value(&self, name: &str, value: f64) -> Result<TeamBike, TeamError> {
+        let mut values = self.bike.model.params().to_array();
+        let mut forces = self.forces.clone();
+        let source = format!("{name} set to {value:e} (SI)");
+        if let Some(k) = Params::NAMES.iter().position(|n| *n == name) {
+            values[k] = value;
+        } else if let Some(p) = forces.params.iter_mut().find(|p| p.name == name) {
+            p.value = value;
+            p.source = source.clone();
+        } else {
+            return Err(TeamError::Shipped(format!("no parameter `{name}`")));
+        }
+        let model = Model::new(Params::from_array(&values)).map_err(|e| TeamError::Model {
+            file: source.clone(),
+            source: e,
+        })?;
+        let bike = Bike::from_file_and_model(&forces, model).map_err(TeamError::File)?;
+        let used = self
+            .used
+            .iter()
+            .map(|u| match u.name == name {
+                true => UsedParam {
+                    value,
+                    source: source.clone(),
+                    ..u.clone()
+                },
+                false => u.clone(),
+            })
+            .collect();
+        Ok(TeamBike { bike, forces, used })
+    }
+}
+
 fn over_path(f: &ParamFile) -> String {
     f.path().to_string()
 }

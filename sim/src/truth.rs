@@ -14,10 +14,7 @@ use rand_distr::{Distribution, StandardNormal};
 use runtime::team::{TeamBike, TeamError, UsedParam, team_bike};
 use serde::Serialize;
 
-/// The shipped tolerance file.
-pub const TOLERANCES_FILE: &str = include_str!("../../model-spec/racebike-tolerances.toml");
-/// How messages name it.
-pub const TOLERANCES_LABEL: &str = "model-spec/racebike-tolerances.toml";
+pub use runtime::team::{TOLERANCES_FILE, TOLERANCES_LABEL};
 
 /// Draws are truncated at this many standard deviations (a drawn mass or
 /// stiffness stays positive and a drawn bike stays a plausible one).
@@ -69,7 +66,7 @@ pub fn drawn_bike(
 ) -> Result<(TeamBike, Vec<DrawnParam>), TruthError> {
     let nominal = team_bike(None)?;
     tolerances
-        .check(&dims(&nominal))
+        .check(&nominal.dims())
         .map_err(TruthError::Tolerances)?;
     let drawn = draw(tolerances, &nominal.used, seed);
     let mut overlay = String::from("[parameters]\n");
@@ -134,30 +131,6 @@ pub fn draw(tolerances: &Tolerances, used: &[UsedParam], seed: u64) -> Vec<Drawn
         .collect()
 }
 
-/// The parameters a tolerance may name, with their dimensions.
-fn dims(bike: &TeamBike) -> Vec<(&str, model_spec::units::Dim)> {
-    let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
-        .expect("the shipped spec parses (tested)");
-    bike.used
-        .iter()
-        .filter_map(|u| {
-            let dim = spec
-                .params
-                .iter()
-                .find(|p| p.name == u.name)
-                .map(|p| p.dim)
-                .or_else(|| {
-                    bike.forces
-                        .params
-                        .iter()
-                        .find(|p| p.name == u.name)
-                        .map(|p| p.dim)
-                })?;
-            Some((u.name.as_str(), dim))
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,7 +143,7 @@ mod tests {
     fn draws_follow_the_tolerances() {
         let tolerances = shipped_tolerances().unwrap();
         let nominal = team_bike(None).unwrap();
-        tolerances.check(&dims(&nominal)).unwrap();
+        tolerances.check(&nominal.dims()).unwrap();
         let n = 400;
         let draws: Vec<Vec<DrawnParam>> = (0..n)
             .map(|s| draw(&tolerances, &nominal.used, s))

@@ -10,27 +10,52 @@ use identify::fallback;
 use identify::prep::{NEEDED_FOR, REQUIRED};
 use identify::representative::representative_lap;
 use model_spec::paramfile::ParamFile;
-use runtime::team::{TeamBike, TeamError, UsedParam, team_bike};
+use model_spec::tolerances::Tolerances;
+use model_spec::units::{Dim, parse_unit};
+use runtime::team::{TOLERANCES_FILE, TOLERANCES_LABEL, TeamBike, TeamError, UsedParam, team_bike};
 use telemetry::gates::Severity;
 use telemetry::{ChannelMap, TelemetryError};
 
 use super::staged::Staged;
 
-/// Identifies `telemetry` (with an optional channel map and the team's
-/// parameter file) into `out`, all or nothing. Fails (nothing written) when
-/// the file is implausible, no sample lies in the final AIM segment or a
-/// drag fit fails, unless `force`, which writes the report with those
-/// problems at its top.
-pub fn run(
-    telemetry: Option<&Path>,
-    map: Option<&Path>,
-    params: Option<&Path>,
-    out: Option<&Path>,
-    force: bool,
-) -> Result<()> {
+/// How `identify` runs, beside the telemetry.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options<'a> {
+    /// Channel map for other naming schemes.
+    pub map: Option<&'a Path>,
+    /// The team's parameter file.
+    pub params: Option<&'a Path>,
+    /// Output directory.
+    pub out: Option<&'a Path>,
+    /// Write the report despite problems.
+    pub force: bool,
+    /// The team's tolerance file (default: the shipped one).
+    pub tolerances: Option<&'a Path>,
+    /// Make the error budget.
+    pub budget: bool,
+}
+
+/// Identifies `telemetry` (with an optional channel map, the team's
+/// parameter file and its tolerances) into `out`, all or nothing. Fails
+/// (nothing written) when the file is implausible, no sample lies in the
+/// final AIM segment or a drag fit fails, unless `force`, which writes the
+/// report with those problems at its top.
+pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
+    let Options {
+        map,
+        params,
+        out,
+        force,
+        ..
+    } = *options;
     let (file, out) = paths(telemetry, out)?;
-    // The team's parameters first: a bad file fails before a race is read.
+    // The team's parameters and tolerances first: a bad file fails before
+    // a race is read.
     let team = team(params)?;
+    let tolerances = match options.budget {
+        true => Some(tolerances(options.tolerances, &team)?),
+        false => None,
+    };
     let stage = Staged::new(&out)?;
     let started = Instant::now();
     // `-` is standard input; any format and encoding a logger writes is read.
@@ -63,7 +88,11 @@ pub fn run(
         println!("  {note}");
     }
     let (lap, averaging) = representative_lap(&tel).map_err(|e| miette!("{name}: {e}"))?;
-    let id = identify::identify(&lap, bike, &setup, &driveline).map_err(|e| miette!("{e}"))?;
+    let id = match &tolerances {
+        Some(t) => identify::identify_with_budget(&lap, &team, t),
+        None => identify::identify(&lap, bike, &setup, &driveline),
+    }
+    .map_err(|e| miette!("{e}"))?;
     let problems = id.problems();
     forced.extend(problems.iter().cloned());
     if !problems.is_empty() && !force {
@@ -250,7 +279,47 @@ fn print_result(
         if let Some(why) = &fr.stand_in {
             println!("           stands in for {why}");
         }
+        if let Some(line) = budget_line(fr) {
+            println!("           {line}");
+        }
     }
+    if let Some(b) = &id.budget {
+        println!(
+            "  error budget: {} sources of {}{}",
+            b.sources.len(),
+            b.file,
+            match b.left_out.len() {
+                0 => String::new(),
+                n => format!("; {n} left out (coefficients.json, error_budget)"),
+            }
+        );
+    }
+}
+
+/// One fit's error budget as the terminal shows it: the total 95 %
+/// half-width at each checkpoint with the regression's, and the largest
+/// source at the middle one.
+fn budget_line(fr: &identify::FitReport) -> Option<String> {
+    let mid = fr.error_budget.get(1)?;
+    let unit = if fr.against.starts_with("speed") { "m/s" } else { "rad" };
+    let at: Vec<String> = fr
+        .error_budget
+        .iter()
+        .map(|c| format!("+-{:.4} at {} {unit}", c.total, c.x))
+        .collect();
+    let top: Vec<String> = mid
+        .contributions
+        .iter()
+        .take(3)
+        .map(|c| format!("{} {:.0} %", c.source, 100.0 * c.share))
+        .collect();
+    Some(format!(
+        "total 95 %: {} (regression +-{:.4} at {} {unit}); largest there: {}",
+        at.join(", "),
+        mid.regression,
+        mid.x,
+        top.join(", ")
+    ))
 }
 
 /// The required channels of `bytes`, with stand-ins for those the file
@@ -360,6 +429,30 @@ fn team(params: Option<&Path>) -> Result<TeamBike> {
         TeamError::File(e) => miette::Report::new(*e),
         e => miette!("{e}"),
     })
+}
+
+/// The tolerance file of `--tolerances` or the shipped one, checked
+/// against the bike's parameters and the logger's channels (errors name
+/// its file, line and column).
+fn tolerances(path: Option<&Path>, team: &TeamBike) -> Result<Tolerances> {
+    let parsed = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .into_diagnostic()
+                .wrap_err_with(|| format!("cannot read {}", p.display()))?;
+            Tolerances::parse(&text, &p.display().to_string())
+        }
+        None => Tolerances::parse(TOLERANCES_FILE, TOLERANCES_LABEL),
+    }
+    .map_err(|e| miette::Report::new(*e))?;
+    parsed.check(&team.dims()).map_err(|e| miette::Report::new(*e))?;
+    let channels: Vec<(&str, Dim)> = telemetry::channels::all()
+        .filter_map(|c| Some((c.name, parse_unit(c.unit).ok()?.1)))
+        .collect();
+    parsed
+        .check_zeros(&channels)
+        .map_err(|e| miette::Report::new(*e))?;
+    Ok(parsed)
 }
 
 /// Every parameter the identification used, for coefficients.json.

@@ -2,6 +2,7 @@
 //! them, the interpreter path, and a second model through it.
 
 mod architecture;
+mod budget;
 mod cli;
 mod common;
 mod curves;

@@ -237,10 +237,21 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     let (lap, averaging) = representative_lap(&tel).unwrap();
     assert!(averaging.laps_used.len() >= 2, "{averaging:?}");
     let id = identify::identify(&lap, &race.bike, &setup, &driveline).unwrap();
-    // Every fit reported as a result determines its coefficients (bounds
-    // within ten times their size); a stand-in for B.3 replaces a B.3 the
-    // data do not determine. Samples the load solve could not do are counted.
+    // Every nonlinear fit reported as a result determines its coefficients
+    // (bounds within ten times their size; a polynomial is linear in them
+    // and determined as a curve however small a coefficient: its band is
+    // finite); a stand-in for B.3 replaces a B.3 the data do not
+    // determine. Samples the load solve could not do are counted.
     for f in id.fits.iter().filter(|f| f.failed.is_none()) {
+        assert!(
+            f.band.iter().all(|b| b.iter().all(|v| v.is_finite())) && !f.band.is_empty(),
+            "{} {}",
+            f.quantity,
+            f.equation
+        );
+        if f.coefficients.first().is_some_and(|(n, _)| n == "p1") {
+            continue;
+        }
         for ((n, c), (lo, hi)) in f.coefficients.iter().zip(&f.bounds) {
             assert!(
                 0.5 * (hi - lo) < 10.0 * c.abs().max(1e-9),

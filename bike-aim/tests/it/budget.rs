@@ -1,0 +1,133 @@
+//! The error budget (identify::budget) on the shared race, each source
+//! checked against an independent route: the air's two sources against the
+//! ideal gas law (a coefficient is a force over the dynamic pressure), the
+//! longitudinal accelerometer's zero against Newton's law on the whole bike
+//! (a zero of d on the chassis' specific force is a force of M d), the
+//! segment route against a whole identification of the moved bike.
+
+use identify::budget::Checkpoint;
+use identify::prep::REQUIRED;
+use identify::representative::representative_lap;
+use model_spec::tolerances::Tolerances;
+use runtime::team::team_bike;
+use telemetry::{ChannelMap, read_csv};
+
+/// A few sources of each route and kind.
+const TOLERANCES: &str = r#"
+[tolerances]
+air_temperature = { sd = "2 K", source = "test" }
+air_pressure = { sd = "300 Pa", source = "test" }
+m_C = { sd = "1.5 kg", source = "test" }
+r_cH = { sd = "2 mm", source = "test" }
+
+[sensor_zeros]
+IMU_AccX = { sd = "0.05 m/s^2", source = "test" }
+aSteer = { sd = "0.1 deg", estimated_sd = "0.02 deg", source = "test" }
+"#;
+
+/// The change of a checkpoint's curve that `source` makes.
+fn change(c: &Checkpoint, source: &str) -> f64 {
+    c.contributions
+        .iter()
+        .find(|k| k.source == source)
+        .and_then(|k| k.change)
+        .unwrap_or_else(|| panic!("{source} missing at {}", c.x))
+}
+
+#[test]
+fn every_source_moves_the_curves_as_physics_says() {
+    let race = crate::race::sepang();
+    let text = std::fs::read_to_string(race.dir.join("telemetry.csv")).unwrap();
+    let tel = read_csv(&text, "telemetry.csv", &ChannelMap::default(), &REQUIRED).unwrap();
+    let (lap, _) = representative_lap(&tel).unwrap();
+    let team = team_bike(None).unwrap();
+    let tolerances = Tolerances::parse(TOLERANCES, "test.toml").unwrap();
+    let id = identify::identify_with_budget(&lap, &team, &tolerances).unwrap();
+    let summary = id.budget.as_ref().unwrap();
+    assert!(summary.left_out.is_empty(), "{:?}", summary.left_out);
+    let route = |n: &str| {
+        let s = summary.sources.iter().find(|s| s.name == n).unwrap();
+        (s.route.as_str(), s.kind.as_str())
+    };
+    assert_eq!(route("m_C"), ("segment", "parameter"));
+    // The crown radius moves the closure's contacts: the whole route.
+    assert_eq!(route("r_cH"), ("whole", "parameter"));
+    assert_eq!(route("IMU_AccX"), ("whole", "sensor zero"));
+    assert_eq!(route("aSteer"), ("whole", "sensor zero after its estimate"));
+
+    let air = &team.bike.air;
+    let mut curves = 0;
+    for f in id.fits.iter().filter(|f| f.failed.is_none()) {
+        assert_eq!(f.error_budget.len(), 3, "{} {}", f.quantity, f.equation);
+        assert_eq!(f.band_total.len(), f.band.len());
+        curves += 1;
+        for c in &f.error_budget {
+            // Ideal gas: every coefficient scales with T / p.
+            let by_t = c.value * 2.0 / air.temperature;
+            let by_p = c.value * (air.pressure / (air.pressure + 300.0) - 1.0);
+            for (source, want) in [("air_temperature", by_t), ("air_pressure", by_p)] {
+                let got = change(c, source);
+                assert!(
+                    (got - want).abs() < 1e-3 * want.abs() + 1e-9,
+                    "{} {} at {}: {source} moves it by {got:e}, the gas law by {want:e}",
+                    f.quantity,
+                    f.equation,
+                    c.x
+                );
+            }
+            // The total holds the regression and every source.
+            let sum: f64 = c.contributions.iter().map(|k| k.half_width.powi(2)).sum();
+            assert!((c.total - sum.sqrt()).abs() < 1e-12 * c.total.max(1e-12));
+            assert!(c.total >= c.regression);
+            let shares: f64 = c.contributions.iter().map(|k| k.share).sum();
+            assert!((shares - 1.0).abs() < 1e-9, "{shares}");
+        }
+        // The total band is as wide as its checkpoints say, at the band's
+        // own points, and about the fitted curve.
+        for (t, b) in f.band_total.iter().zip(&f.band) {
+            assert!((t[2] - b[2]).abs() < 1e-9 * b[2].abs().max(1.0));
+            assert!(t[1] <= b[2] && b[2] <= t[3]);
+        }
+    }
+    assert!(curves >= 5, "{curves} curves with a budget");
+
+    // Newton on the whole bike: an accelerometer zero d along the chassis'
+    // x axis (forward, upright) reads as M d of forward force on every
+    // body, so the drag coefficient at speed v falls by M d / q(v).
+    let mass: f64 = team.bike.model.body_masses().iter().sum();
+    let drag = id.fits.iter().find(|f| f.equation == "6.1").unwrap();
+    for c in &drag.error_budget {
+        let q = 0.5 * air.density() * c.x * c.x;
+        let want = -mass * 0.05 / q;
+        let got = change(c, "IMU_AccX");
+        assert!(
+            (got - want).abs() < 0.25 * want.abs(),
+            "at {} m/s: IMU_AccX moves c_D by {got:.5}, Newton by {want:.5}",
+            c.x
+        );
+    }
+
+    // The segment route against the whole identification of the moved bike.
+    let sd = 1.5;
+    let moved = team.with_value("m_C", team.bike.model.params().m_C + sd).unwrap();
+    let (setup, driveline) = identify::prep::logger_and_driveline(&moved).unwrap();
+    let whole = identify::identify(&lap, &moved.bike, &setup, &driveline).unwrap();
+    for (f, w) in id.fits.iter().zip(&whole.fits) {
+        if f.failed.is_some() || w.failed.is_some() || f.equation != w.equation {
+            continue;
+        }
+        let curve = identify::pipeline::Curve::of(f).unwrap();
+        for c in &f.error_budget {
+            let coefficients: Vec<f64> = w.coefficients.iter().map(|(_, v)| *v).collect();
+            let want = curve.form.eval(&coefficients, c.x) - c.value;
+            let got = change(c, "m_C");
+            assert!(
+                (got - want).abs() < 0.1 * want.abs() + 2e-4,
+                "{} {} at {}: the segment route moves it by {got:.5}, a whole identification by {want:.5}",
+                f.quantity,
+                f.equation,
+                c.x
+            );
+        }
+    }
+}
