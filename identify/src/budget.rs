@@ -25,10 +25,11 @@
 //!   by ~0.07 mm).
 //! - **whole**: a parameter of the kinematic closure (tyre crown radii, a
 //!   radial stiffness, any geometry), a logger constant, or a sensor zero:
-//!   the whole identification is run again on the perturbed bike or on the
-//!   lap with the channel's zero moved (for aSteer and IMU_AccZ, whose zeros
-//!   the identification estimates, the estimate is moved by the spread left
-//!   after it).
+//!   the lap is prepared again (both passes, the zero estimates) with the
+//!   perturbed bike or with the channel's zero moved (for aSteer and
+//!   IMU_AccZ, whose zeros the identification estimates, the estimate is
+//!   moved by the spread left after it), and its final AIM segment solved
+//!   from the nominal solutions.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -40,8 +41,7 @@ use telemetry::Telemetry;
 
 use crate::fit;
 use crate::pipeline::{
-    AimSample, Curve, FitReport, Identification, Preparation, WarmStart, ZeroShift,
-    identify_prepared,
+    AimSample, Curve, FitReport, Identification, Preparation, WarmStart, ZeroShift, preparation,
 };
 use crate::prep::logger_and_driveline;
 
@@ -176,10 +176,12 @@ pub fn budget(
     solutions: &[Option<WarmStart>],
 ) -> BudgetSummary {
     let mut left_out = Vec::new();
+    // The whole route prepares the lap again; its final AIM segment is
+    // solved from the nominal solutions, as the segment route's.
     let whole = |tel: &Telemetry, t: &TeamBike, shift: &ZeroShift| {
         let (setup, driveline) = logger_and_driveline(t)?;
-        identify_prepared(tel, &t.bike, &setup, &driveline, shift)
-            .map(|r| r.0.samples)
+        preparation(tel, &t.bike, &setup, &driveline, shift)
+            .map(|p| p.solve_segment(&t.bike, solutions))
             .map_err(|e| e.to_string())
     };
     // Parameters.
