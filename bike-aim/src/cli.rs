@@ -120,6 +120,11 @@ pub enum Command {
         /// Leave the error budget out (no total bands; ~5x faster).
         #[arg(long)]
         no_budget: bool,
+        /// How the lateral balance is closed: the trajectory
+        /// reconstruction's heading (c_Y identified), or the sideslip
+        /// closure (c_Y = 0 assumed, the earlier route, for comparison).
+        #[arg(long, value_enum, default_value = "reconstruction")]
+        method: Method,
     },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
@@ -129,6 +134,16 @@ pub enum Command {
         #[arg(long)]
         spec: Option<PathBuf>,
     },
+}
+
+/// How `identify` closes the lateral balance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Trajectory reconstruction (EKF + RTS smoother): heading, sideslip,
+    /// sensor zeros; c_Y identified.
+    Reconstruction,
+    /// Sideslip closure: c_Y = 0 assumed.
+    Closure,
 }
 
 /// Aerodynamic coefficients of `simulate`.
@@ -155,6 +170,7 @@ pub fn run(cli: Cli) -> Result<()> {
         force: false,
         tolerances: None,
         no_budget: false,
+        method: Method::Reconstruction,
     };
     match cli.command.unwrap_or(default_job) {
         Command::Channels { file } => crate::commands::channels::run(&file),
@@ -169,6 +185,7 @@ pub fn run(cli: Cli) -> Result<()> {
             force,
             tolerances,
             no_budget,
+            method,
         } => crate::commands::identify::run(
             telemetry.as_deref(),
             &crate::commands::identify::Options {
@@ -178,6 +195,10 @@ pub fn run(cli: Cli) -> Result<()> {
                 force,
                 tolerances: tolerances.as_deref(),
                 budget: !no_budget,
+                method: match method {
+                    Method::Reconstruction => identify::pipeline::Method::Reconstruction,
+                    Method::Closure => identify::pipeline::Method::Closure,
+                },
             },
         ),
         Command::Simulate {

@@ -2,7 +2,8 @@
 //! simulator's truth on races written by `bike-aim simulate` (any circuit,
 //! seed, truth drawn or nominal), and how often its bands hold the truth.
 //! For each race directory the telemetry is identified as `bike-aim
-//! identify` does, with the nominal bike and the shipped tolerances only;
+//! identify` does (the reconstruction route; `METHOD=closure` for the
+//! closure route), with the nominal bike and the shipped tolerances only;
 //! each reported curve's form is fitted to the coefficients the simulator
 //! applied (truth.csv, averaged over the same laps) over the same samples,
 //! and the two are compared: c_D at zero lean in per cent (Eq. 6.1 at 50
@@ -17,10 +18,9 @@
 
 use identify::analysis::average_laps;
 use identify::fit;
-use identify::pipeline::Curve;
+use identify::pipeline::{Curve, Method, identify_log};
 use identify::prep::REQUIRED;
 use identify::rate::at_analysis_rate;
-use identify::representative::representative_lap;
 use model_spec::tolerances::Tolerances;
 use runtime::team::{TOLERANCES_FILE, TOLERANCES_LABEL, team_bike};
 use telemetry::{ChannelMap, import};
@@ -70,13 +70,19 @@ fn main() {
         )
         .expect("readable telemetry");
         let (tel, _) = at_analysis_rate(&imported.telemetry);
-        let Ok((lap, averaging)) = representative_lap(&tel) else {
+        let started = std::time::Instant::now();
+        let method = match std::env::var("METHOD").as_deref() {
+            Ok("closure") => Method::Closure,
+            _ => Method::Reconstruction,
+        };
+        let Ok((id, averaging)) = identify_log(&tel, &team, Some(&tolerances), method) else {
             println!("{} | {truth} | no lap to average", dir.display());
             continue;
         };
-        let started = std::time::Instant::now();
-        let id = identify::identify_with_budget(&lap, &team, &tolerances).expect("identification");
         let took = started.elapsed();
+        if let Some(why) = &id.reconstruction_refused {
+            println!("{}: reconstruction refused: {why}", dir.display());
+        }
         let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
         let h = rdr.headers().expect("header").clone();
         let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.expect("row")).collect();

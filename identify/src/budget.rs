@@ -28,8 +28,9 @@
 //!   the lap is prepared again (both passes, the zero estimates) with the
 //!   perturbed bike or with the channel's zero moved (for aSteer and
 //!   IMU_AccZ, whose zeros the identification estimates, the estimate is
-//!   moved by the spread left after it), and its final AIM segment solved
-//!   from the nominal solutions.
+//!   moved by the spread left after it; for a zero the trajectory
+//!   reconstruction estimated, by its estimate's standard deviation), and
+//!   its final AIM segment solved from the nominal solutions.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -44,6 +45,7 @@ use crate::pipeline::{
     AimSample, Curve, FitReport, Identification, Preparation, WarmStart, ZeroShift, preparation,
 };
 use crate::prep::logger_and_driveline;
+use crate::reconstruct::Reconstruction;
 
 /// Two-sided 95 % factor of a normal error.
 const Z_975: f64 = 1.96;
@@ -174,6 +176,7 @@ pub fn budget(
     nominal: &mut Identification,
     prep: &Preparation,
     solutions: &[Option<WarmStart>],
+    reconstruction: Option<&Reconstruction>,
 ) -> BudgetSummary {
     let mut left_out = Vec::new();
     // The whole route prepares the lap again; its final AIM segment is
@@ -229,16 +232,25 @@ pub fn budget(
             left_out.push(format!("{}: not in the telemetry", z.channel));
             continue;
         }
-        let estimated = match z.channel.as_str() {
-            "aSteer" => nominal.sensor_zeros.a_steer.not_estimated.is_none(),
-            "IMU_AccZ" => nominal.sensor_zeros.imu_acc_z.not_estimated.is_none(),
-            _ => false,
+        // A zero the reconstruction estimated was taken off the lap: what
+        // is left is its estimate's standard deviation, moved on the lap's
+        // channel itself (the identification does not estimate it again).
+        let reconstructed = reconstruction.and_then(|r| r.zero_sd(&z.channel));
+        let estimated = reconstructed.is_none()
+            && match z.channel.as_str() {
+                "aSteer" => nominal.sensor_zeros.a_steer.not_estimated.is_none(),
+                "IMU_AccZ" => nominal.sensor_zeros.imu_acc_z.not_estimated.is_none(),
+                _ => false,
+            };
+        let (by, sd, kind) = match (reconstructed, estimated, z.estimated_sd) {
+            (Some(logger_sd), _, _) => (
+                logger_sd,
+                logger_sd * scale,
+                "sensor zero after the reconstruction's estimate",
+            ),
+            (None, true, Some(e)) => (e / scale, e, "sensor zero after its estimate"),
+            _ => (z.sd / scale, z.sd, "sensor zero"),
         };
-        let (sd, kind) = match (estimated, z.estimated_sd) {
-            (true, Some(e)) => (e, "sensor zero after its estimate"),
-            _ => (z.sd, "sensor zero"),
-        };
-        let by = sd / scale;
         let source = Source {
             name: z.channel.clone(),
             kind: kind.into(),

@@ -18,6 +18,7 @@ pub mod fit;
 pub mod pipeline;
 pub mod prep;
 pub mod rate;
+pub mod reconstruct;
 pub mod representative;
 pub mod smooth;
 pub mod zeros;

@@ -135,6 +135,12 @@ pub struct Identification {
     pub load_failures: Vec<f64>,
     /// What went into the error budget (`None`: no budget was made).
     pub budget: Option<crate::budget::BudgetSummary>,
+    /// The trajectory reconstruction the lap was corrected with (`None`:
+    /// the closure route).
+    pub reconstruction: Option<crate::reconstruct::Reconstruction>,
+    /// Why the reconstruction was refused and the closure route taken,
+    /// when it was.
+    pub reconstruction_refused: Option<String>,
 }
 
 /// The six AIM coefficients of Eq. 4.50, in the order of
@@ -183,6 +189,9 @@ pub enum IdentifyError {
     /// The bike's logger constants or drive line cannot be read.
     #[error("{0}")]
     Bike(String),
+    /// No representative lap can be made.
+    #[error(transparent)]
+    Averaging(#[from] crate::representative::AveragingError),
 }
 
 /// The AIM load of one sample and what it was formed with.
@@ -530,8 +539,9 @@ pub const CURVES: [Curve; 7] = [
 /// B.3's stand-in: a quadratic in lean where B.3 is not determined.
 pub const LIFT_STAND_IN: Curve = Curve::lean("c_L", "quadratic (B.3 degenerate)", Form::Poly(2));
 
-/// The fits of [`CURVES`] over the final AIM segment.
-fn fits(samples: &[AimSample]) -> Vec<FitReport> {
+/// The fits of [`CURVES`] over the final AIM segment (`closure`: the
+/// sideslip was closed with c_Y = 0, which is then not reported).
+fn fits(samples: &[AimSample], closure: bool) -> Vec<FitReport> {
     use rayon::prelude::*;
     // The fits are independent (the nonlinear ones iterate): in parallel,
     // reported in this order.
@@ -551,7 +561,7 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     // at every sample (per_sample). Its fit would be a curve of ~1e-5
     // with a band as narrow, which a reader would take for a measured
     // c_Y = 0; on simulated races the applied c_Y is ~0.016 off it.
-    for r in out.iter_mut().filter(|r| r.quantity == "c_Y") {
+    for r in out.iter_mut().filter(|r| closure && r.quantity == "c_Y") {
         r.failed = Some(C_Y_NOT_IDENTIFIED.into());
         r.band.clear();
         r.band_correlated.clear();
@@ -559,8 +569,8 @@ fn fits(samples: &[AimSample]) -> Vec<FitReport> {
     out
 }
 
-/// Why c_Y has no curve: the closure that stands in for the heading.
-pub const C_Y_NOT_IDENTIFIED: &str = "not identified: the telemetry has no heading, and the sideslip closure that stands in for it takes the side force as zero at every sample";
+/// Why c_Y has no curve on the closure route.
+pub const C_Y_NOT_IDENTIFIED: &str = "not identified: the closure route (no reconstructed heading) takes the side force as zero at every sample";
 
 /// The prepared samples of a lap with the sensor zeros estimated and taken
 /// off, and what every sample's AIM solve needs besides the bike.
@@ -574,6 +584,9 @@ pub struct Preparation {
     pub distance: Vec<f64>,
     /// chi = dphi/dv per sample, rad per m/s.
     pub chi: Vec<f64>,
+    /// The sideslip is solved per sample by the closure (no reconstructed
+    /// heading in the telemetry): c_Y is then zero by construction.
+    pub sideslip_closure: bool,
 }
 
 /// Shifts of the estimated sensor zeros (in their logger units), for the
@@ -627,8 +640,16 @@ pub fn preparation(
         })
         .collect();
     let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
-    // The vertical accelerometer's zero, from the straights.
-    let mut imu_acc_z = zeros::accelerometer_z(tel, &prepared, &bike.model);
+    let sideslip_closure = tel.column("vC1_Fwd").is_none() || tel.column("vC1_Lat").is_none();
+    // The vertical accelerometer's zero, from the straights (the
+    // reconstruction estimates it with the others and has taken it off).
+    let mut imu_acc_z = if sideslip_closure {
+        zeros::accelerometer_z(tel, &prepared, &bike.model)
+    } else {
+        zeros::Estimate::skipped_because(
+            "estimated by the trajectory reconstruction and taken off before",
+        )
+    };
     if imu_acc_z.not_estimated.is_none() {
         imu_acc_z.value += shift.imu_acc_z;
     }
@@ -653,6 +674,7 @@ pub fn preparation(
         zeros,
         distance,
         chi,
+        sideslip_closure,
     })
 }
 
@@ -694,6 +716,25 @@ impl Preparation {
         }
     }
 
+    /// One sample's AIM load: with the sideslip closure, or at the
+    /// prepared (reconstructed) heading.
+    fn solve_one(
+        &self,
+        bike: &Bike,
+        p: &Prepared,
+        start: WarmStart,
+    ) -> Option<(SampleLoad, WarmStart)> {
+        if self.sideslip_closure {
+            return per_sample_from(bike, p, start);
+        }
+        let load = per_sample_at_from(bike, p, start.ellipse)?;
+        let next = WarmStart {
+            sideslip: 0.0,
+            ellipse: Some(load.loads.ellipse),
+        };
+        Some((load, next))
+    }
+
     /// Every sample's AIM load, each solve warm-started from the one
     /// before: the samples, the times of those whose load solve failed,
     /// and each sample's solution (`None` where it failed).
@@ -704,7 +745,7 @@ impl Preparation {
         let mut solutions = Vec::with_capacity(n);
         let mut start = WarmStart::default();
         for (i, p) in self.prepared.iter().enumerate() {
-            let Some((load, next)) = per_sample_from(bike, p, start) else {
+            let Some((load, next)) = self.solve_one(bike, p, start) else {
                 load_failures.push(p.t);
                 solutions.push(None);
                 continue;
@@ -726,7 +767,7 @@ impl Preparation {
             .filter(|&i| self.in_aim_segment(i))
             .filter_map(|i| {
                 let start = starts.get(i).copied().flatten()?;
-                let (load, _) = per_sample_from(bike, &self.prepared[i], start)?;
+                let (load, _) = self.solve_one(bike, &self.prepared[i], start)?;
                 Some(self.sample(i, &load))
             })
             .collect()
@@ -754,13 +795,15 @@ pub fn identify_prepared(
 ) -> Result<(Identification, Preparation, Vec<Option<WarmStart>>), IdentifyError> {
     let prep = preparation(tel, bike, setup, driveline, shift)?;
     let (samples, load_failures, solutions) = prep.solve(bike);
-    let fits = fits(&samples);
+    let fits = fits(&samples, prep.sideslip_closure);
     let id = Identification {
         samples,
         fits,
         sensor_zeros: prep.zeros.clone(),
         load_failures,
         budget: None,
+        reconstruction: None,
+        reconstruction_refused: None,
     };
     Ok((id, prep, solutions))
 }
@@ -777,7 +820,71 @@ pub fn identify_with_budget(
     let (setup, driveline) = prep::logger_and_driveline(team).map_err(IdentifyError::Bike)?;
     let (mut id, prep, solutions) =
         identify_prepared(tel, &team.bike, &setup, &driveline, &ZeroShift::default())?;
-    let summary = crate::budget::budget(tel, team, tolerances, &mut id, &prep, &solutions);
+    let summary = crate::budget::budget(tel, team, tolerances, &mut id, &prep, &solutions, None);
     id.budget = Some(summary);
     Ok(id)
+}
+
+/// How the lateral balance is closed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// The trajectory reconstruction gives the heading and the sensors'
+    /// zeros ([`crate::reconstruct`]); c_Y is identified.
+    #[default]
+    Reconstruction,
+    /// The sideslip is solved per sample so that the side force vanishes
+    /// (c_Y = 0 assumed, not reported); the accelerometer's vertical zero
+    /// from the straights.
+    Closure,
+}
+
+/// The identification of a whole log at the analysis rate, as `bike-aim
+/// identify` runs it: the trajectory reconstruction over the whole log
+/// (with [`Method::Reconstruction`]; data it finds inconsistent fall back
+/// to the closure, saying why), the representative lap of the corrected
+/// channels, the identification and, with `tolerances`, its error budget
+/// (the reconstruction's zeros entering with their own spreads).
+pub fn identify_log(
+    tel: &Telemetry,
+    team: &runtime::team::TeamBike,
+    tolerances: Option<&model_spec::tolerances::Tolerances>,
+    method: Method,
+) -> Result<(Identification, crate::representative::Averaging), IdentifyError> {
+    let (setup, driveline) = prep::logger_and_driveline(team).map_err(IdentifyError::Bike)?;
+    let (corrected, reconstruction, refused) = match method {
+        Method::Closure => (None, None, None),
+        Method::Reconstruction => {
+            match crate::reconstruct::reconstruct(
+                tel,
+                &team.bike.model,
+                &setup,
+                &crate::reconstruct::TUNING,
+            ) {
+                Ok(r) => (Some(r.apply(tel)), Some(r), None),
+                Err(e) => (None, None, Some(e.to_string())),
+            }
+        }
+    };
+    let (lap, averaging) = crate::representative::representative_lap(corrected.as_ref().unwrap_or(tel))?;
+    let mut id = match tolerances {
+        Some(t) => {
+            let (mut id, prep, solutions) =
+                identify_prepared(&lap, &team.bike, &setup, &driveline, &ZeroShift::default())?;
+            let summary = crate::budget::budget(
+                &lap,
+                team,
+                t,
+                &mut id,
+                &prep,
+                &solutions,
+                reconstruction.as_ref(),
+            );
+            id.budget = Some(summary);
+            id
+        }
+        None => identify(&lap, &team.bike, &setup, &driveline)?,
+    };
+    id.reconstruction = reconstruction;
+    id.reconstruction_refused = refused;
+    Ok((id, averaging))
 }

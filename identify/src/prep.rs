@@ -20,9 +20,11 @@
 //!   generated contact points, warm-started from the previous sample.
 //! - Position: the GPS antenna is the IMU point, 0.1 m above C1; C1 follows
 //!   with the orientation.
-//! - Velocities: C1 moves with the front wheel speed vWhF (the reference
-//!   speed of MODEL.md) along the course, its vertical speed from the
-//!   closure; chassis rates are the IMU's; joint rates and all second
+//! - Velocities: C1 moves along the course at the speed the trajectory
+//!   reconstruction gives (`vC1_Fwd`, `vC1_Lat`: the chassis then heads
+//!   the sideslip away from the course), or without it at the front wheel
+//!   speed vWhF (the reference speed of MODEL.md); its vertical speed from
+//!   the closure; chassis rates are the IMU's; joint rates and all second
 //!   derivatives by zero-phase Savitzky-Golay differentiation
 //!   (`identify::smooth`, window 0.25 s, cubic: see [`WINDOW_HALF`]); wheel
 //!   spins from cWheelFn/cWheelRn.
@@ -322,7 +324,7 @@ pub fn prepare_with(
     let s_g: Vec<f64> = col("xSuspF")?.iter().map(|x| x / 1e3).collect();
     let theta_s: Vec<f64> = col("xSuspR")?
         .iter()
-        .map(|x| setup.theta_s_ext + x / 1e3 * setup.rear_shock_ratio / setup.swingarm_length)
+        .map(|x| setup.swingarm_angle(*x))
         .collect();
     let v: Vec<f64> = col("vWhF")?.iter().map(|x| x / 3.6).collect();
     let spin = |name: &str| -> Result<Vec<f64>, PrepError> {
@@ -351,6 +353,15 @@ pub fn prepare_with(
     let (sx, sy) = (course_window(&gx), course_window(&gy));
     let mut course: Vec<f64> = (0..n).map(|i| sy.d1[i].atan2(sx.d1[i])).collect();
     unwrap(&mut course);
+    // C1's horizontal velocity along and across the heading, when the
+    // trajectory reconstruction gave it (`identify::reconstruct`): the
+    // chassis is turned from the course by the sideslip, and C1 moves at
+    // that speed along the course. Without it the speed is the front
+    // wheel's and the sideslip is left to the AIM solve's closure.
+    let reconstructed = match (tel.column("vC1_Fwd"), tel.column("vC1_Lat")) {
+        (Some(f), Some(l)) => Some((f, l)),
+        _ => None,
+    };
     let rates: Vec<Vec<f64>> = ["IMU_RateX", "IMU_RateY", "IMU_RateZ"]
         .iter()
         .map(|c| col(c).map(deg))
@@ -387,7 +398,11 @@ pub fn prepare_with(
     for i in 0..n {
         // Coordinates as measured; only their derivatives are smoothed.
         let joints = [theta_s[i], steer[i], s_g[i]];
-        let mut y = posed(z_c[i], lean[i], pitch[i], course[i], joints);
+        let (speed, sideslip) = match reconstructed {
+            Some((f, l)) => (f[i].hypot(l[i]), l[i].atan2(f[i])),
+            None => (v[i], 0.0),
+        };
+        let mut y = posed(z_c[i], lean[i], pitch[i], course[i] - sideslip, joints);
         let mut a = [[0.0; 3]; 3];
         racebike::f_AIC(m, &y, &mut a);
         let a_ic = Matrix3::from_fn(|r, c| a[r][c]);
@@ -398,7 +413,7 @@ pub fn prepare_with(
         let wd_c = Vector3::new(srates[0].d1[i], srates[1].d1[i], srates[2].d1[i]);
         let (w_i, wd_i) = (a_ic * w_c, a_ic * wd_c);
         let heading = Vector3::new(course[i].cos(), course[i].sin(), 0.0);
-        let vel = heading * v[i] + Vector3::new(0.0, 0.0, sz.d1[i]);
+        let vel = heading * speed + Vector3::new(0.0, 0.0, sz.d1[i]);
         let mut z = [0.0; N_Z];
         z[..3].copy_from_slice(vel.as_slice());
         z[3..6].copy_from_slice(w_c.as_slice());

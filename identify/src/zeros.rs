@@ -42,6 +42,11 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// Not estimated, for the reason `why`.
+    pub fn skipped_because(why: &str) -> Estimate {
+        Estimate::skipped(why.into())
+    }
+
     fn skipped(why: String) -> Estimate {
         Estimate {
             not_estimated: Some(why),

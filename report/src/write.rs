@@ -124,6 +124,8 @@ pub fn write_report(
         },
         "fits": id.fits,
         "error_budget": id.budget,
+        "reconstruction": id.reconstruction,
+        "reconstruction_refused": id.reconstruction_refused,
     });
     let plots = figures::plots(id);
     // The tables are written while the figures are rasterised (a race's

@@ -23,6 +23,13 @@ pub struct LoggerSetup {
 }
 
 impl LoggerSetup {
+    /// The swingarm angle (rad) of a rear stroke reading xSuspR (mm): the
+    /// full-extension angle plus the stroke through the shock ratio over
+    /// the swingarm's length.
+    pub fn swingarm_angle(&self, stroke_mm: f64) -> f64 {
+        self.theta_s_ext + stroke_mm / 1e3 * self.rear_shock_ratio / self.swingarm_length
+    }
+
     /// Reads the logger's constants from the force parameter file; the
     /// swingarm length (pivot to axle, m) is the bike's, the GPS reference
     /// the circuit's.

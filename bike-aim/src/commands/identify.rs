@@ -8,7 +8,6 @@ use miette::{IntoDiagnostic, Result, WrapErr, miette};
 
 use identify::fallback;
 use identify::prep::{NEEDED_FOR, REQUIRED};
-use identify::representative::representative_lap;
 use model_spec::paramfile::ParamFile;
 use model_spec::tolerances::Tolerances;
 use model_spec::units::{Dim, parse_unit};
@@ -33,6 +32,8 @@ pub struct Options<'a> {
     pub tolerances: Option<&'a Path>,
     /// Make the error budget.
     pub budget: bool,
+    /// How the lateral balance is closed.
+    pub method: identify::pipeline::Method,
 }
 
 /// Identifies `telemetry` (with an optional channel map, the team's
@@ -70,7 +71,7 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
         println!("  {note}");
     }
     let tel = imported.telemetry;
-    let (warnings, mut forced) = gate(&tel, &name, stand_ins, force)?;
+    let (mut warnings, mut forced) = gate(&tel, &name, stand_ins, force)?;
     if let Some(p) = params {
         let from = p.display().to_string();
         let changed = team
@@ -80,19 +81,18 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
             .count();
         println!("  {changed} parameters from {from}");
     }
-    let bike = &team.bike;
-    let (setup, driveline) =
-        identify::prep::logger_and_driveline(&team).map_err(|e| miette!("{e}"))?;
     let (tel, resampled) = identify::rate::at_analysis_rate(&tel);
     if let Some(note) = resampled {
         println!("  {note}");
     }
-    let (lap, averaging) = representative_lap(&tel).map_err(|e| miette!("{name}: {e}"))?;
-    let id = match &tolerances {
-        Some(t) => identify::identify_with_budget(&lap, &team, t),
-        None => identify::identify(&lap, bike, &setup, &driveline),
+    let (id, averaging) =
+        identify::pipeline::identify_log(&tel, &team, tolerances.as_ref(), options.method)
+            .map_err(|e| miette!("{name}: {e}"))?;
+    if let Some(why) = &id.reconstruction_refused {
+        warnings.push(format!(
+            "the trajectory reconstruction was refused ({why}); the closure route was taken (c_Y not identified)"
+        ));
     }
-    .map_err(|e| miette!("{e}"))?;
     let problems = id.problems();
     forced.extend(problems.iter().cloned());
     if !problems.is_empty() && !force {
@@ -239,6 +239,28 @@ fn print_result(
             id.load_failures.len(),
             id.load_failures[0]
         );
+    }
+    match &id.reconstruction {
+        Some(r) => {
+            let z = |e: &identify::reconstruct::Estimate| format!("{:+.4} +- {:.4}", e.value, e.sd);
+            println!(
+                "  trajectory reconstruction: zeros IMU_Acc x/y/z {} / {} / {} m/s^2, IMU_Rate x/y/z {} / {} / {} deg/s, aLean {} deg taken off; wheel scales {:.4} / {:.4}; NIS GPS {:.2} / {:.2} / {:.2}, lean {:.2}",
+                z(&r.acc_zero[0]),
+                z(&r.acc_zero[1]),
+                z(&r.acc_zero[2]),
+                z(&r.rate_zero[0]),
+                z(&r.rate_zero[1]),
+                z(&r.rate_zero[2]),
+                z(&r.lean_zero),
+                r.wheel_scale[0].value,
+                r.wheel_scale[1].value,
+                r.innovations[0].nis,
+                r.innovations[1].nis,
+                r.innovations[2].nis,
+                r.innovations[3].nis,
+            );
+        }
+        None => println!("  closure route: the sideslip solved per sample with c_Y = 0"),
     }
     let zeros = &id.sensor_zeros;
     for (channel, unit, z) in [

@@ -13,5 +13,6 @@ mod generality;
 mod interpreted;
 mod params;
 mod race;
+mod reconstruct;
 mod rates;
 mod report;

@@ -73,7 +73,7 @@ fn upright_drag(
 /// Races `laps` laps of Sepang with `seed` into a fresh temporary directory
 /// and reads the telemetry back; `hills` m is the amplitude of an
 /// elevation profile with three crests and dips per lap (0: level).
-fn simulated(
+pub(crate) fn simulated(
     name: &str,
     seed: u64,
     laps: u32,

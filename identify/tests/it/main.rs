@@ -6,4 +6,5 @@ mod aim;
 mod analysis;
 mod fit;
 mod identify;
+mod reconstruct;
 mod smooth;

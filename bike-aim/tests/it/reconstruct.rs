@@ -1,0 +1,99 @@
+//! The trajectory reconstruction on the shared race (shipped sensor noise
+//! and zero offsets): heading and sideslip against the simulator's, every
+//! estimated zero against the offset the logger applied, in its own
+//! standard deviations, the innovations against the noise model, and the
+//! error budget taking the estimated zeros with their spreads.
+
+use identify::pipeline::{Method, identify_log};
+use identify::prep::REQUIRED;
+use identify::reconstruct::{TUNING, reconstruct};
+use model_spec::tolerances::Tolerances;
+use runtime::team::team_bike;
+
+#[test]
+fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
+    let race = crate::race::sepang();
+    let logged = crate::race::telemetry(&REQUIRED);
+    let (tel, _) = identify::rate::at_analysis_rate(&logged);
+    let team = team_bike(None).unwrap();
+    let r = reconstruct(&tel, &team.bike.model, &race.rec.setup, &TUNING).unwrap();
+    // Heading and sideslip of C1 above 30 m/s.
+    let mut rdr = csv::Reader::from_path(race.dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (iy, iz) = (
+        h.iter().position(|x| x == "y3").unwrap(),
+        h.iter().position(|x| x == "z0").unwrap(),
+    );
+    let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
+    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
+        let row = row.unwrap();
+        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
+        let (vx, vy) = (num(iz), num(iz + 1));
+        if vx.hypot(vy) < 30.0 {
+            continue;
+        }
+        // The chassis x axis of the unit quaternion (w, x, y, z), in the
+        // ground plane.
+        let (w, x, y, z) = (num(iy), num(iy + 1), num(iy + 2), num(iy + 3));
+        let psi = (2.0 * (x * y + w * z)).atan2(1.0 - 2.0 * (y * y + z * z));
+        heading += wrap(r.heading[k] - psi).powi(2);
+        let [f, l] = r.v_c1[k];
+        slip += (l.atan2(f) - wrap(vy.atan2(vx) - psi)).powi(2);
+        count += 1;
+    }
+    let rms = |s: f64| (s / count as f64).sqrt().to_degrees();
+    eprintln!("heading rms {:.4} deg, sideslip rms {:.4} deg", rms(heading), rms(slip));
+    assert!(rms(heading) < 0.03 && rms(slip) < 0.03);
+    // Each zero within 3 of its standard deviations of the applied offset
+    // (a wrong sign or axis is off by twice the offset, 0.1-0.7 of them
+    // being 10 to 100 standard deviations).
+    let applied = |c: &str| {
+        race.rec
+            .summary
+            .sensor_offsets
+            .iter()
+            .find(|(n, _)| n == c)
+            .unwrap()
+            .1
+    };
+    let zeros = [
+        ("IMU_AccX", r.acc_zero[0]),
+        ("IMU_AccY", r.acc_zero[1]),
+        ("IMU_AccZ", r.acc_zero[2]),
+        ("IMU_RateX", r.rate_zero[0]),
+        ("IMU_RateY", r.rate_zero[1]),
+        ("IMU_RateZ", r.rate_zero[2]),
+        ("aLean", r.lean_zero),
+    ];
+    for (c, e) in zeros {
+        let off = (e.value - applied(c)) / e.sd;
+        eprintln!("{c}: {:+.4} +- {:.4} against {:+.4} ({off:+.1} sd)", e.value, e.sd, applied(c));
+        assert!(off.abs() < 3.0, "{c}: {off} sd");
+        assert!(applied(c).abs() > 3.0 * e.sd, "{c} resolved");
+    }
+    // The innovations agree with the noise model.
+    for k in [0, 1, 2, 3] {
+        let nis = r.innovations[k].nis;
+        assert!((0.3..1.5).contains(&nis), "sensor {k}: NIS {nis}");
+    }
+    // The budget takes the estimated zeros with their spreads, on the
+    // lap's channel itself.
+    let tolerances = Tolerances::parse(
+        "[tolerances]\n[sensor_zeros]\nIMU_AccX = { sd = \"0.05 m/s^2\", source = \"test\" }\n",
+        "test.toml",
+    )
+    .unwrap();
+    let (id, _) = identify_log(&tel, &team, Some(&tolerances), Method::Reconstruction).unwrap();
+    let b = id.budget.unwrap();
+    let s = &b.sources[0];
+    assert_eq!(s.kind, "sensor zero after the reconstruction's estimate");
+    assert!((s.sd - r.acc_zero[0].sd).abs() < 1e-12, "{s:?}");
+    // c_Y is identified on this route.
+    let c_y = id.fits.iter().find(|f| f.quantity == "c_Y").unwrap();
+    assert!(
+        !c_y.failed.as_deref().unwrap_or("").contains("closure"),
+        "{:?}",
+        c_y.failed
+    );
+}

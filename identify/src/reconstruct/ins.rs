@@ -1,0 +1,258 @@
+//! Strapdown navigation of the IMU point and its error-state dynamics: the
+//! nominal state integrated from the measured specific force and angular
+//! rate, and the linear error model the filter propagates the covariance
+//! with.
+//!
+//! Error state (18): position and velocity of the IMU point (inertial, m
+//! and m/s), attitude error `dtheta` (a small rotation in inertial axes:
+//! `A_true = (I + [dtheta]x) A`), accelerometer zeros (3, chassis axes,
+//! m/s^2), gyro zeros (3, rad/s), the lean channel's zero (rad) and the
+//! speed scales of the front and rear wheel channels.
+//!
+//! ```text
+//! d(dp)/dt     = dv
+//! d(dv)/dt     = -[A f]x dtheta - A db_a
+//! d(dtheta)/dt = -A db_g
+//! ```
+//!
+//! with `f` the specific force with the zero estimate taken off. The earth's
+//! rotation (0.004 deg/s) is left out: over a race its vertical part reads
+//! as a gyro zero.
+
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Size of the error state.
+pub const N: usize = 18;
+/// Offsets of the error state's blocks.
+pub const P: usize = 0;
+/// Velocity.
+pub const V: usize = 3;
+/// Attitude.
+pub const TH: usize = 6;
+/// Accelerometer zeros.
+pub const BA: usize = 9;
+/// Gyro zeros.
+pub const BG: usize = 12;
+/// Lean zero.
+pub const BL: usize = 15;
+/// Front wheel speed scale.
+pub const SF: usize = 16;
+/// Rear wheel speed scale.
+pub const SR: usize = 17;
+
+/// Covariance of the error state.
+pub type Cov = SMatrix<f64, N, N>;
+/// An error state.
+pub type Err = SVector<f64, N>;
+
+/// The nominal state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nominal {
+    /// Position of the IMU point, inertial, m.
+    pub p: Vector3<f64>,
+    /// Its velocity, m/s.
+    pub v: Vector3<f64>,
+    /// Chassis attitude (chassis to inertial axes, `A_IC`).
+    pub q: UnitQuaternion<f64>,
+    /// Accelerometer zeros, chassis axes, m/s^2.
+    pub b_a: Vector3<f64>,
+    /// Gyro zeros, rad/s.
+    pub b_g: Vector3<f64>,
+    /// Lean zero, rad.
+    pub b_lean: f64,
+    /// Wheel speed scales (front, rear).
+    pub scale: [f64; 2],
+}
+
+impl Nominal {
+    /// The nominal state moved by the error state `dx` (its reset).
+    pub fn corrected(&self, dx: &Err) -> Nominal {
+        let rot = Vector3::new(dx[TH], dx[TH + 1], dx[TH + 2]);
+        Nominal {
+            p: self.p + dx.fixed_rows::<3>(P),
+            v: self.v + dx.fixed_rows::<3>(V),
+            q: UnitQuaternion::from_scaled_axis(rot) * self.q,
+            b_a: self.b_a + dx.fixed_rows::<3>(BA),
+            b_g: self.b_g + dx.fixed_rows::<3>(BG),
+            b_lean: self.b_lean + dx[BL],
+            scale: [self.scale[0] + dx[SF], self.scale[1] + dx[SR]],
+        }
+    }
+}
+
+/// One step of the IMU's readings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Imu {
+    /// Specific force, chassis axes, m/s^2.
+    pub f: Vector3<f64>,
+    /// Angular rate, chassis axes, rad/s.
+    pub w: Vector3<f64>,
+}
+
+/// The nominal state `dt` later, driven by `imu` (zeros taken off).
+pub fn propagate(x: &Nominal, imu: &Imu, g: f64, dt: f64) -> Nominal {
+    let f = imu.f - x.b_a;
+    let w = imu.w - x.b_g;
+    let q1 = x.q * UnitQuaternion::from_scaled_axis(w * dt);
+    // The specific force turned with the attitude at mid-step.
+    let a_mid = x.q.slerp(&q1, 0.5) * f + Vector3::new(0.0, 0.0, -g);
+    Nominal {
+        p: x.p + x.v * dt + 0.5 * a_mid * dt * dt,
+        v: x.v + a_mid * dt,
+        q: q1,
+        ..*x
+    }
+}
+
+/// The covariance `dt` later: `Phi P Phi^T + Q` with `Phi = I + A dt`,
+/// formed from `A`'s few non-zero blocks: only the rows of position,
+/// velocity and attitude have any, so `A P` is 9 x 18 and `A P A^T` 9 x 9
+/// (a dense product is 12 times the work). `q_acc` and `q_gyro` are the
+/// white noise of one sample (m/s^2, rad/s), `q_bias` the zeros' and the
+/// scales' random walk per step (their units).
+pub fn propagate_cov(
+    p: &Cov,
+    x: &Nominal,
+    imu: &Imu,
+    dt: f64,
+    q_acc: f64,
+    q_gyro: f64,
+    q_bias: [f64; 3],
+) -> Cov {
+    let a_ic: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
+    let skew = -(a_ic * (imu.f - x.b_a)).cross_matrix();
+    // Rows P, V, TH of A times the columns of `m` (18 rows).
+    let rows = |m: &dyn Fn(usize, usize) -> f64, cols: usize, out: &mut [[f64; N]; 9]| {
+        for c in 0..cols {
+            let th = Vector3::new(m(TH, c), m(TH + 1, c), m(TH + 2, c));
+            let ba = Vector3::new(m(BA, c), m(BA + 1, c), m(BA + 2, c));
+            let bg = Vector3::new(m(BG, c), m(BG + 1, c), m(BG + 2, c));
+            let dv = skew * th - a_ic * ba;
+            let dth = -(a_ic * bg);
+            for r in 0..3 {
+                out[r][c] = m(V + r, c);
+                out[3 + r][c] = dv[r];
+                out[6 + r][c] = dth[r];
+            }
+        }
+    };
+    let mut ap = [[0.0; N]; 9];
+    rows(&|r, c| p[(r, c)], N, &mut ap);
+    // A (A P)^T: its columns are the 9 non-zero rows of A P.
+    let mut apa = [[0.0; N]; 9];
+    rows(&|r, c| ap[c][r], 9, &mut apa);
+    let mut out = *p;
+    for r in 0..9 {
+        for c in 0..N {
+            out[(r, c)] += ap[r][c] * dt;
+            out[(c, r)] += ap[r][c] * dt;
+        }
+        for c in 0..9 {
+            out[(r, c)] += apa[r][c] * dt * dt;
+        }
+    }
+    for k in 0..3 {
+        out[(V + k, V + k)] += (q_acc * dt).powi(2);
+        out[(TH + k, TH + k)] += (q_gyro * dt).powi(2);
+        out[(BA + k, BA + k)] += q_bias[0].powi(2);
+        out[(BG + k, BG + k)] += q_bias[1].powi(2);
+    }
+    out[(SF, SF)] += q_bias[2].powi(2);
+    out[(SR, SR)] += q_bias[2].powi(2);
+    out
+}
+
+/// The transition `Phi = I + A dt` as a dense matrix (for the smoother and
+/// the tests).
+pub fn transition(x: &Nominal, imu: &Imu, dt: f64) -> Cov {
+    let a_ic: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
+    let fi = a_ic * (imu.f - x.b_a);
+    let mut phi = Cov::identity();
+    for k in 0..3 {
+        phi[(P + k, V + k)] = dt;
+    }
+    phi.fixed_view_mut::<3, 3>(V, TH)
+        .copy_from(&(-fi.cross_matrix() * dt));
+    phi.fixed_view_mut::<3, 3>(V, BA).copy_from(&(-a_ic * dt));
+    phi.fixed_view_mut::<3, 3>(TH, BG).copy_from(&(-a_ic * dt));
+    phi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state() -> (Nominal, Imu) {
+        let x = Nominal {
+            p: Vector3::new(10.0, -5.0, 1.0),
+            v: Vector3::new(40.0, 12.0, 0.3),
+            q: UnitQuaternion::from_euler_angles(0.7, -0.05, 0.4),
+            b_a: Vector3::new(0.05, -0.03, 0.02),
+            b_g: Vector3::new(0.003, -0.002, 0.004),
+            b_lean: 0.0,
+            scale: [1.0, 1.0],
+        };
+        let imu = Imu {
+            f: Vector3::new(-3.0, 7.5, 12.0),
+            w: Vector3::new(0.4, 0.1, 0.6),
+        };
+        (x, imu)
+    }
+
+    /// The error-state transition against the nonlinear propagation of a
+    /// perturbed state, state by state: a wrong sign or block would be off
+    /// by the size of the perturbation's effect, 100 times the tolerance.
+    #[test]
+    fn the_transition_is_the_derivative_of_the_propagation() {
+        let (x, imu) = state();
+        let dt = 0.01;
+        let g = 9.81;
+        let phi = transition(&x, &imu, dt);
+        let base = propagate(&x, &imu, g, dt);
+        for k in 0..15 {
+            let e = 1e-6;
+            let mut dx = Err::zeros();
+            dx[k] = e;
+            let moved = propagate(&x.corrected(&dx), &imu, g, dt);
+            // Error between the two propagated states, in the error
+            // state's terms.
+            let d_rot = (moved.q * base.q.inverse()).scaled_axis();
+            let got = [
+                moved.p - base.p,
+                moved.v - base.v,
+                d_rot,
+                moved.b_a - base.b_a,
+                moved.b_g - base.b_g,
+            ];
+            for (b, blk) in got.iter().enumerate() {
+                for r in 0..3 {
+                    let want = phi[(3 * b + r, k)] * e;
+                    let have = blk[r];
+                    // The first-order transition leaves O(dt^2) terms out.
+                    assert!(
+                        (have - want).abs() < 2e-3 * e + 0.02 * want.abs(),
+                        "d(state {}) / d(error {k}): {have:e} vs {want:e}",
+                        3 * b + r
+                    );
+                }
+            }
+        }
+    }
+
+    /// The sparse covariance propagation equals the dense Phi P Phi^T.
+    #[test]
+    fn the_sparse_propagation_is_the_dense_one() {
+        let (x, imu) = state();
+        let mut p = Cov::identity() * 0.1;
+        for r in 0..N {
+            for c in 0..N {
+                p[(r, c)] += 0.01 * ((r * 7 + c * 3) % 5) as f64 + 0.01 * ((c * 7 + r * 3) % 5) as f64;
+            }
+        }
+        let dt = 0.01;
+        let phi = transition(&x, &imu, dt);
+        let dense = phi * p * phi.transpose();
+        let sparse = propagate_cov(&p, &x, &imu, dt, 0.0, 0.0, [0.0; 3]);
+        assert!((dense - sparse).abs().max() < 1e-13, "{}", (dense - sparse).abs().max());
+    }
+}

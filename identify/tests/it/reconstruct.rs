@@ -1,0 +1,129 @@
+//! The trajectory reconstruction and the route it opens, on a race with
+//! exact sensors (no noise, quantisation or zeros: what is measured is the
+//! method): the reconstructed heading against the simulator's, and every
+//! identified curve against the applied coefficients fitted the same way
+//! over the same samples, on the reconstruction route and on the closure
+//! route (whose c_Y = 0 assumption the reconstruction replaces).
+
+use identify::analysis::average_laps;
+use identify::fit;
+use identify::pipeline::{Curve, Method, identify_log};
+use identify::rate::at_analysis_rate;
+use identify::reconstruct::{TUNING, reconstruct};
+use runtime::team::team_bike;
+
+/// Largest difference over the checkpoints (c_D: relative, at zero lean)
+/// of every identified curve from the applied coefficients' same fit.
+fn errors(
+    id: &identify::Identification,
+    averaging: &identify::representative::Averaging,
+    dir: &std::path::Path,
+) -> Vec<(String, f64)> {
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let columns: Vec<Vec<f64>> = ["c_x", "c_y", "c_z", "c_mx", "c_my", "c_mz"]
+        .iter()
+        .map(|c| {
+            let k = h.iter().position(|x| x == *c).unwrap();
+            let col: Vec<f64> = rows.iter().map(|r| r[k].parse().unwrap()).collect();
+            average_laps(&col, &averaging.ranges)
+        })
+        .collect();
+    let truth: Vec<identify::AimSample> = id
+        .samples
+        .iter()
+        .map(|s| {
+            let k = ((s.t / 0.01).round() as usize).min(columns[0].len() - 1);
+            let mut t = s.clone();
+            t.c_force = [columns[0][k], columns[1][k], columns[2][k]];
+            t.c_moment = [columns[3][k], columns[4][k], columns[5][k]];
+            t
+        })
+        .collect();
+    id.fits
+        .iter()
+        .filter(|r| r.equation != "6.1")
+        .filter_map(|r| {
+            let curve = Curve::of(r)?;
+            // Compare in the reported curve's form, or (c_Y on the closure
+            // route, not reported) in B.2's.
+            let (x, yi) = curve.data(&id.samples);
+            let (_, yt) = curve.data(&truth);
+            let fi = fit::fit(curve.form, &x, &yi).ok()?;
+            let ft = fit::fit(curve.form, &x, &yt).ok()?;
+            let e = if r.quantity == "c_D" {
+                (fi.eval(0.0) / ft.eval(0.0) - 1.0).abs()
+            } else {
+                [0.0, 0.4, 0.8, -0.4, -0.8]
+                    .iter()
+                    .filter(|l: &&f64| l.abs() <= x.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+                    .map(|&l| (fi.eval(l) - ft.eval(l)).abs())
+                    .fold(0.0, f64::max)
+            };
+            Some((r.quantity.clone(), e))
+        })
+        .collect()
+}
+
+#[test]
+fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
+    let (_race, rec, tel, dir) = crate::identify::simulated("recon", 5, 3, false, 0.0, &mut |_| {});
+    let team = team_bike(None).unwrap();
+    let (tel, _) = at_analysis_rate(&tel);
+    // The heading against the simulator's, above 30 m/s.
+    let r = reconstruct(&tel, &team.bike.model, &rec.setup, &TUNING).unwrap();
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (iy, iz) = (
+        h.iter().position(|x| x == "y3").unwrap(),
+        h.iter().position(|x| x == "z0").unwrap(),
+    );
+    let (mut sum, mut count) = (0.0, 0);
+    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
+        let row = row.unwrap();
+        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
+        if num(iz).hypot(num(iz + 1)) < 30.0 {
+            continue;
+        }
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            num(iy),
+            num(iy + 1),
+            num(iy + 2),
+            num(iy + 3),
+        ));
+        let fwd = q * nalgebra::Vector3::x();
+        let d = r.heading[k] - fwd.y.atan2(fwd.x);
+        let d = (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        sum += d * d;
+        count += 1;
+    }
+    let rms = (sum / count as f64).sqrt().to_degrees();
+    eprintln!("heading rms error {rms:.4} deg over {count} samples");
+    assert!(rms < 0.01, "heading rms {rms} deg");
+    // Exact sensors: every zero found to be nothing.
+    for e in r.acc_zero {
+        assert!(e.value.abs() < 0.003, "{e:?}");
+    }
+    for e in r.rate_zero {
+        assert!(e.value.abs() < 0.003, "{e:?}");
+    }
+    // Every curve within 0.003 of the truth (c_D(0) within 1 %); the
+    // closure route misses the side force by more than 0.01, and lift by
+    // more than the reconstruction does.
+    let (id, averaging) = identify_log(&tel, &team, None, Method::Reconstruction).unwrap();
+    assert!(id.reconstruction.is_some() && id.reconstruction_refused.is_none());
+    let got = errors(&id, &averaging, &dir);
+    let (closure, averaging_c) = identify_log(&tel, &team, None, Method::Closure).unwrap();
+    let base = errors(&closure, &averaging_c, &dir);
+    eprintln!("reconstruction: {got:?}\nclosure: {base:?}");
+    assert_eq!(got.len(), 6, "{got:?}");
+    for (name, e) in &got {
+        let tolerance = if name == "c_D" { 0.01 } else { 0.003 };
+        assert!(e < &tolerance, "{name} off by {e}");
+    }
+    let of = |v: &[(String, f64)], n: &str| v.iter().find(|(q, _)| q == n).map(|x| x.1);
+    assert!(of(&base, "c_Y").unwrap() > 0.01, "{base:?}");
+    assert!(of(&got, "c_L").unwrap() < of(&base, "c_L").unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
