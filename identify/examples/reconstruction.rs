@@ -22,10 +22,6 @@ fn main() {
         let imported = import(&bytes, "telemetry.csv", &ChannelMap::default(), &REQUIRED, None)
             .expect("readable telemetry");
         let (tel, _) = at_analysis_rate(&imported.telemetry);
-        if std::env::var("STRAPDOWN").is_ok() {
-            strapdown(dir, &tel, m);
-            continue;
-        }
         let started = std::time::Instant::now();
         let rec = match reconstruct(&tel, m, &setup, &TUNING) {
             Ok(r) => r,
@@ -69,18 +65,6 @@ fn main() {
             let slip_true = wrap(course - psi);
             let [vf, vl] = rec.v_c1[k];
             let slip = vl.atan2(vf);
-            if std::env::var("TRACE").is_ok() && k % 400 == 0 {
-                eprintln!(
-                    "{k} v {speed:.1} lean {:.1} dpsi {:+.3} slip true {:+.3} est {:+.3} deg",
-                    rec.heading.len() as f64 * 0.0 + num(iy + 0) * 0.0 + {
-                        let e = q.euler_angles();
-                        e.0.to_degrees()
-                    },
-                    d_heading.to_degrees(),
-                    slip_true.to_degrees(),
-                    slip.to_degrees()
-                );
-            }
             heading2 += d_heading.powi(2);
             slip2 += (slip - slip_true).powi(2);
             let e = vf.hypot(vl) / speed - 1.0;
@@ -145,88 +129,3 @@ fn main() {
     }
 }
 
-/// Debug: the strapdown alone from the true state at sample 0.
-fn strapdown(dir: &std::path::Path, tel: &telemetry::Telemetry, m: &generated::racebike::Model) {
-    use identify::reconstruct::ins;
-    use nalgebra::Vector3;
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
-    let h = rdr.headers().expect("header").clone();
-    let rows: Vec<Vec<f64>> = rdr
-        .records()
-        .take(3000)
-        .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap_or(0.0)).collect())
-        .collect();
-    let iy = h.iter().position(|x| x == "y0").unwrap();
-    let iz = h.iter().position(|x| x == "z0").unwrap();
-    let state = |k: usize| {
-        let y: [f64; 12] = std::array::from_fn(|i| rows[k][iy + i]);
-        let z: [f64; 11] = std::array::from_fn(|i| rows[k][iz + i]);
-        let (mut r, mut v) = ([0.0; 3], [0.0; 3]);
-        generated::racebike::f_rIMUI(m, &y, &mut r);
-        generated::racebike::f_vIMUI(m, &y, &z, &mut v);
-        let q = runtime::integrate::attitude_of(&y);
-        (Vector3::from(r), Vector3::from(v), q)
-    };
-    let (p0, v0, q0) = state(0);
-    let mut x = ins::Nominal {
-        p: p0,
-        v: v0,
-        q: q0,
-        b_a: Vector3::zeros(),
-        b_g: Vector3::zeros(),
-        b_lean: 0.0,
-        scale: [1.0, 1.0],
-    };
-    let c = |n: &str| tel.column(n).unwrap();
-    let imu = |k: usize| ins::Imu {
-        f: Vector3::new(c("IMU_AccX")[k], c("IMU_AccY")[k], c("IMU_AccZ")[k]),
-        w: Vector3::new(c("IMU_RateX")[k], c("IMU_RateY")[k], c("IMU_RateZ")[k]).map(f64::to_radians),
-    };
-    let mut a_ic = [[0.0; 3]; 3];
-    let y0: [f64; 12] = std::array::from_fn(|i| rows[0][iy + i]);
-    generated::racebike::f_AIC(m, &y0, &mut a_ic);
-    let r = q0.to_rotation_matrix();
-    println!("f_AIC vs q: {:?} vs {:?}", a_ic[0], [r[(0, 0)], r[(0, 1)], r[(0, 2)]]);
-    for k in (0..3000).step_by(50) {
-        let (p, v, q) = state(k);
-        let y: [f64; 12] = std::array::from_fn(|i| rows[k][iy + i]);
-        let z: [f64; 11] = std::array::from_fn(|i| rows[k][iz + i]);
-        let joints = identify::reconstruct::measure::Joints {
-            q: [y[7], y[8], y[9]],
-            rate: [z[6], z[7], z[8]],
-        };
-        let w = Vector3::new(z[3], z[4], z[5]);
-        let xs = ins::Nominal { p, v, q, ..x };
-        let f = identify::reconstruct::measure::wheel(m, &xs, 0, &joints, &w);
-        let r = identify::reconstruct::measure::wheel(m, &xs, 1, &joints, &w);
-        let (mut vv, mut vh) = ([0.0; 3], [0.0; 3]);
-        generated::racebike::f_vV1I(m, &y, &z, &mut vv);
-        generated::racebike::f_vH1I(m, &y, &z, &mut vh);
-        println!(
-            "{k}: front predicted {:.3} logged {:.3} (axle speed {:.3}); rear {:.3} logged {:.3} (axle {:.3}); h_yaw {:.3} {:.3}",
-            f.predicted,
-            c("vWhF")[k] / 3.6,
-            Vector3::from(vv).norm(),
-            r.predicted,
-            c("vWhR")[k] / 3.6,
-            Vector3::from(vh).norm(),
-            f.h[8],
-            r.h[8]
-        );
-    }
-    for k in 0..2999 {
-        let (a, b) = (imu(k), imu(k + 1));
-        let mid = ins::Imu { f: (a.f + b.f) * 0.5, w: (a.w + b.w) * 0.5 };
-        x = ins::propagate(&x, &mid, m.params().g, 0.01);
-        if (k + 1) % 250 == 0 {
-            let (p, v, q) = state(k + 1);
-            println!(
-                "{}: position off {:.3} m, velocity off {:.4} m/s, attitude off {:.4} deg",
-                k + 1,
-                (x.p - p).norm(),
-                (x.v - v).norm(),
-                (x.q * q.inverse()).angle().to_degrees()
-            );
-        }
-    }
-}

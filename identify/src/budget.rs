@@ -256,7 +256,13 @@ pub fn budget(
             kind: kind.into(),
             sd,
             unit: z.dim.to_string(),
-            written: z.written.clone(),
+            written: match reconstructed {
+                Some(_) => format!(
+                    "{by:.2e} {} (estimated; data sheet {})",
+                    channel.unit, z.written
+                ),
+                None => z.written.clone(),
+            },
             source: z.source.clone(),
             route: "whole".into(),
         };

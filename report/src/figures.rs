@@ -465,7 +465,12 @@ pub fn index_html(
             f.samples
         );
     }
-    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them, for independent residuals. The residuals are correlated from sample to sample; the second bounds and the red bands take that in (Morelli and Klein's correction with Newey-West weights). Neither covers errors common to all samples: the bike's parameters, known only to their tolerances, and the sensors' zeros. The blue band is the total one: the red band and every source of the error budget below, each moved by one standard deviation (first order, sources independent). The side force c_Y is not identified: the telemetry has no heading, and the sideslip closure that stands in for it takes the side force as zero at every sample, so no c_Y curve is reported.</p>");
+    h.push_str("</table><p>Bounds and the grey bands in the figures are 95 % confidence intervals of the coefficients and of each fitted curve, as MATLAB's <code>fit</code> and <code>predint(..., 'functional')</code> give them, for independent residuals. The residuals are correlated from sample to sample; the second bounds and the red bands take that in (Morelli and Klein's correction with Newey-West weights). Neither covers errors common to all samples: the bike's parameters, known only to their tolerances, and the sensors' zeros. The blue band is the total one: the red band and every source of the error budget below, each moved by one standard deviation (first order, sources independent).</p>");
+    h.push_str(match (&id.reconstruction, &id.reconstruction_refused) {
+        (Some(_), _) => "<p>The chassis' heading and the sensors' zeros come from the trajectory reconstruction (EKF and RTS smoother over the whole log; its zeros, wheel scales and innovation statistics are in coefficients.json, <code>reconstruction</code>), so the lateral balance needs no closure and c_Y is identified.</p>",
+        (None, Some(_)) => "<p><b>The trajectory reconstruction was refused</b> (see the warnings above): the closure route was taken, which takes the side force as zero at every sample, so no c_Y curve is reported.</p>",
+        (None, None) => "<p>Closure route: the sideslip is solved per sample so that the side force vanishes, so no c_Y curve is reported.</p>",
+    });
     budget_tables(&mut h, id);
     h.push_str("<h2>Figures</h2>");
     for (name, _) in plots {

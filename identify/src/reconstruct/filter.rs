@@ -99,7 +99,6 @@ struct Filter {
 struct Kept {
     x: Nominal,
     p: Cov,
-    p_next: Cov,
     correction_next: Err,
 }
 
@@ -131,7 +130,14 @@ fn update(m: &Model, f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats) 
     for &(k, row, z, sd) in &rows {
         let gated = k >= 4;
         let nu = z - row.predicted - row.h.dot(&dx);
-        let ph = f.p * row.h;
+        // P h over h's non-zero entries (one for a GPS row, four for the
+        // lean).
+        let mut ph = Err::zeros();
+        for (j, &hj) in row.h.iter().enumerate() {
+            if hj != 0.0 {
+                ph += f.p.column(j) * hj;
+            }
+        }
         let var = row.h.dot(&ph) + sd * sd;
         if !(var > 0.0) || !nu.is_finite() {
             continue;
@@ -198,8 +204,7 @@ fn initial(samples: &[Sample], t: &Tuning) -> Filter {
 }
 
 /// Carries the filter from sample k (filtered) to sample k + 1 and
-/// updates it there; returns P_{k+1|k} when `keep`, and the correction at
-/// k + 1.
+/// updates it there; returns the correction at k + 1.
 fn advance(
     m: &Model,
     f: &mut Filter,
@@ -208,13 +213,9 @@ fn advance(
     t: &Tuning,
     g: f64,
     stats: &mut Stats,
-    keep: Option<&mut Cov>,
 ) -> Err {
     f.p = ins::propagate_cov(&f.p, &f.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
     f.x = ins::propagate(&f.x, &s.imu, g, s.dt);
-    if let Some(k) = keep {
-        *k = f.p;
-    }
     update(m, f, next, t, stats)
 }
 
@@ -228,16 +229,14 @@ fn rerun(m: &Model, samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: u
     let mut kept = Vec::with_capacity(to - from);
     for k in from..to {
         let (x, p) = (f.x, f.p);
-        let mut p_next = p;
         let correction_next = if k + 1 < n {
-            advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut scratch, Some(&mut p_next))
+            advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut scratch)
         } else {
             Err::zeros()
         };
         kept.push(Kept {
             x,
             p,
-            p_next,
             correction_next,
         });
     }
@@ -255,7 +254,7 @@ pub fn smooth(m: &Model, samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal
     // Forward: checkpoints.
     let mut checkpoints = vec![f.clone()];
     for k in 0..n - 1 {
-        advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut stats, None);
+        advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut stats);
         if (k + 1) % BLOCK == 0 {
             checkpoints.push(f.clone());
         }
@@ -288,9 +287,14 @@ pub fn smooth(m: &Model, samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal
                     Err::zeros()
                 } else {
                     // e_k = P Phi^T P_next^-1 (e_{k+1} + correction_{k+1}).
+                    // P_{k+1|k} again rather than kept: half the memory
+                    // traffic, which was a fifth of the smoother's time.
                     let d = e_next + kp.correction_next;
-                    let phi = ins::transition(&kp.x, &samples[k].imu, samples[k].dt);
-                    match Cholesky::new(kp.p_next) {
+                    let s = &samples[k];
+                    let phi = ins::transition(&kp.x, &s.imu, s.dt);
+                    let p_next =
+                        ins::propagate_cov(&kp.p, &kp.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
+                    match Cholesky::new(p_next) {
                         Some(ch) => kp.p * (phi.transpose() * ch.solve(&d)),
                         None => Err::zeros(),
                     }

@@ -71,6 +71,7 @@ fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
     let (_race, rec, tel, dir) = crate::identify::simulated("recon", 5, 3, false, 0.0, &mut |_| {});
     let team = team_bike(None).unwrap();
     let (tel, _) = at_analysis_rate(&tel);
+    strapdown_follows_the_truth(&tel, &team.bike.model, &dir);
     // The heading against the simulator's, above 30 m/s.
     let r = reconstruct(&tel, &team.bike.model, &rec.setup, &TUNING).unwrap();
     let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
@@ -126,4 +127,69 @@ fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
     assert!(of(&base, "c_Y").unwrap() > 0.01, "{base:?}");
     assert!(of(&got, "c_L").unwrap() < of(&base, "c_L").unwrap());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The strapdown alone, started at the true state of the IMU point and
+/// driven by the logged (exact) accelerometers and gyros, against the
+/// simulator's truth for 20 s: the IMU's readings and the navigation
+/// equations agree (a wrong axis, sign, gravity or lever arm would be off
+/// by metres within seconds).
+fn strapdown_follows_the_truth(
+    tel: &telemetry::Telemetry,
+    m: &generated::racebike::Model,
+    dir: &std::path::Path,
+) {
+    use identify::reconstruct::ins;
+    use nalgebra::Vector3;
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let rows: Vec<Vec<f64>> = rdr
+        .records()
+        .take(2001)
+        .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap_or(0.0)).collect())
+        .collect();
+    let (iy, iz) = (
+        h.iter().position(|x| x == "y0").unwrap(),
+        h.iter().position(|x| x == "z0").unwrap(),
+    );
+    let truth = |k: usize| {
+        let y: [f64; 12] = std::array::from_fn(|i| rows[k][iy + i]);
+        let z: [f64; 11] = std::array::from_fn(|i| rows[k][iz + i]);
+        let (mut r, mut v) = ([0.0; 3], [0.0; 3]);
+        generated::racebike::f_rIMUI(m, &y, &mut r);
+        generated::racebike::f_vIMUI(m, &y, &z, &mut v);
+        (Vector3::from(r), Vector3::from(v), runtime::integrate::attitude_of(&y))
+    };
+    let (p, v, q) = truth(0);
+    let mut x = ins::Nominal {
+        p,
+        v,
+        q,
+        b_a: Vector3::zeros(),
+        b_g: Vector3::zeros(),
+        b_lean: 0.0,
+        scale: [1.0, 1.0],
+    };
+    let c = |n: &str| tel.column(n).unwrap();
+    let imu = |k: usize| ins::Imu {
+        f: Vector3::new(c("IMU_AccX")[k], c("IMU_AccY")[k], c("IMU_AccZ")[k]),
+        w: Vector3::new(c("IMU_RateX")[k], c("IMU_RateY")[k], c("IMU_RateZ")[k])
+            .map(f64::to_radians),
+    };
+    for k in 0..2000 {
+        let (a, b) = (imu(k), imu(k + 1));
+        let mean = ins::Imu {
+            f: (a.f + b.f) * 0.5,
+            w: (a.w + b.w) * 0.5,
+        };
+        x = ins::propagate(&x, &mean, m.params().g, 0.01);
+    }
+    let (p, v, q) = truth(2000);
+    let (dp, dv, dq) = (
+        (x.p - p).norm(),
+        (x.v - v).norm(),
+        (x.q * q.inverse()).angle().to_degrees(),
+    );
+    eprintln!("strapdown after 20 s: {dp:.3} m, {dv:.4} m/s, {dq:.4} deg");
+    assert!(dp < 0.5 && dv < 0.05 && dq < 0.02, "{dp} m, {dv} m/s, {dq} deg");
 }
