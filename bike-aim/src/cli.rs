@@ -125,6 +125,11 @@ pub enum Command {
         /// closure (c_Y = 0 assumed, the earlier route, for comparison).
         #[arg(long, value_enum, default_value = "reconstruction")]
         method: Method,
+        /// Also run a Monte Carlo of N draws of every budget source at once
+        /// (each a preparation and AIM solve of the lap, ~0.3 s per draw
+        /// per core), to check the budget's first order against it.
+        #[arg(long, value_name = "N", default_value_t = 0)]
+        monte_carlo: usize,
     },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
@@ -171,6 +176,7 @@ pub fn run(cli: Cli) -> Result<()> {
         tolerances: None,
         no_budget: false,
         method: Method::Reconstruction,
+        monte_carlo: 0,
     };
     match cli.command.unwrap_or(default_job) {
         Command::Channels { file } => crate::commands::channels::run(&file),
@@ -186,6 +192,7 @@ pub fn run(cli: Cli) -> Result<()> {
             tolerances,
             no_budget,
             method,
+            monte_carlo,
         } => crate::commands::identify::run(
             telemetry.as_deref(),
             &crate::commands::identify::Options {
@@ -199,6 +206,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     Method::Reconstruction => identify::pipeline::Method::Reconstruction,
                     Method::Closure => identify::pipeline::Method::Closure,
                 },
+                monte_carlo,
             },
         ),
         Command::Simulate {

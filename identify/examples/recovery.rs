@@ -75,7 +75,7 @@ fn main() {
             Ok("closure") => Method::Closure,
             _ => Method::Reconstruction,
         };
-        let Ok((id, averaging)) = identify_log(&tel, &team, Some(&tolerances), method) else {
+        let Ok((id, averaging)) = identify_log(&tel, &team, Some(&tolerances), method, 0) else {
             println!("{} | {truth} | no lap to average", dir.display());
             continue;
         };

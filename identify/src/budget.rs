@@ -98,6 +98,12 @@ pub struct Checkpoint {
     pub total: f64,
     /// Every source, largest share first; the regression among them.
     pub contributions: Vec<Contribution>,
+    /// The sources' standard deviation of the curve to first order,
+    /// `sqrt(sum_i s_i^2)`.
+    pub first_order_sd: f64,
+    /// The same from a Monte Carlo of every source drawn at once
+    /// ([`monte_carlo`]; `None`: not run).
+    pub monte_carlo_sd: Option<f64>,
 }
 
 /// What went into the budget and what could not.
@@ -109,6 +115,8 @@ pub struct BudgetSummary {
     pub sources: Vec<Source>,
     /// Sources or curves left out, with why.
     pub left_out: Vec<String>,
+    /// The Monte Carlo of the same sources, when one was run.
+    pub monte_carlo: Option<MonteCarloSummary>,
 }
 
 /// Where the budget is evaluated: lean angles (rad) for the curves against
@@ -313,6 +321,7 @@ pub fn budget(
         file: tolerances.path().to_string(),
         sources: moved.into_iter().map(|m| m.source).collect(),
         left_out,
+        monte_carlo: None,
     }
 }
 
@@ -402,6 +411,12 @@ fn curve_budget(
                 share: share(reg),
             });
             contributions.sort_by(|a, b| b.share.total_cmp(&a.share));
+            let first_order_sd = contributions
+                .iter()
+                .filter_map(|k| k.change)
+                .map(|c| c * c)
+                .sum::<f64>()
+                .sqrt();
             Checkpoint {
                 x: v,
                 extrapolated: v < lo || v > hi,
@@ -409,8 +424,111 @@ fn curve_budget(
                 regression: reg,
                 total: h,
                 contributions,
+                first_order_sd,
+                monte_carlo_sd: None,
             }
         })
         .collect();
     (Some((band, points)), left_out)
+}
+
+/// What the Monte Carlo did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MonteCarloSummary {
+    /// Draws asked for.
+    pub draws: usize,
+    /// Draws whose identification or fits failed (left out).
+    pub failed: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+}
+
+/// Standard normal numbers are truncated here, as the simulator's drawn
+/// bikes are (`sim::truth`), so that a drawn bike stays a plausible one.
+const TRUNCATION: f64 = 2.5;
+
+/// A Monte Carlo of the budget's sources (`nominal.budget`, from
+/// [`budget`]): `draws` times every parameter and sensor zero drawn at once
+/// from its normal spread (truncated at 2.5 standard deviations), the lap
+/// prepared again and its final AIM segment solved from the nominal
+/// `solutions`, every reported curve fitted again; each checkpoint's
+/// `monte_carlo_sd` is the spread of the curve over the draws. Against the
+/// first-order sd it says how far the budget's linearisation holds
+/// (interactions, nonlinear fits).
+pub fn monte_carlo(
+    lap: &Telemetry,
+    team: &TeamBike,
+    nominal: &mut Identification,
+    solutions: &[Option<WarmStart>],
+    draws: usize,
+    seed: u64,
+) -> Option<MonteCarloSummary> {
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, StandardNormal};
+    let sources = nominal.budget.as_ref()?.sources.clone();
+    let fits = &nominal.fits;
+    // What each draw gives: per report, per checkpoint, the curve's value.
+    let one = |d: usize| -> Option<Vec<Vec<f64>>> {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed.wrapping_add(d as u64));
+        let mut normal = || loop {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            if z.abs() <= TRUNCATION {
+                break z;
+            }
+        };
+        let mut bike: Option<TeamBike> = None;
+        let mut tel = lap.clone();
+        let mut shift = ZeroShift::default();
+        for s in &sources {
+            let z = normal();
+            if s.kind == "parameter" {
+                let base = bike.as_ref().unwrap_or(team);
+                let value = base.used.iter().find(|u| u.name == s.name)?.value;
+                bike = Some(base.with_value(&s.name, value + z * s.sd).ok()?);
+                continue;
+            }
+            let channel = telemetry::channels::find(&s.name)?;
+            let scale = parse_unit(channel.unit).map_or(1.0, |(f, _)| f);
+            let by = z * s.sd / scale;
+            match (s.kind.as_str(), s.name.as_str()) {
+                ("sensor zero after its estimate", "aSteer") => shift.a_steer = by,
+                ("sensor zero after its estimate", _) => shift.imu_acc_z = by,
+                _ => tel = with_zero(&tel, &s.name, by)?,
+            }
+        }
+        let moved = bike.as_ref().unwrap_or(team);
+        let (setup, driveline) = logger_and_driveline(moved).ok()?;
+        let prep = preparation(&tel, &moved.bike, &setup, &driveline, &shift).ok()?;
+        let drawn = prep.solve_segment(&moved.bike, solutions);
+        fits.iter()
+            .map(|r| {
+                if r.error_budget.is_empty() {
+                    return Some(Vec::new());
+                }
+                let curve = Curve::of(r)?;
+                let (x, y) = curve.data(&drawn);
+                let f = fit::fit(curve.form, &x, &y).ok()?;
+                Some(r.error_budget.iter().map(|c| f.eval(c.x)).collect())
+            })
+            .collect::<Option<Vec<Vec<f64>>>>()
+    };
+    let results: Vec<Option<Vec<Vec<f64>>>> = (0..draws).into_par_iter().map(one).collect();
+    let ok: Vec<&Vec<Vec<f64>>> = results.iter().flatten().collect();
+    for (r, report) in nominal.fits.iter_mut().enumerate() {
+        for (j, c) in report.error_budget.iter_mut().enumerate() {
+            let values: Vec<f64> = ok.iter().filter_map(|d| d.get(r)?.get(j).copied()).collect();
+            if values.len() < 2 {
+                continue;
+            }
+            let n = values.len() as f64;
+            let mean = values.iter().sum::<f64>() / n;
+            let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            c.monte_carlo_sd = Some(var.sqrt());
+        }
+    }
+    Some(MonteCarloSummary {
+        draws,
+        failed: draws - ok.len(),
+        seed,
+    })
 }

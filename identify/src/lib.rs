@@ -3,7 +3,7 @@
 //! The AIM identification of thesis chapters 5-6, from telemetry alone:
 //! smoothing differentiation ([`smooth`]), data preparation ([`prep`]),
 //! sensor zeros ([`zeros`]), the tyre-load solve ([`aim_loads`]), the AIM
-//! core ([`aim`]), the error budget of the curves ([`budget`]), the representative lap ([`representative`]), race-data
+//! core ([`aim`]), the fitted curves ([`curves`]), the error budget of the curves ([`budget`]), the representative lap ([`representative`]), race-data
 //! analysis ([`analysis`]), regression fits ([`fit`]), and the whole
 //! pipeline ([`pipeline`], re-exported here). It never sees the simulator:
 //! what it knows of a race is a [`telemetry::Telemetry`].
@@ -12,6 +12,7 @@
 pub mod aim;
 pub mod aim_loads;
 pub mod budget;
+pub mod curves;
 pub mod analysis;
 pub mod fallback;
 pub mod fit;

@@ -34,6 +34,8 @@ pub struct Options<'a> {
     pub budget: bool,
     /// How the lateral balance is closed.
     pub method: identify::pipeline::Method,
+    /// Monte Carlo draws of the budget's sources (0: none).
+    pub monte_carlo: usize,
 }
 
 /// Identifies `telemetry` (with an optional channel map, the team's
@@ -49,6 +51,11 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
         force,
         ..
     } = *options;
+    if options.monte_carlo > 0 && !options.budget {
+        return Err(miette!(
+            "--monte-carlo draws the error budget's sources: it cannot go with --no-budget"
+        ));
+    }
     let (file, out) = paths(telemetry, out)?;
     // The team's parameters and tolerances first: a bad file fails before
     // a race is read.
@@ -86,7 +93,13 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
         println!("  {note}");
     }
     let (id, averaging) =
-        identify::pipeline::identify_log(&tel, &team, tolerances.as_ref(), options.method)
+        identify::pipeline::identify_log(
+            &tel,
+            &team,
+            tolerances.as_ref(),
+            options.method,
+            options.monte_carlo,
+        )
             .map_err(|e| miette!("{name}: {e}"))?;
     if let Some(why) = &id.reconstruction_refused {
         warnings.push(format!(
@@ -303,6 +316,20 @@ fn print_result(
         }
         if let Some(line) = budget_line(fr) {
             println!("           {line}");
+        }
+        if fr.error_budget.iter().any(|c| c.monte_carlo_sd.is_some()) {
+            let ratios: Vec<String> = fr
+                .error_budget
+                .iter()
+                .map(|c| match c.monte_carlo_sd {
+                    Some(mc) => format!("{:.2} at {}", mc / c.first_order_sd, c.x),
+                    None => format!("- at {}", c.x),
+                })
+                .collect();
+            println!(
+                "           Monte Carlo sd over first-order sd: {}",
+                ratios.join(", ")
+            );
         }
     }
     if let Some(b) = &id.budget {

@@ -131,3 +131,48 @@ fn every_source_moves_the_curves_as_physics_says() {
         }
     }
 }
+
+/// The budget's first order against a Monte Carlo of the same sources
+/// drawn at once (an independent route through the preparation, the AIM
+/// solve and the fits): 24 draws put the spread of each polynomial curve
+/// and of drag within 0.55-1.45 of the first-order standard deviation
+/// (the truncated normal's 0.946, +-3 standard errors of an sd from 24
+/// draws); a budget that forgot a source's square or its sd would be off by
+/// far more.
+#[test]
+fn the_monte_carlo_agrees_with_the_first_order_budget() {
+    let race = crate::race::sepang();
+    let logged = crate::race::telemetry(&REQUIRED);
+    let (tel, _) = identify::rate::at_analysis_rate(&logged);
+    let team = team_bike(None).unwrap();
+    let tolerances = Tolerances::parse(
+        "[tolerances]\nm_C = { sd = \"1.5 kg\", source = \"t\" }\nrear_stiffness = { sd = \"3 %\", source = \"t\" }\ntyre_H_k_y = { sd = \"10 %\", source = \"t\" }\n[sensor_zeros]\nxSuspF = { sd = \"0.05 mm\", source = \"t\" }\n",
+        "test.toml",
+    )
+    .unwrap();
+    let _ = race;
+    let (id, _) = identify::pipeline::identify_log(
+        &tel,
+        &team,
+        Some(&tolerances),
+        identify::pipeline::Method::Reconstruction,
+        24,
+    )
+    .unwrap();
+    let mc = id.budget.as_ref().unwrap().monte_carlo.as_ref().unwrap();
+    assert_eq!(mc.failed, 0, "{mc:?}");
+    let mut checked = 0;
+    for f in id
+        .fits
+        .iter()
+        .filter(|f| f.coefficients.first().is_some_and(|(n, _)| n == "p1") || f.equation == "B.1")
+    {
+        for c in &f.error_budget {
+            let ratio = c.monte_carlo_sd.unwrap() / c.first_order_sd;
+            eprintln!("{} {} at {}: Monte Carlo / first order {ratio:.2}", f.quantity, f.equation, c.x);
+            assert!((0.55..1.45).contains(&ratio), "{} at {}: {ratio}", f.quantity, c.x);
+            checked += 1;
+        }
+    }
+    assert!(checked >= 12, "{checked}");
+}

@@ -84,7 +84,7 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
         "test.toml",
     )
     .unwrap();
-    let (id, _) = identify_log(&tel, &team, Some(&tolerances), Method::Reconstruction).unwrap();
+    let (id, _) = identify_log(&tel, &team, Some(&tolerances), Method::Reconstruction, 0).unwrap();
     let b = id.budget.unwrap();
     let s = &b.sources[0];
     assert_eq!(s.kind, "sensor zero after the reconstruction's estimate");

@@ -112,10 +112,10 @@ fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
     // Every curve within 0.003 of the truth (c_D(0) within 1 %); the
     // closure route misses the side force by more than 0.01, and lift by
     // more than the reconstruction does.
-    let (id, averaging) = identify_log(&tel, &team, None, Method::Reconstruction).unwrap();
+    let (id, averaging) = identify_log(&tel, &team, None, Method::Reconstruction, 0).unwrap();
     assert!(id.reconstruction.is_some() && id.reconstruction_refused.is_none());
     let got = errors(&id, &averaging, &dir);
-    let (closure, averaging_c) = identify_log(&tel, &team, None, Method::Closure).unwrap();
+    let (closure, averaging_c) = identify_log(&tel, &team, None, Method::Closure, 0).unwrap();
     let base = errors(&closure, &averaging_c, &dir);
     eprintln!("reconstruction: {got:?}\nclosure: {base:?}");
     assert_eq!(got.len(), 6, "{got:?}");
