@@ -100,6 +100,9 @@ struct Kept {
     x: Nominal,
     p: Cov,
     correction_next: Err,
+    /// Cholesky factor of P_{k+1|k} (`None` at the log's end or when not
+    /// positive definite).
+    p_next: Option<Cholesky<f64, nalgebra::Const<N>>>,
 }
 
 /// The sample's scalar updates on the predicted state; returns the summed
@@ -238,8 +241,21 @@ fn rerun(m: &Model, samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: u
             x,
             p,
             correction_next,
+            p_next: None,
         });
     }
+    // P_{k+1|k} again (rather than kept: half the memory traffic) and its
+    // factor, for every sample at once: the backward recursion left
+    // sequential is then two solves and two products per sample.
+    use rayon::prelude::*;
+    kept.par_iter_mut().enumerate().for_each(|(j, kp)| {
+        let k = from + j;
+        if k + 1 < n {
+            let s = &samples[k];
+            let p_next = ins::propagate_cov(&kp.p, &kp.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
+            kp.p_next = Cholesky::new(p_next);
+        }
+    });
     kept
 }
 
@@ -283,21 +299,14 @@ pub fn smooth(m: &Model, samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal
             let from = block * BLOCK;
             for (j, kp) in kept.iter().enumerate().rev() {
                 let k = from + j;
-                let e = if k + 1 >= n {
-                    Err::zeros()
-                } else {
-                    // e_k = P Phi^T P_next^-1 (e_{k+1} + correction_{k+1}).
-                    // P_{k+1|k} again rather than kept: half the memory
-                    // traffic, which was a fifth of the smoother's time.
-                    let d = e_next + kp.correction_next;
-                    let s = &samples[k];
-                    let phi = ins::transition(&kp.x, &s.imu, s.dt);
-                    let p_next =
-                        ins::propagate_cov(&kp.p, &kp.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
-                    match Cholesky::new(p_next) {
-                        Some(ch) => kp.p * (phi.transpose() * ch.solve(&d)),
-                        None => Err::zeros(),
+                // e_k = P Phi^T P_next^-1 (e_{k+1} + correction_{k+1}).
+                let e = match &kp.p_next {
+                    Some(ch) if k + 1 < n => {
+                        let d = e_next + kp.correction_next;
+                        let s = &samples[k];
+                        kp.p * ins::transition_transpose_times(&kp.x, &s.imu, s.dt, &ch.solve(&d))
                     }
+                    _ => Err::zeros(),
                 };
                 out[k] = kp.x.corrected(&e);
                 e_next = e;

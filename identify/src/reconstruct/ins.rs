@@ -162,6 +162,28 @@ pub fn propagate_cov(
     out
 }
 
+/// `Phi^T u` with `Phi = I + A dt`, from `A`'s blocks (the smoother's
+/// backward step).
+pub fn transition_transpose_times(x: &Nominal, imu: &Imu, dt: f64, u: &Err) -> Err {
+    let a_ic: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
+    let fi = a_ic * (imu.f - x.b_a);
+    let block = |k: usize| Vector3::new(u[k], u[k + 1], u[k + 2]);
+    let (u_p, u_v, u_th) = (block(P), block(V), block(TH));
+    let mut out = *u;
+    // Rows of A: P <- V (I); V <- TH (-[f]x), V <- BA (-A_IC); TH <- BG (-A_IC).
+    let to_v = u_p;
+    let to_th = fi.cross_matrix() * u_v;
+    let to_ba = -(a_ic.transpose() * u_v);
+    let to_bg = -(a_ic.transpose() * u_th);
+    for k in 0..3 {
+        out[V + k] += dt * to_v[k];
+        out[TH + k] += dt * to_th[k];
+        out[BA + k] += dt * to_ba[k];
+        out[BG + k] += dt * to_bg[k];
+    }
+    out
+}
+
 /// The transition `Phi = I + A dt` as a dense matrix (for the smoother and
 /// the tests).
 pub fn transition(x: &Nominal, imu: &Imu, dt: f64) -> Cov {
@@ -237,6 +259,16 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `Phi^T u` from the blocks equals the dense product.
+    #[test]
+    fn the_transposed_transition_product_is_the_dense_one() {
+        let (x, imu) = state();
+        let u = Err::from_fn(|r, _| (r as f64 * 0.37).sin());
+        let dense = transition(&x, &imu, 0.01).transpose() * u;
+        let sparse = transition_transpose_times(&x, &imu, 0.01, &u);
+        assert!((dense - sparse).abs().max() < 1e-15);
     }
 
     /// The sparse covariance propagation equals the dense Phi P Phi^T.
