@@ -253,7 +253,9 @@ pub fn per_sample_at_from(
     let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
     let a_ip = aero::patch_axes(&a_ic, &up);
     let r = aim::extract(m, &p.state.y, &solved.q_aim, &a_ip);
-    let v = Vector3::new(p.state.z[0], p.state.z[1], p.state.z[2]);
+    // The air's speed past the bike: C1's velocity less the wind (the
+    // bike's parameters give it; calm by default).
+    let v = Vector3::new(p.state.z[0], p.state.z[1], p.state.z[2]) - bike.air.wind;
     let q_dyn = 0.5 * bike.air.density() * v.norm_squared();
     // Eq. 5.11: the distance of the contact points.
     let wheelbase = (solved.contacts.1 - solved.contacts.0).norm();

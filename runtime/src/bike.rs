@@ -109,7 +109,7 @@ impl Bike {
             air: Air {
                 temperature: f.get("air_temperature", "K")?,
                 pressure: f.get("air_pressure", "Pa")?,
-                wind: Vector3::zeros(),
+                wind: Vector3::new(f.get("wind_east", "m/s")?, f.get("wind_north", "m/s")?, 0.0),
             },
             model,
         })

@@ -176,3 +176,41 @@ fn the_monte_carlo_agrees_with_the_first_order_budget() {
     }
     assert!(checked >= 12, "{checked}");
 }
+
+/// A steady wind is the air's velocity: the dynamic pressure is that of
+/// the air's speed past the bike, |v - w|^2 (a wind towards east slows the
+/// air past a bike riding east), on every sample of the shared race.
+#[test]
+fn the_wind_sets_the_dynamic_pressure_of_the_air_past_the_bike() {
+    let logged = crate::race::telemetry(&REQUIRED);
+    let (tel, _) = identify::rate::at_analysis_rate(&logged);
+    let (lap, _) = representative_lap(&tel).unwrap();
+    let team = team_bike(None).unwrap();
+    let windy = team.with_value("wind_east", 3.0).unwrap();
+    let windy = windy.with_value("wind_north", -2.0).unwrap();
+    let (setup, driveline) = identify::prep::logger_and_driveline(&team).unwrap();
+    let prep = identify::pipeline::preparation(
+        &lap,
+        &team.bike,
+        &setup,
+        &driveline,
+        &identify::pipeline::ZeroShift::default(),
+    )
+    .unwrap();
+    let mut checked = 0;
+    for p in prep.prepared.iter().step_by(97) {
+        let (Some(calm), Some(wind)) = (
+            identify::pipeline::per_sample_at(&team.bike, p),
+            identify::pipeline::per_sample_at(&windy.bike, p),
+        ) else {
+            continue;
+        };
+        let v = [p.state.z[0], p.state.z[1], p.state.z[2]];
+        let air = (v[0] - 3.0).powi(2) + (v[1] + 2.0).powi(2) + v[2].powi(2);
+        let want = air / (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        let got = wind.q_dyn / calm.q_dyn;
+        assert!((got - want).abs() < 1e-12 * want, "{got} vs {want}");
+        checked += 1;
+    }
+    assert!(checked > 50, "{checked}");
+}
