@@ -97,3 +97,27 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
         c_y.failed
     );
 }
+
+/// Data the noise model cannot explain are refused, never reconstructed
+/// into garbage zeros: a lean logged in radians under its deg unit.
+#[test]
+fn a_lean_in_radians_is_refused() {
+    let race = crate::race::sepang();
+    let mut logged = crate::race::telemetry(&REQUIRED);
+    let k = logged.names.iter().position(|n| n == "aLean").unwrap();
+    for v in logged.columns[k].iter_mut() {
+        *v = v.to_radians();
+    }
+    let (tel, _) = identify::rate::at_analysis_rate(&logged);
+    let team = team_bike(None).unwrap();
+    let e = reconstruct(&tel, &team.bike.model, &race.rec.setup, &TUNING).unwrap_err();
+    assert!(
+        matches!(e, identify::reconstruct::ReconstructError::Inconsistent { .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("contradict the noise model"), "{e}");
+    // identify takes the closure route and says why.
+    let (id, _) = identify_log(&tel, &team, None, Method::Reconstruction, 0).unwrap();
+    assert!(id.reconstruction.is_none());
+    assert!(id.reconstruction_refused.is_some());
+}
