@@ -2,16 +2,18 @@
 //! smoother over a whole log.
 //!
 //! Per sample: the sample's measurements update the predicted state one
-//! scalar at a time (GPS x, y, z, lean, front and rear wheel speed; a wheel
-//! speed beyond [`Tuning::wheel_gate`] standard deviations of its
-//! innovation is left out and counted), the summed correction is put into
-//! the nominal state, and the IMU's readings carry it to the next sample.
+//! scalar at a time (GPS x, y, z and lean; with [`Tuning::wheels`] also the
+//! front and rear wheel speed, each left out and counted beyond
+//! [`Tuning::wheel_gate`] standard deviations of its innovation), the
+//! summed correction is put into the nominal state, and the IMU's readings
+//! carry it to the next sample.
 //!
 //! The smoother needs every sample's filtered and predicted covariance; a
 //! race of 270,000 samples would hold 1.4 GB of them. The forward pass
 //! keeps a checkpoint every [`BLOCK`] samples instead, and the backward
 //! pass runs each block's filter again from its checkpoint (the same
-//! arithmetic, so the same numbers) and smooths it: twice the filter's
+//! arithmetic, so the same numbers), forms each sample's P_{k+1|k} and its
+//! Cholesky factor in parallel, and smooths it: about twice the filter's
 //! work in ~20 MB.
 
 use nalgebra::{Cholesky, Vector3};
