@@ -1,12 +1,15 @@
 //! # identify
 //!
 //! The AIM identification of thesis chapters 5-6, from telemetry alone:
-//! smoothing differentiation ([`smooth`]), data preparation ([`prep`]),
-//! sensor zeros ([`zeros`]), the tyre-load solve ([`aim_loads`]), the AIM
-//! core ([`aim`]), the fitted curves ([`curves`]), the error budget of the curves ([`budget`]), the representative lap ([`representative`]), race-data
-//! analysis ([`analysis`]), regression fits ([`fit`]), and the whole
-//! pipeline ([`pipeline`], re-exported here). It never sees the simulator:
-//! what it knows of a race is a [`telemetry::Telemetry`].
+//! the trajectory reconstruction of the whole log ([`reconstruct`]: heading,
+//! sideslip and the sensors' zeros), smoothing differentiation
+//! ([`smooth`]), data preparation ([`prep`]), sensor zeros on the straights
+//! ([`zeros`]), the tyre-load solve ([`aim_loads`]), the AIM core
+//! ([`aim`]), the representative lap ([`representative`]), race-data
+//! analysis ([`analysis`]), regression fits ([`fit`]), the fitted curves
+//! ([`curves`]), their error budget ([`budget`]), and the whole pipeline
+//! ([`pipeline`], re-exported here). It never sees the simulator: what it
+//! knows of a race is a [`telemetry::Telemetry`].
 #![warn(missing_docs)]
 
 pub mod aim;
