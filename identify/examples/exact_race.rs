@@ -27,6 +27,7 @@ fn main() {
         seed,
         sensors: false,
     };
-    let rec = record_race(&mut race, laps, dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");
+    let rec =
+        record_race(&mut race, laps, dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");
     println!("{:?}", rec.result);
 }

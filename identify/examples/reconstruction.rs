@@ -19,8 +19,14 @@ fn main() {
     for dir in std::env::args().skip(1) {
         let dir = std::path::Path::new(&dir);
         let bytes = std::fs::read(dir.join("telemetry.csv")).expect("telemetry.csv");
-        let imported = import(&bytes, "telemetry.csv", &ChannelMap::default(), &REQUIRED, None)
-            .expect("readable telemetry");
+        let imported = import(
+            &bytes,
+            "telemetry.csv",
+            &ChannelMap::default(),
+            &REQUIRED,
+            None,
+        )
+        .expect("readable telemetry");
         let (tel, _) = at_analysis_rate(&imported.telemetry);
         let started = std::time::Instant::now();
         let rec = match reconstruct(&tel, m, &setup, &TUNING) {
@@ -59,7 +65,9 @@ fn main() {
             }
             let fwd = q * nalgebra::Vector3::x();
             let psi = fwd.y.atan2(fwd.x);
-            let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+            let wrap = |a: f64| {
+                (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+            };
             let d_heading = wrap(rec.heading[k] - psi);
             let course = v.y.atan2(v.x);
             let slip_true = wrap(course - psi);
@@ -128,4 +136,3 @@ fn main() {
         );
     }
 }
-

@@ -232,7 +232,10 @@ pub fn budget(
     // Sensor zeros.
     for z in &tolerances.zeros {
         let Some(channel) = telemetry::channels::find(&z.channel) else {
-            left_out.push(format!("{}: not a channel the identification reads", z.channel));
+            left_out.push(format!(
+                "{}: not a channel the identification reads",
+                z.channel
+            ));
             continue;
         };
         let scale = parse_unit(channel.unit).map_or(1.0, |(s, _)| s);
@@ -359,7 +362,10 @@ fn curve_budget(
             match fit::fit(curve.form, &x, &y) {
                 Ok(f) => Some((&m.source, f)),
                 Err(e) => {
-                    left_out.push(format!("{label}: the fit with {} moved failed: {e}", m.source.name));
+                    left_out.push(format!(
+                        "{label}: the fit with {} moved failed: {e}",
+                        m.source.name
+                    ));
                     None
                 }
             }
@@ -516,7 +522,10 @@ pub fn monte_carlo(
     let ok: Vec<&Vec<Vec<f64>>> = results.iter().flatten().collect();
     for (r, report) in nominal.fits.iter_mut().enumerate() {
         for (j, c) in report.error_budget.iter_mut().enumerate() {
-            let values: Vec<f64> = ok.iter().filter_map(|d| d.get(r)?.get(j).copied()).collect();
+            let values: Vec<f64> = ok
+                .iter()
+                .filter_map(|d| d.get(r)?.get(j).copied())
+                .collect();
             if values.len() < 2 {
                 continue;
             }

@@ -217,8 +217,7 @@ impl Curve {
         samples
             .iter()
             .filter(|s| {
-                s.aim_segment
-                    && (self.over == Over::Lean || s.lean_deg.abs() < EQ_6_1_LEAN_DEG)
+                s.aim_segment && (self.over == Over::Lean || s.lean_deg.abs() < EQ_6_1_LEAN_DEG)
             })
             .map(|s| {
                 let x = match self.over {
@@ -289,8 +288,14 @@ pub const CURVES: [Curve; 7] = [
 /// side force (B.2 degenerates on a side force that is nearly odd and
 /// small in lean: on 14 of 24 simulated races).
 pub const STAND_INS: [(&str, Curve); 2] = [
-    ("B.2", Curve::lean("c_Y", "cubic (B.2 degenerate)", Form::Poly(3))),
-    ("B.3", Curve::lean("c_L", "quadratic (B.3 degenerate)", Form::Poly(2))),
+    (
+        "B.2",
+        Curve::lean("c_Y", "cubic (B.2 degenerate)", Form::Poly(3)),
+    ),
+    (
+        "B.3",
+        Curve::lean("c_L", "quadratic (B.3 degenerate)", Form::Poly(2)),
+    ),
 ];
 
 /// The fits of [`CURVES`] over the final AIM segment (`closure`: the

@@ -14,9 +14,9 @@
 
 pub mod aim;
 pub mod aim_loads;
+pub mod analysis;
 pub mod budget;
 pub mod curves;
-pub mod analysis;
 pub mod fallback;
 pub mod fit;
 pub mod pipeline;

@@ -12,8 +12,8 @@ use serde::Serialize;
 use crate::aim;
 use crate::aim_loads;
 use crate::analysis::{self, aim_segment};
-pub use crate::curves::{C_Y_NOT_IDENTIFIED, CURVES, Curve, EQ_6_1_LEAN_DEG, FitReport, STAND_INS};
 use crate::curves::fits;
+pub use crate::curves::{C_Y_NOT_IDENTIFIED, CURVES, Curve, EQ_6_1_LEAN_DEG, FitReport, STAND_INS};
 use crate::prep::{self, Prepared};
 use crate::smooth::savitzky_golay;
 use crate::zeros::{self, SensorZeros};
@@ -266,7 +266,6 @@ pub fn per_sample_at_from(
         wheelbase,
     })
 }
-
 
 /// The prepared samples of a lap with the sensor zeros estimated and taken
 /// off, and what every sample's AIM solve needs besides the bike.
@@ -563,7 +562,8 @@ pub fn identify_log(
             }
         }
     };
-    let (lap, averaging) = crate::representative::representative_lap(corrected.as_ref().unwrap_or(tel))?;
+    let (lap, averaging) =
+        crate::representative::representative_lap(corrected.as_ref().unwrap_or(tel))?;
     let mut id = match tolerances {
         Some(t) => {
             let (mut id, prep, solutions) =
@@ -579,7 +579,8 @@ pub fn identify_log(
             );
             id.budget = Some(summary);
             if monte_carlo > 0 {
-                let mc = crate::budget::monte_carlo(&lap, team, &mut id, &solutions, monte_carlo, 1);
+                let mc =
+                    crate::budget::monte_carlo(&lap, team, &mut id, &solutions, monte_carlo, 1);
                 if let Some(b) = id.budget.as_mut() {
                     b.monte_carlo = mc;
                 }

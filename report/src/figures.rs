@@ -235,7 +235,11 @@ fn fit_series(f: &FitReport, name: String) -> Vec<Series> {
     let [i1, i2] = pair(&f.band, "95 % band, independent residuals", "#aaa");
     let mut out = Vec::new();
     if !f.band_total.is_empty() {
-        out.extend(pair(&f.band_total, "95 % total band (error budget)", "#8fb3e0"));
+        out.extend(pair(
+            &f.band_total,
+            "95 % total band (error budget)",
+            "#8fb3e0",
+        ));
     }
     out.extend([
         c1,
@@ -505,7 +509,14 @@ fn budget_tables(h: &mut String, id: &Identification) {
                 .contributions
                 .iter()
                 .take(4)
-                .map(|k| format!("{} {:.4} ({:.0} %)", esc(&k.source), k.half_width, 100.0 * k.share))
+                .map(|k| {
+                    format!(
+                        "{} {:.4} ({:.0} %)",
+                        esc(&k.source),
+                        k.half_width,
+                        100.0 * k.share
+                    )
+                })
                 .collect();
             let _ = write!(
                 h,
@@ -513,7 +524,11 @@ fn budget_tables(h: &mut String, id: &Identification) {
                 esc(&f.quantity),
                 esc(&f.equation),
                 c.x,
-                if c.extrapolated { " (beyond the samples)" } else { "" },
+                if c.extrapolated {
+                    " (beyond the samples)"
+                } else {
+                    ""
+                },
                 c.value,
                 c.regression,
                 c.total,
@@ -522,13 +537,23 @@ fn budget_tables(h: &mut String, id: &Identification) {
         }
     }
     h.push_str("</table><h3>Sensitivity: each source's 95 % half-width at 0.4 rad (Eq. 6.1: 50 m/s)</h3><table><tr><th>source</th><th>sd</th>");
-    let curves: Vec<&FitReport> = id.fits.iter().filter(|f| f.error_budget.len() == 3).collect();
+    let curves: Vec<&FitReport> = id
+        .fits
+        .iter()
+        .filter(|f| f.error_budget.len() == 3)
+        .collect();
     for f in &curves {
         let _ = write!(h, "<th>{} ({})</th>", esc(&f.quantity), esc(&f.equation));
     }
     h.push_str("</tr>");
     for s in &b.sources {
-        let _ = write!(h, "<tr><td style=\"text-align:left\">{} ({})</td><td>{}</td>", esc(&s.name), esc(&s.kind), esc(&s.written));
+        let _ = write!(
+            h,
+            "<tr><td style=\"text-align:left\">{} ({})</td><td>{}</td>",
+            esc(&s.name),
+            esc(&s.kind),
+            esc(&s.written)
+        );
         for f in &curves {
             let c = &f.error_budget[1];
             match c.contributions.iter().find(|k| k.source == s.name) {

@@ -92,15 +92,14 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
     if let Some(note) = resampled {
         println!("  {note}");
     }
-    let (id, averaging) =
-        identify::pipeline::identify_log(
-            &tel,
-            &team,
-            tolerances.as_ref(),
-            options.method,
-            options.monte_carlo,
-        )
-            .map_err(|e| miette!("{name}: {e}"))?;
+    let (id, averaging) = identify::pipeline::identify_log(
+        &tel,
+        &team,
+        tolerances.as_ref(),
+        options.method,
+        options.monte_carlo,
+    )
+    .map_err(|e| miette!("{name}: {e}"))?;
     if let Some(why) = &id.reconstruction_refused {
         warnings.push(format!(
             "the trajectory reconstruction was refused ({why}); the closure route was taken (c_Y not identified)"
@@ -350,7 +349,11 @@ fn print_result(
 /// source at the middle one.
 fn budget_line(fr: &identify::FitReport) -> Option<String> {
     let mid = fr.error_budget.get(1)?;
-    let unit = if fr.against.starts_with("speed") { "m/s" } else { "rad" };
+    let unit = if fr.against.starts_with("speed") {
+        "m/s"
+    } else {
+        "rad"
+    };
     let at: Vec<String> = fr
         .error_budget
         .iter()
@@ -494,7 +497,9 @@ fn tolerances(path: Option<&Path>, team: &TeamBike) -> Result<Tolerances> {
         None => Tolerances::parse(TOLERANCES_FILE, TOLERANCES_LABEL),
     }
     .map_err(|e| miette::Report::new(*e))?;
-    parsed.check(&team.dims()).map_err(|e| miette::Report::new(*e))?;
+    parsed
+        .check(&team.dims())
+        .map_err(|e| miette::Report::new(*e))?;
     let channels: Vec<(&str, Dim)> = telemetry::channels::all()
         .filter_map(|c| Some((c.name, parse_unit(c.unit).ok()?.1)))
         .collect();

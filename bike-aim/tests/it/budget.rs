@@ -109,7 +109,9 @@ fn every_source_moves_the_curves_as_physics_says() {
 
     // The segment route against the whole identification of the moved bike.
     let sd = 1.5;
-    let moved = team.with_value("m_C", team.bike.model.params().m_C + sd).unwrap();
+    let moved = team
+        .with_value("m_C", team.bike.model.params().m_C + sd)
+        .unwrap();
     let (setup, driveline) = identify::prep::logger_and_driveline(&moved).unwrap();
     let whole = identify::identify(&lap, &moved.bike, &setup, &driveline).unwrap();
     for (f, w) in id.fits.iter().zip(&whole.fits) {
@@ -169,8 +171,16 @@ fn the_monte_carlo_agrees_with_the_first_order_budget() {
     {
         for c in &f.error_budget {
             let ratio = c.monte_carlo_sd.unwrap() / c.first_order_sd;
-            eprintln!("{} {} at {}: Monte Carlo / first order {ratio:.2}", f.quantity, f.equation, c.x);
-            assert!((0.55..1.45).contains(&ratio), "{} at {}: {ratio}", f.quantity, c.x);
+            eprintln!(
+                "{} {} at {}: Monte Carlo / first order {ratio:.2}",
+                f.quantity, f.equation, c.x
+            );
+            assert!(
+                (0.55..1.45).contains(&ratio),
+                "{} at {}: {ratio}",
+                f.quantity,
+                c.x
+            );
             checked += 1;
         }
     }

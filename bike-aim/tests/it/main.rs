@@ -13,6 +13,6 @@ mod generality;
 mod interpreted;
 mod params;
 mod race;
-mod reconstruct;
 mod rates;
+mod reconstruct;
 mod report;

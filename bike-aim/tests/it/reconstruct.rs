@@ -24,7 +24,9 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
         h.iter().position(|x| x == "y3").unwrap(),
         h.iter().position(|x| x == "z0").unwrap(),
     );
-    let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
     let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
     for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
         let row = row.unwrap();
@@ -43,7 +45,11 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
         count += 1;
     }
     let rms = |s: f64| (s / count as f64).sqrt().to_degrees();
-    eprintln!("heading rms {:.4} deg, sideslip rms {:.4} deg", rms(heading), rms(slip));
+    eprintln!(
+        "heading rms {:.4} deg, sideslip rms {:.4} deg",
+        rms(heading),
+        rms(slip)
+    );
     assert!(rms(heading) < 0.03 && rms(slip) < 0.03);
     // Each zero within 3 of its standard deviations of the applied offset
     // (a wrong sign or axis is off by twice the offset, 0.1-0.7 of them
@@ -68,7 +74,12 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
     ];
     for (c, e) in zeros {
         let off = (e.value - applied(c)) / e.sd;
-        eprintln!("{c}: {:+.4} +- {:.4} against {:+.4} ({off:+.1} sd)", e.value, e.sd, applied(c));
+        eprintln!(
+            "{c}: {:+.4} +- {:.4} against {:+.4} ({off:+.1} sd)",
+            e.value,
+            e.sd,
+            applied(c)
+        );
         assert!(off.abs() < 3.0, "{c}: {off} sd");
         assert!(applied(c).abs() > 3.0 * e.sd, "{c} resolved");
     }
@@ -112,7 +123,10 @@ fn a_lean_in_radians_is_refused() {
     let team = team_bike(None).unwrap();
     let e = reconstruct(&tel, &team.bike.model, &race.rec.setup, &TUNING).unwrap_err();
     assert!(
-        matches!(e, identify::reconstruct::ReconstructError::Inconsistent { .. }),
+        matches!(
+            e,
+            identify::reconstruct::ReconstructError::Inconsistent { .. }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("contradict the noise model"), "{e}");

@@ -278,13 +278,18 @@ mod tests {
         let mut p = Cov::identity() * 0.1;
         for r in 0..N {
             for c in 0..N {
-                p[(r, c)] += 0.01 * ((r * 7 + c * 3) % 5) as f64 + 0.01 * ((c * 7 + r * 3) % 5) as f64;
+                p[(r, c)] +=
+                    0.01 * ((r * 7 + c * 3) % 5) as f64 + 0.01 * ((c * 7 + r * 3) % 5) as f64;
             }
         }
         let dt = 0.01;
         let phi = transition(&x, &imu, dt);
         let dense = phi * p * phi.transpose();
         let sparse = propagate_cov(&p, &x, &imu, dt, 0.0, 0.0, [0.0; 3]);
-        assert!((dense - sparse).abs().max() < 1e-13, "{}", (dense - sparse).abs().max());
+        assert!(
+            (dense - sparse).abs().max() < 1e-13,
+            "{}",
+            (dense - sparse).abs().max()
+        );
     }
 }

@@ -36,7 +36,11 @@ pub struct Joints {
 /// The model state for `x`'s attitude and `joints` with C1 at rest and
 /// the chassis turning at `w` (chassis axes): linear in the velocities,
 /// so a point's velocity from it is its velocity relative to C1.
-fn relative_state(x_q: &UnitQuaternion<f64>, joints: &Joints, w: &Vector3<f64>) -> ([f64; N_Y], [f64; N_Z]) {
+fn relative_state(
+    x_q: &UnitQuaternion<f64>,
+    joints: &Joints,
+    w: &Vector3<f64>,
+) -> ([f64; N_Y], [f64; N_Z]) {
     let mut y = [0.0; N_Y];
     runtime::integrate::set_attitude(&mut y, x_q);
     y[7..10].copy_from_slice(&joints.q);
@@ -79,7 +83,10 @@ pub fn levers(m: &Model, q: &UnitQuaternion<f64>, joints: &Joints, w: &Vector3<f
     Levers {
         imu: v(racebike::f_vIMUI),
         axle: [v(racebike::f_vV1I), v(racebike::f_vH1I)],
-        roll: [rolling(axis(racebike::f_AIV)), rolling(axis(racebike::f_AIH))],
+        roll: [
+            rolling(axis(racebike::f_AIV)),
+            rolling(axis(racebike::f_AIH)),
+        ],
     }
 }
 

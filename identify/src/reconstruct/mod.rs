@@ -170,7 +170,11 @@ pub fn reconstruct(
         return Err(ReconstructError::TooShort(n));
     }
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-    let (lat, lon, alt) = (col("GPS_Latitude")?, col("GPS_Longitude")?, col("GPS_Altitude")?);
+    let (lat, lon, alt) = (
+        col("GPS_Latitude")?,
+        col("GPS_Longitude")?,
+        col("GPS_Altitude")?,
+    );
     let reference = Reference {
         lat: lat[0],
         lon: lon[0],

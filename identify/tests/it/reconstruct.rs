@@ -146,7 +146,12 @@ fn strapdown_follows_the_truth(
     let rows: Vec<Vec<f64>> = rdr
         .records()
         .take(2001)
-        .map(|r| r.unwrap().iter().map(|v| v.parse().unwrap_or(0.0)).collect())
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .map(|v| v.parse().unwrap_or(0.0))
+                .collect()
+        })
         .collect();
     let (iy, iz) = (
         h.iter().position(|x| x == "y0").unwrap(),
@@ -158,7 +163,11 @@ fn strapdown_follows_the_truth(
         let (mut r, mut v) = ([0.0; 3], [0.0; 3]);
         generated::racebike::f_rIMUI(m, &y, &mut r);
         generated::racebike::f_vIMUI(m, &y, &z, &mut v);
-        (Vector3::from(r), Vector3::from(v), runtime::integrate::attitude_of(&y))
+        (
+            Vector3::from(r),
+            Vector3::from(v),
+            runtime::integrate::attitude_of(&y),
+        )
     };
     let (p, v, q) = truth(0);
     let mut x = ins::Nominal {
@@ -191,5 +200,8 @@ fn strapdown_follows_the_truth(
         (x.q * q.inverse()).angle().to_degrees(),
     );
     eprintln!("strapdown after 20 s: {dp:.3} m, {dv:.4} m/s, {dq:.4} deg");
-    assert!(dp < 0.5 && dv < 0.05 && dq < 0.02, "{dp} m, {dv} m/s, {dq} deg");
+    assert!(
+        dp < 0.5 && dv < 0.05 && dq < 0.02,
+        "{dp} m, {dv} m/s, {dq} deg"
+    );
 }
