@@ -28,4 +28,4 @@ pub mod smooth;
 pub mod zeros;
 
 pub use pipeline::{AimSample, FitReport, Identification, IdentifyError, identify};
-pub use pipeline::{identify_prepared, identify_with_budget};
+pub use pipeline::{identify_log, identify_prepared};

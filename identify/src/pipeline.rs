@@ -503,23 +503,6 @@ pub fn identify_prepared(
     Ok((id, prep, solutions))
 }
 
-/// [`identify`] with the error budget of `tolerances` ([`crate::budget`]):
-/// every curve's total band and budget in its report, and the budget's
-/// sources in [`Identification::budget`]. `team` is the bike the
-/// identification knows.
-pub fn identify_with_budget(
-    tel: &Telemetry,
-    team: &runtime::team::TeamBike,
-    tolerances: &model_spec::tolerances::Tolerances,
-) -> Result<Identification, IdentifyError> {
-    let (setup, driveline) = prep::logger_and_driveline(team).map_err(IdentifyError::Bike)?;
-    let (mut id, prep, solutions) =
-        identify_prepared(tel, &team.bike, &setup, &driveline, &ZeroShift::default())?;
-    let summary = crate::budget::budget(tel, team, tolerances, &mut id, &prep, &solutions, None);
-    id.budget = Some(summary);
-    Ok(id)
-}
-
 /// How the lateral balance is closed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Method {

@@ -6,6 +6,7 @@
 //! segment route against a whole identification of the moved bike.
 
 use identify::budget::Checkpoint;
+use identify::pipeline::Method;
 use identify::prep::REQUIRED;
 use identify::representative::representative_lap;
 use model_spec::tolerances::Tolerances;
@@ -42,7 +43,10 @@ fn every_source_moves_the_curves_as_physics_says() {
     let (lap, _) = representative_lap(&tel).unwrap();
     let team = team_bike(None).unwrap();
     let tolerances = Tolerances::parse(TOLERANCES, "test.toml").unwrap();
-    let id = identify::identify_with_budget(&lap, &team, &tolerances).unwrap();
+    // The closure route: the aSteer zero estimated on the straights, the
+    // accelerometer's zeros not (the reconstruction's are tested apart).
+    let (id, _) =
+        identify::identify_log(&tel, &team, Some(&tolerances), Method::Closure, 0).unwrap();
     let summary = id.budget.as_ref().unwrap();
     assert!(summary.left_out.is_empty(), "{:?}", summary.left_out);
     let route = |n: &str| {

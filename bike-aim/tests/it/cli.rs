@@ -424,50 +424,39 @@ fn identify_checks_a_tolerance_file_at_its_lines() {
     let dir = std::env::temp_dir().join(format!("bike-aim-tol-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("team-tolerances.toml");
-    std::fs::write(
-        &file,
-        "[tolerances]\nm_c = { sd = \"1 kg\", source = \"scales\" }\n\n[sensor_zeros]\nIMU_AccQ = { sd = \"0.05 m/s^2\", source = \"s\" }\naLean = { sd = \"0.3 mm\", source = \"s\" }\n",
-    )
-    .unwrap();
     let out = dir.join("aim");
-    let (ok, _, err) = bike_aim(
-        &[
-            "identify",
-            "no-such-telemetry.csv",
-            "--tolerances",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        "",
-    );
-    assert!(!ok);
+    // Identifies with the tolerance file `parameter` then the zeros: the
+    // command's stderr (it must fail).
+    let refused = |parameter: &str| {
+        std::fs::write(
+            &file,
+            format!("[tolerances]\n{parameter} = {{ sd = \"1 kg\", source = \"scales\" }}\n\n[sensor_zeros]\nIMU_AccQ = {{ sd = \"0.05 m/s^2\", source = \"s\" }}\naLean = {{ sd = \"0.3 mm\", source = \"s\" }}\n"),
+        )
+        .unwrap();
+        let (ok, _, err) = bike_aim(
+            &[
+                "identify",
+                "no-such-telemetry.csv",
+                "--tolerances",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            "",
+        );
+        assert!(!ok);
+        assert!(!out.exists());
+        err
+    };
+    let err = refused("m_c");
     assert!(err.contains("team-tolerances.toml:2:1"), "{err}");
     assert!(err.contains("unknown parameter `m_c`"), "{err}");
     assert!(err.contains("m_C"), "{err}");
-    assert!(!out.exists());
     // The parameters fixed, the sensor zeros are checked the same way.
-    std::fs::write(
-        &file,
-        "[tolerances]\nm_C = { sd = \"1 kg\", source = \"scales\" }\n\n[sensor_zeros]\nIMU_AccQ = { sd = \"0.05 m/s^2\", source = \"s\" }\naLean = { sd = \"0.3 mm\", source = \"s\" }\n",
-    )
-    .unwrap();
-    let (ok, _, err) = bike_aim(
-        &[
-            "identify",
-            "no-such-telemetry.csv",
-            "--tolerances",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        "",
-    );
-    assert!(!ok);
+    let err = refused("m_C");
     assert!(err.contains("team-tolerances.toml:5:1"), "{err}");
     assert!(err.contains("unknown channel `IMU_AccQ`"), "{err}");
     assert!(err.contains("IMU_AccX"), "{err}");
     assert!(err.contains("team-tolerances.toml:6:1"), "{err}");
     assert!(err.contains("the zero spread of `aLean` is in m"), "{err}");
-    assert!(!out.exists());
 }
