@@ -343,23 +343,29 @@ fn curve_budget(
     let Some(curve) = Curve::of(report) else {
         return (None, left_out);
     };
+    let Some(nominal) = report.fit.as_ref() else {
+        return (None, left_out);
+    };
     let (x, y) = curve.data(samples);
-    let Ok(nominal) = fit::fit(curve.form, &x, &y) else {
+    // The nominal curve as the sources' are fitted (from its own
+    // solution), so that their differences are the sources' alone.
+    let Ok(base) = fit::refit(curve.form, &x, &y, &nominal.coefficients) else {
         left_out.push(format!("{label}: its fit could not be repeated"));
         return (None, left_out);
     };
+    let at = |c: &[f64], v: f64| curve.form.eval(c, v);
     let (lo, hi) = x
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
     // Each source's fitted curve.
-    let fitted: Vec<(&Source, fit::Fit)> = moved
+    let fitted: Vec<(&Source, Vec<f64>)> = moved
         .iter()
         .filter_map(|m| {
             let s = m.samples.as_ref().ok()?;
             let (x, y) = curve.data(s);
-            match fit::fit(curve.form, &x, &y) {
+            match fit::refit(curve.form, &x, &y, &base) {
                 Ok(f) => Some((&m.source, f)),
                 Err(e) => {
                     left_out.push(format!(
@@ -379,7 +385,7 @@ fn curve_budget(
         let r = regression(v);
         let s: f64 = fitted
             .iter()
-            .map(|(_, f)| (Z_975 * (f.eval(v) - nominal.eval(v))).powi(2))
+            .map(|(_, f)| (Z_975 * (at(f, v) - at(&base, v))).powi(2))
             .sum();
         (r * r + s).sqrt()
     };
@@ -401,7 +407,7 @@ fn curve_budget(
             let mut contributions: Vec<Contribution> = fitted
                 .iter()
                 .map(|(s, f)| {
-                    let change = f.eval(v) - nominal.eval(v);
+                    let change = at(f, v) - at(&base, v);
                     Contribution {
                         source: s.name.clone(),
                         change: Some(change),
@@ -513,8 +519,14 @@ pub fn monte_carlo(
                 }
                 let curve = Curve::of(r)?;
                 let (x, y) = curve.data(&drawn);
-                let f = fit::fit(curve.form, &x, &y).ok()?;
-                Some(r.error_budget.iter().map(|c| f.eval(c.x)).collect())
+                let start = &r.fit.as_ref()?.coefficients;
+                let f = fit::refit(curve.form, &x, &y, start).ok()?;
+                Some(
+                    r.error_budget
+                        .iter()
+                        .map(|c| curve.form.eval(&f, c.x))
+                        .collect(),
+                )
             })
             .collect::<Option<Vec<Vec<f64>>>>()
     };

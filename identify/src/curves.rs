@@ -56,6 +56,9 @@ pub struct FitReport {
     /// The error budget at three leans (0, 0.4, 0.8 rad) or speeds (30,
     /// 50, 70 m/s); empty without a budget.
     pub error_budget: Vec<crate::budget::Checkpoint>,
+    /// The fit itself (its covariances), for the budget's refits.
+    #[serde(skip)]
+    pub fit: Option<fit::Fit>,
 }
 
 impl FitReport {
@@ -99,6 +102,7 @@ pub(crate) fn fit_report(
         stand_in: None,
         band_total: Vec::new(),
         error_budget: Vec::new(),
+        fit: None,
     };
     let f = match fit::fit(form, x, y) {
         Ok(f) => f,
@@ -165,6 +169,7 @@ pub(crate) fn fit_report(
         report.band.clear();
         report.band_correlated.clear();
     }
+    report.fit = Some(f);
     report
 }
 

@@ -262,6 +262,93 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     acc[0] + acc[1] + acc[2] + acc[3] + tail
 }
 
+/// Levenberg-Marquardt on the normal equations from `c`.
+fn levenberg_marquardt(form: Form, mut c: Vec<f64>, x: &[f64], y: &[f64]) -> Vec<f64> {
+    let mut lambda = 1e-3;
+    let (mut jtj, mut g, mut e) = normal(form, &c, x, y);
+    for _ in 0..200 {
+        let damped = &jtj + DMatrix::from_diagonal(&jtj.diagonal()) * lambda;
+        let Some(step) = damped.lu().solve(&g) else {
+            break;
+        };
+        let trial: Vec<f64> = c.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+        let (jtj_t, g_t, e_trial) = normal(form, &trial, x, y);
+        if e_trial < e {
+            let done = (e - e_trial) <= 1e-15 * e.max(1e-300);
+            (c, jtj, g, e) = (trial, jtj_t, g_t, e_trial);
+            lambda = (lambda * 0.3).max(1e-12);
+            if done {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e12 {
+                break;
+            }
+        }
+    }
+    c
+}
+
+/// `a e^{bx} + c e^{-bx}` is the same curve as `c e^{(-b)x} + a e^{bx}`:
+/// the one with b >= 0 is reported, as Appendix B does.
+fn normalise(form: Form, c: &mut Vec<f64>) {
+    if form == Form::ExpPair && c[1] < 0.0 {
+        *c = vec![c[2], -c[1], c[0]];
+    }
+}
+
+/// The coefficients of `form` fitted to (x, y) from `start`, a solution
+/// of nearby data (the nominal fit's), without the statistics: the error
+/// budget's and the Monte Carlo's fits of the same samples moved by a
+/// source. A polynomial is one exact Gauss-Newton step on the normal
+/// equations (they are linear in it); a nonlinear form is refined by the
+/// same Levenberg-Marquardt as [`fit`], which then starts in the right
+/// basin without [`fit`]'s grid over the exponent. [`fit`]'s statistics
+/// (the residuals' autocorrelation sums above all) were most of the
+/// budget's time and a change of the curve does not need them.
+pub fn refit(form: Form, x: &[f64], y: &[f64], start: &[f64]) -> Result<Vec<f64>, FitError> {
+    let p = form.n_coefficients();
+    if x.len() != y.len() || start.len() != p {
+        return Err(FitError::BadData(format!(
+            "{} x values, {} y values and {} start coefficients for {p}",
+            x.len(),
+            y.len(),
+            start.len()
+        )));
+    }
+    if let Some(i) = x
+        .iter()
+        .zip(y)
+        .position(|(a, b)| !a.is_finite() || !b.is_finite())
+    {
+        return Err(FitError::BadData(format!("sample {i} is not finite")));
+    }
+    if x.len() < p + 1 {
+        return Err(FitError::TooFewSamples {
+            form: form.formula(),
+            need: p + 1,
+            got: x.len(),
+        });
+    }
+    let mut c = match form {
+        Form::Poly(_) => {
+            let (jtj, jtr, _) = normal(form, start, x, y);
+            let step = jtj
+                .cholesky()
+                .ok_or_else(|| FitError::Singular(form.formula()))?
+                .solve(&jtr);
+            start.iter().zip(step.iter()).map(|(a, d)| a + d).collect()
+        }
+        _ => levenberg_marquardt(form, start.to_vec(), x, y),
+    };
+    normalise(form, &mut c);
+    if c.iter().any(|v| !v.is_finite()) {
+        return Err(FitError::Singular(form.formula()));
+    }
+    Ok(c)
+}
+
 /// Fits `form` to (x, y).
 pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     let p = form.n_coefficients();
@@ -303,36 +390,9 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
         _ => start(form, x, y),
     };
     if !matches!(form, Form::Poly(_)) {
-        // Levenberg-Marquardt on the normal equations.
-        let mut lambda = 1e-3;
-        let (mut jtj, mut g, mut e) = normal(form, &c, x, y);
-        for _ in 0..200 {
-            let damped = &jtj + DMatrix::from_diagonal(&jtj.diagonal()) * lambda;
-            let Some(step) = damped.lu().solve(&g) else {
-                break;
-            };
-            let trial: Vec<f64> = c.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
-            let (jtj_t, g_t, e_trial) = normal(form, &trial, x, y);
-            if e_trial < e {
-                let done = (e - e_trial) <= 1e-15 * e.max(1e-300);
-                (c, jtj, g, e) = (trial, jtj_t, g_t, e_trial);
-                lambda = (lambda * 0.3).max(1e-12);
-                if done {
-                    break;
-                }
-            } else {
-                lambda *= 10.0;
-                if lambda > 1e12 {
-                    break;
-                }
-            }
-        }
+        c = levenberg_marquardt(form, c, x, y);
     }
-    // a e^{bx} + c e^{-bx} is the same curve as c e^{(-b)x} + a e^{bx}:
-    // report the one with b >= 0, as Appendix B does.
-    if form == Form::ExpPair && c[1] < 0.0 {
-        c = vec![c[2], -c[1], c[0]];
-    }
+    normalise(form, &mut c);
     let (jtj, _, e) = normal(form, &c, x, y);
     let dof = (n - p) as f64;
     let s2 = e / dof;

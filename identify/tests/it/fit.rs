@@ -135,6 +135,86 @@ fn known_coefficients_are_recovered_within_their_bounds() {
     }
 }
 
+/// The budget's refit from a nearby solution lands where the full fit
+/// (grid start, SVD for polynomials) lands on the same moved data: the
+/// two paths share only the normal equations' form.
+#[test]
+fn a_refit_from_a_nearby_solution_is_the_full_fit() {
+    let cases: [(Form, Vec<f64>, (f64, f64), f64); 4] = [
+        (
+            Form::ExpPair,
+            vec![0.23403, 1.6511, 0.26795],
+            (-1.0, 1.0),
+            0.01,
+        ),
+        (
+            Form::ExpPair,
+            vec![-0.0202, 5.0371, -0.02892],
+            (-1.0, 1.0),
+            0.05,
+        ),
+        (
+            Form::ExpSaturation,
+            vec![0.32, 0.953, -0.0556],
+            (30.0, 85.0),
+            0.005,
+        ),
+        (
+            Form::Poly(3),
+            vec![-3.5106, 0.2424, 7.3654, -0.096583],
+            (-1.0, 1.0),
+            0.05,
+        ),
+    ];
+    for (form, truth, (lo, hi), sigma) in cases {
+        let n = 400;
+        let x: Vec<f64> = (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect();
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| form.eval(&truth, v) + sigma * noise(i))
+            .collect();
+        let nominal = fit::fit(form, &x, &y).unwrap();
+        // The same samples moved as a source moves them: a few per cent
+        // of the curve plus a tilt.
+        let moved: Vec<f64> = y
+            .iter()
+            .zip(&x)
+            .map(|(v, xi)| v * 1.03 + 0.002 * xi / hi)
+            .collect();
+        let full = fit::fit(form, &x, &moved).unwrap();
+        let quick = fit::refit(form, &x, &moved, &nominal.coefficients).unwrap();
+        for (a, b) in quick.iter().zip(&full.coefficients) {
+            assert!(
+                (a - b).abs() < 1e-7 * b.abs().max(1e-2),
+                "{}: refit {quick:?} vs fit {:?}",
+                form.formula(),
+                full.coefficients
+            );
+        }
+        // And it moved: a refit that returned its start would pass the
+        // comparison only if the data had not changed.
+        assert!(
+            quick
+                .iter()
+                .zip(&nominal.coefficients)
+                .any(|(a, b)| (a - b).abs() > 1e-4 * b.abs()),
+            "{}",
+            form.formula()
+        );
+    }
+    assert!(matches!(
+        fit::refit(Form::Poly(1), &[1.0, 2.0], &[1.0, 2.0], &[1.0, 0.0]),
+        Err(fit::FitError::TooFewSamples { .. })
+    ));
+    assert!(matches!(
+        fit::refit(Form::Poly(1), &[1.0, 2.0, 3.0], &[1.0, 2.0, 3.0], &[1.0]),
+        Err(fit::FitError::BadData(_))
+    ));
+}
+
 #[test]
 fn bad_fit_input_is_reported() {
     assert!(matches!(
