@@ -308,29 +308,14 @@ fn normalise(form: Form, c: &mut Vec<f64>) {
 /// (the residuals' autocorrelation sums above all) were most of the
 /// budget's time and a change of the curve does not need them.
 pub fn refit(form: Form, x: &[f64], y: &[f64], start: &[f64]) -> Result<Vec<f64>, FitError> {
-    let p = form.n_coefficients();
-    if x.len() != y.len() || start.len() != p {
+    if start.len() != form.n_coefficients() {
         return Err(FitError::BadData(format!(
-            "{} x values, {} y values and {} start coefficients for {p}",
-            x.len(),
-            y.len(),
-            start.len()
+            "{} start coefficients for {}",
+            start.len(),
+            form.formula()
         )));
     }
-    if let Some(i) = x
-        .iter()
-        .zip(y)
-        .position(|(a, b)| !a.is_finite() || !b.is_finite())
-    {
-        return Err(FitError::BadData(format!("sample {i} is not finite")));
-    }
-    if x.len() < p + 1 {
-        return Err(FitError::TooFewSamples {
-            form: form.formula(),
-            need: p + 1,
-            got: x.len(),
-        });
-    }
+    check(form, x, y)?;
     let mut c = match form {
         Form::Poly(_) => {
             let (jtj, jtr, _) = normal(form, start, x, y);
@@ -349,8 +334,9 @@ pub fn refit(form: Form, x: &[f64], y: &[f64], start: &[f64]) -> Result<Vec<f64>
     Ok(c)
 }
 
-/// Fits `form` to (x, y).
-pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
+/// Equally long, finite data with more samples than `form` has
+/// coefficients.
+fn check(form: Form, x: &[f64], y: &[f64]) -> Result<(), FitError> {
     let p = form.n_coefficients();
     if x.len() != y.len() {
         return Err(FitError::BadData(format!(
@@ -366,14 +352,20 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     {
         return Err(FitError::BadData(format!("sample {i} is not finite")));
     }
-    let n = x.len();
-    if n < p + 1 {
+    if x.len() < p + 1 {
         return Err(FitError::TooFewSamples {
             form: form.formula(),
             need: p + 1,
-            got: n,
+            got: x.len(),
         });
     }
+    Ok(())
+}
+
+/// Fits `form` to (x, y).
+pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
+    check(form, x, y)?;
+    let (n, p) = (x.len(), form.n_coefficients());
     let mut c = match form {
         Form::Poly(_) => {
             let mut g = [0.0; MAX_P];

@@ -60,10 +60,10 @@ fn straight_line_bounds_equal_the_hand_formulas() {
     }
 }
 
-#[test]
-fn known_coefficients_are_recovered_within_their_bounds() {
-    // Appendix B's forms with its own coefficients, lean over +-1 rad or speed 30-85 m/s.
-    let cases: [(Form, Vec<f64>, (f64, f64), f64); 4] = [
+/// Appendix B's forms with its own coefficients, lean over +-1 rad or
+/// speed 30-85 m/s, and the noise put on them.
+fn appendix_b_cases() -> [(Form, Vec<f64>, (f64, f64), f64); 4] {
+    [
         (
             Form::ExpPair,
             vec![0.23403, 1.6511, 0.26795],
@@ -88,17 +88,28 @@ fn known_coefficients_are_recovered_within_their_bounds() {
             (-1.0, 1.0),
             0.05,
         ),
-    ];
-    for (form, truth, (lo, hi), sigma) in cases {
-        let n = 400;
-        let x: Vec<f64> = (0..n)
-            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-            .collect();
-        let y: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| form.eval(&truth, v) + sigma * noise(i))
-            .collect();
+    ]
+}
+
+/// 400 samples of `form` with `truth` over `range`, plus `sigma` times
+/// the pseudo-noise.
+fn noisy(form: Form, truth: &[f64], (lo, hi): (f64, f64), sigma: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = 400;
+    let x: Vec<f64> = (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect();
+    let y = x
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| form.eval(truth, v) + sigma * noise(i))
+        .collect();
+    (x, y)
+}
+
+#[test]
+fn known_coefficients_are_recovered_within_their_bounds() {
+    for (form, truth, (lo, hi), sigma) in appendix_b_cases() {
+        let (x, y) = noisy(form, &truth, (lo, hi), sigma);
         let f = fit::fit(form, &x, &y).unwrap();
         for (k, (c, (bl, bh))) in truth.iter().zip(&f.bounds).enumerate() {
             assert!(
@@ -140,42 +151,9 @@ fn known_coefficients_are_recovered_within_their_bounds() {
 /// two paths share only the normal equations' form.
 #[test]
 fn a_refit_from_a_nearby_solution_is_the_full_fit() {
-    let cases: [(Form, Vec<f64>, (f64, f64), f64); 4] = [
-        (
-            Form::ExpPair,
-            vec![0.23403, 1.6511, 0.26795],
-            (-1.0, 1.0),
-            0.01,
-        ),
-        (
-            Form::ExpPair,
-            vec![-0.0202, 5.0371, -0.02892],
-            (-1.0, 1.0),
-            0.05,
-        ),
-        (
-            Form::ExpSaturation,
-            vec![0.32, 0.953, -0.0556],
-            (30.0, 85.0),
-            0.005,
-        ),
-        (
-            Form::Poly(3),
-            vec![-3.5106, 0.2424, 7.3654, -0.096583],
-            (-1.0, 1.0),
-            0.05,
-        ),
-    ];
-    for (form, truth, (lo, hi), sigma) in cases {
-        let n = 400;
-        let x: Vec<f64> = (0..n)
-            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-            .collect();
-        let y: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| form.eval(&truth, v) + sigma * noise(i))
-            .collect();
+    for (form, truth, range, sigma) in appendix_b_cases() {
+        let (x, y) = noisy(form, &truth, range, sigma);
+        let hi = range.1;
         let nominal = fit::fit(form, &x, &y).unwrap();
         // The same samples moved as a source moves them: a few per cent
         // of the curve plus a tilt.
