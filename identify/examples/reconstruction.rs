@@ -129,8 +129,8 @@ fn main() {
             rec.wheel_scale[1].sd,
             rec.innovations
                 .iter()
-                .zip(["gps x", "gps y", "gps z", "lean", "front", "rear"])
-                .map(|(i, n)| format!("{n} {:.2} ({} gated)", i.nis, i.gated))
+                .zip(["gps x", "gps y", "gps z", "lean"])
+                .map(|(i, n)| format!("{n} {:.2}", i.nis))
                 .collect::<Vec<_>>()
                 .join(", ")
         );

@@ -1,24 +1,31 @@
-//! The error-state extended Kalman filter and its Rauch-Tung-Striebel
-//! smoother over a whole log.
+//! The error-state extended Kalman filter and its smoother over a whole
+//! log.
 //!
 //! Per sample: the sample's measurements update the predicted state one
-//! scalar at a time (GPS x, y, z and lean; with [`Tuning::wheels`] also the
-//! front and rear wheel speed, each left out and counted beyond
-//! [`Tuning::wheel_gate`] standard deviations of its innovation), the
-//! summed correction is put into the nominal state, and the IMU's readings
-//! carry it to the next sample.
+//! scalar at a time (GPS x, y, z and lean), the summed correction is put
+//! into the nominal state, and the IMU's readings carry it to the next
+//! sample.
 //!
-//! The smoother needs every sample's filtered and predicted covariance; a
-//! race of 270,000 samples would hold 1.4 GB of them. The forward pass
-//! keeps a checkpoint every [`BLOCK`] samples instead, and the backward
-//! pass runs each block's filter again from its checkpoint (the same
-//! arithmetic, so the same numbers), forms each sample's P_{k+1|k} and its
-//! Cholesky factor in parallel, and smooths it: about twice the filter's
-//! work in ~20 MB.
+//! The smoother is the Rauch-Tung-Striebel smoother in its
+//! Bierman / modified Bryson-Frazier form: the backward pass carries the
+//! adjoint `lambda_k = P_{k|k-1}^-1 (x_{k|N} - x_{k|k-1})` through each
+//! scalar update, `lambda <- (I - K h)^T lambda + h^T nu / s`, and through
+//! the transition, `u_k = Phi_k^T lambda_{k+1}`, and the smoothed state is
+//! `x_{k|N} = x_{k|k} + P_{k|k} u_k`: the same states as the textbook
+//! form `x_{k|k} + P_{k|k} Phi^T P_{k+1|k}^-1 (x_{k+1|N} - x_{k+1|k})`
+//! (a test holds the two together) without forming or factoring
+//! `P_{k+1|k}` (an 18 x 18 Cholesky per sample was a third of the
+//! smoother's time, and the zeros' small variances make it the
+//! ill-conditioned step).
+//!
+//! The backward pass needs every sample's filtered covariance; a race of
+//! 270,000 samples would hold 550 MB of them. The forward pass keeps a
+//! checkpoint every [`BLOCK`] samples instead, and the backward pass runs
+//! each block's filter again from its checkpoint (the same arithmetic, so
+//! the same numbers), two blocks at a time in parallel: twice the filter's
+//! work in ~10 MB.
 
-use nalgebra::{Cholesky, Vector3};
-
-use generated::racebike::Model;
+use nalgebra::Vector3;
 
 use super::ins::{self, Cov, Err, Imu, N, Nominal};
 use super::measure::{self, Joints, Row};
@@ -37,22 +44,16 @@ pub struct Sample {
     pub gps: [f64; 3],
     /// Lean channel, rad.
     pub lean: f64,
-    /// Wheel speeds (front, rear), m/s.
+    /// Wheel speeds (front, rear), m/s: not measurements of the filter,
+    /// for the speed scales estimated after it.
     pub wheel: [f64; 2],
     /// Joints and their rates.
     pub joints: Joints,
 }
 
-/// Noise and gates of the filter.
+/// Noise of the filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tuning {
-    /// Update with the wheel speeds too. Off as shipped: the simulated
-    /// tyres slip by -5 % under braking and +4 to +7 % under drive, which
-    /// is no white noise; with them the heading was off by 0.6-0.8 deg rms
-    /// (Sepang, noisy and exact sensors), without them by 0.002 deg (exact)
-    /// and 0.020 deg (noisy). The wheels' speed scales are then estimated
-    /// after the smoother ([`super::Reconstruction::wheel_scale`]).
-    pub wheels: bool,
     /// Accelerometer white noise per sample, m/s^2.
     pub acc: f64,
     /// Gyro white noise per sample, rad/s.
@@ -61,18 +62,13 @@ pub struct Tuning {
     pub gps: [f64; 2],
     /// Lean channel noise, rad.
     pub lean: f64,
-    /// Wheel-speed noise as a fraction of the speed (front, rear) plus a
-    /// floor, m/s.
-    pub wheel: [f64; 3],
-    /// Wheel speeds beyond this many standard deviations are left out.
-    pub wheel_gate: f64,
-    /// Random walk per step of the accelerometer zeros (m/s^2), gyro zeros
-    /// (rad/s) and wheel scales.
-    pub walk: [f64; 3],
+    /// Random walk per step of the accelerometer zeros (m/s^2) and the
+    /// gyro zeros (rad/s).
+    pub walk: [f64; 2],
     /// Initial standard deviations: position (m), velocity (m/s), attitude
     /// (roll and pitch, yaw; rad), accelerometer zeros, gyro zeros, lean
-    /// zero (rad), wheel scales.
-    pub initial: [f64; 8],
+    /// zero (rad).
+    pub initial: [f64; 7],
 }
 
 /// Innovation statistics of one sensor.
@@ -80,15 +76,13 @@ pub struct Tuning {
 pub struct Innovations {
     /// Updates used.
     pub used: usize,
-    /// Left out by the gate.
-    pub gated: usize,
-    /// Mean normalised innovation squared of the used ones (1 when the
-    /// data agree with the noise model).
+    /// Mean normalised innovation squared (1 when the data agree with the
+    /// noise model).
     pub nis: f64,
 }
 
-/// Statistics per sensor: GPS x, y, z, lean, front wheel, rear wheel.
-pub type Stats = [Innovations; 6];
+/// Statistics per sensor: GPS x, y, z, lean.
+pub type Stats = [Innovations; 4];
 
 /// The filter's state between samples.
 #[derive(Clone, Debug)]
@@ -97,43 +91,70 @@ struct Filter {
     p: Cov,
 }
 
-/// What the smoother needs of sample k.
+/// One scalar update as the backward pass needs it: the row, the gain
+/// `K = P h / s` and `nu / s`.
+#[derive(Clone, Copy, Debug)]
+struct Stage {
+    h: Err,
+    gain: Err,
+    nu_over_s: f64,
+}
+
+/// A sample's scalar updates, in the order they were made.
+#[derive(Clone, Copy, Debug)]
+struct Stages {
+    stage: [Stage; 4],
+    used: usize,
+}
+
+impl Default for Stages {
+    fn default() -> Stages {
+        let none = Stage {
+            h: Err::zeros(),
+            gain: Err::zeros(),
+            nu_over_s: 0.0,
+        };
+        Stages {
+            stage: [none; 4],
+            used: 0,
+        }
+    }
+}
+
+impl Stages {
+    /// `lambda` carried back through the updates, last first:
+    /// `lambda <- (I - K h)^T lambda + h^T nu / s`.
+    fn adjoint(&self, mut lambda: Err) -> Err {
+        for st in self.stage[..self.used].iter().rev() {
+            lambda += st.h * (st.nu_over_s - st.gain.dot(&lambda));
+        }
+        lambda
+    }
+}
+
+/// What the smoother needs of sample k: its filtered state and covariance
+/// and the next sample's updates.
 struct Kept {
     x: Nominal,
     p: Cov,
-    correction_next: Err,
-    /// Cholesky factor of P_{k+1|k} (`None` at the log's end or when not
-    /// positive definite).
-    p_next: Option<Cholesky<f64, nalgebra::Const<N>>>,
+    next: Stages,
 }
 
-/// The sample's scalar updates on the predicted state; returns the summed
-/// correction (already put into `f.x`).
-fn update(m: &Model, f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats) -> Err {
+/// The sample's scalar updates on the predicted state, written into
+/// `stages`; the summed correction is put into `f.x` and returned.
+fn update(f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats, stages: &mut Stages) -> Err {
     let x0 = f.x;
-    let w_c = s.imu.w - x0.b_g;
-    let speed = x0.v.norm();
-    let mut rows: Vec<(usize, Row, f64, f64)> = vec![
-        (0, measure::gps(&x0, 0), s.gps[0], t.gps[0]),
-        (1, measure::gps(&x0, 1), s.gps[1], t.gps[0]),
-        (2, measure::gps(&x0, 2), s.gps[2], t.gps[1]),
-        (3, measure::lean(&x0), s.lean, t.lean),
+    let rows: [(Row, f64, f64); 4] = [
+        (measure::gps(&x0, 0), s.gps[0], t.gps[0]),
+        (measure::gps(&x0, 1), s.gps[1], t.gps[0]),
+        (measure::gps(&x0, 2), s.gps[2], t.gps[1]),
+        (measure::lean(&x0), s.lean, t.lean),
     ];
-    if t.wheels {
-        for w in 0..2 {
-            rows.push((
-                4 + w,
-                measure::wheel(m, &x0, w, &s.joints, &w_c),
-                s.wheel[w],
-                t.wheel[w] * speed + t.wheel[2],
-            ));
-        }
-    }
     // Sequential scalar updates linearised at the predicted state: the
     // summed correction dx enters each innovation through its row.
     let mut dx = Err::zeros();
-    for &(k, row, z, sd) in &rows {
-        let gated = k >= 4;
+    stages.used = 0;
+    for (k, &(row, z, sd)) in rows.iter().enumerate() {
         let nu = z - row.predicted - row.h.dot(&dx);
         // P h over h's non-zero entries (one for a GPS row, four for the
         // lean).
@@ -147,22 +168,19 @@ fn update(m: &Model, f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats) 
         if !(var > 0.0) || !nu.is_finite() {
             continue;
         }
-        let nis = nu * nu / var;
-        if gated && nis > t.wheel_gate * t.wheel_gate {
-            stats[k].gated += 1;
-            continue;
-        }
         stats[k].used += 1;
-        stats[k].nis += nis;
-        dx += ph * (nu / var);
-        // P - (P h)(P h)^T / var: symmetric as written, in place (a
-        // temporary 18 x 18 per row was a fifth of the filter's time).
-        for c in 0..N {
-            let a = ph[c] / var;
-            for r in 0..N {
-                f.p[(r, c)] -= ph[r] * a;
-            }
-        }
+        stats[k].nis += nu * nu / var;
+        let gain = ph / var;
+        dx += gain * nu;
+        // P - (P h)(P h)^T / s, in place (a temporary matrix per row was a
+        // fifth of the filter's time).
+        f.p.ger(-1.0, &ph, &gain, 1.0);
+        stages.stage[stages.used] = Stage {
+            h: row.h,
+            gain,
+            nu_over_s: nu / var,
+        };
+        stages.used += 1;
     }
     f.x = x0.corrected(&dx);
     dx
@@ -183,11 +201,10 @@ fn initial(samples: &[Sample], t: &Tuning) -> Filter {
         b_a: Vector3::zeros(),
         b_g: Vector3::zeros(),
         b_lean: 0.0,
-        scale: [1.0, 1.0],
     };
     let sd = t.initial;
     let mut diag = [0.0; N];
-    let blocks: [(usize, usize, f64); 8] = [
+    let blocks: [(usize, usize, f64); 7] = [
         (ins::P, 3, sd[0]),
         (ins::V, 3, sd[1]),
         (ins::TH, 2, sd[2]),
@@ -195,7 +212,6 @@ fn initial(samples: &[Sample], t: &Tuning) -> Filter {
         (ins::BA, 3, sd[4]),
         (ins::BG, 3, sd[5]),
         (ins::BL, 1, sd[6]),
-        (ins::SF, 2, sd[7]),
     ];
     for (at, n, s) in blocks {
         for j in at..at + n {
@@ -209,70 +225,168 @@ fn initial(samples: &[Sample], t: &Tuning) -> Filter {
 }
 
 /// Carries the filter from sample k (filtered) to sample k + 1 and
-/// updates it there; returns the correction at k + 1.
+/// updates it there, its updates written into `stages`.
 fn advance(
-    m: &Model,
     f: &mut Filter,
     s: &Sample,
     next: &Sample,
     t: &Tuning,
     g: f64,
     stats: &mut Stats,
-) -> Err {
-    f.p = ins::propagate_cov(&f.p, &f.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
+    stages: &mut Stages,
+) {
+    ins::propagate_cov(&mut f.p, &f.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
     f.x = ins::propagate(&f.x, &s.imu, g, s.dt);
-    update(m, f, next, t, stats)
+    update(f, next, t, stats, stages);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// 5,000 samples (two full blocks and a part) of a bike circling at
+    /// 30 m/s on an 80 m radius, leaning into it, with the IMU's
+    /// readings of that motion plus zeros and GPS with pseudo-noise.
+    fn circling() -> Vec<Sample> {
+        let (r, v, g, dt): (f64, f64, f64, f64) = (80.0, 30.0, 9.81, 0.01);
+        let (rate, lean) = (v / r, (v * v / (g * r)).atan());
+        let noise = |i: usize, k: usize| ((i * 7919 + k * 104729) as f64 * 0.618).sin();
+        (0..5000)
+            .map(|i| {
+                let psi = rate * i as f64 * dt;
+                let q =
+                    UnitQuaternion::from_euler_angles(lean, 0.0, psi + std::f64::consts::FRAC_PI_2);
+                let f_inertial = Vector3::new(-psi.cos(), -psi.sin(), 0.0) * (v * rate)
+                    + Vector3::new(0.0, 0.0, g);
+                let w_inertial = Vector3::new(0.0, 0.0, rate);
+                Sample {
+                    imu: Imu {
+                        f: q.inverse() * f_inertial + Vector3::new(0.05, -0.02, 0.03),
+                        w: q.inverse() * w_inertial + Vector3::new(0.002, -0.001, 0.001),
+                    },
+                    dt,
+                    gps: [
+                        r * psi.cos() + 0.3 * noise(i, 0),
+                        r * psi.sin() + 0.3 * noise(i, 1),
+                        0.5 * noise(i, 2),
+                    ],
+                    lean: lean + 0.003 * noise(i, 3) + 0.002,
+                    wheel: [v, v],
+                    joints: Joints::default(),
+                }
+            })
+            .collect()
+    }
+
+    /// The smoother against the textbook Rauch-Tung-Striebel form on the
+    /// same filter: every sample's filtered state and covariance and the
+    /// next predicted covariance kept, and `e_k = P_k|k Phi^T P_k+1|k^-1
+    /// (e_k+1 + dx_k+1)` with the inverse by LU. The two share only the
+    /// filter; a wrong sign, order or index in the adjoint's recursion
+    /// moves the states by the size of the corrections (metres, tenths of
+    /// a degree).
+    #[test]
+    fn the_adjoint_smoother_is_the_rauch_tung_striebel_smoother() {
+        let samples = circling();
+        let (t, g, n) = (crate::reconstruct::TUNING, 9.81, samples.len());
+        let (smoothed, _, stats) = smooth(&samples, &t, g);
+        assert!(
+            stats.iter().all(|s| s.used == n && s.nis < 5.0),
+            "{stats:?}"
+        );
+        // The textbook form.
+        let mut scratch = (Stats::default(), Stages::default());
+        let mut f = initial(&samples, &t);
+        update(&mut f, &samples[0], &t, &mut scratch.0, &mut scratch.1);
+        let mut kept: Vec<(Nominal, Cov, Cov, Err)> = Vec::new();
+        for k in 0..n - 1 {
+            let (x, p) = (f.x, f.p);
+            let s = &samples[k];
+            ins::propagate_cov(&mut f.p, &f.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
+            f.x = ins::propagate(&f.x, &s.imu, g, s.dt);
+            let p_next = f.p;
+            let dx = update(&mut f, &samples[k + 1], &t, &mut scratch.0, &mut scratch.1);
+            kept.push((x, p, p_next, dx));
+        }
+        let mut want = vec![f.x; n];
+        let mut e = Err::zeros();
+        let mut largest: f64 = 0.0;
+        for k in (0..n - 1).rev() {
+            let (x, p, p_next, dx) = &kept[k];
+            let s = &samples[k];
+            let phi = ins::transition(x, &s.imu, s.dt);
+            e = p * phi.transpose() * p_next.lu().solve(&(e + dx)).unwrap();
+            largest = largest.max(e.fixed_rows::<3>(ins::P).norm());
+            want[k] = x.corrected(&e);
+        }
+        // The smoother moved the states by metres: the comparison means
+        // something.
+        assert!(largest > 0.3, "largest smoothing {largest} m");
+        for k in 0..n {
+            let (a, b) = (&smoothed[k], &want[k]);
+            let dp = (a.p - b.p).norm();
+            let dv = (a.v - b.v).norm();
+            let dq = (a.q * b.q.inverse()).angle();
+            assert!(
+                dp < 1e-6 && dv < 1e-7 && dq < 1e-9,
+                "sample {k}: {dp:e} m, {dv:e} m/s, {dq:e} rad"
+            );
+        }
+    }
 }
 
 /// Block `b`'s filter run again from its checkpoint: what the smoother
 /// needs of each of its samples.
-fn rerun(m: &Model, samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: usize) -> Vec<Kept> {
+fn rerun(samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: usize) -> Vec<Kept> {
     let n = samples.len();
     let (from, to) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
     let mut f = start.clone();
     let mut scratch = Stats::default();
     let mut kept = Vec::with_capacity(to - from);
     for k in from..to {
-        let (x, p) = (f.x, f.p);
-        let correction_next = if k + 1 < n {
-            advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut scratch)
-        } else {
-            Err::zeros()
-        };
         kept.push(Kept {
-            x,
-            p,
-            correction_next,
-            p_next: None,
+            x: f.x,
+            p: f.p,
+            next: Stages::default(),
         });
-    }
-    // P_{k+1|k} again (rather than kept: half the memory traffic) and its
-    // factor, for every sample at once: the backward recursion left
-    // sequential is then two solves and two products per sample.
-    use rayon::prelude::*;
-    kept.par_iter_mut().enumerate().for_each(|(j, kp)| {
-        let k = from + j;
         if k + 1 < n {
-            let s = &samples[k];
-            let p_next = ins::propagate_cov(&kp.p, &kp.x, &s.imu, s.dt, t.acc, t.gyro, t.walk);
-            kp.p_next = Cholesky::new(p_next);
+            let next = &mut kept[k - from].next;
+            advance(
+                &mut f,
+                &samples[k],
+                &samples[k + 1],
+                t,
+                g,
+                &mut scratch,
+                next,
+            );
         }
-    });
+    }
     kept
 }
 
 /// The smoothed nominal state of every sample, the filter's final
-/// covariance (that of the zeros and scales, constant over the log), and
-/// the innovation statistics.
-pub fn smooth(m: &Model, samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal>, Cov, Stats) {
+/// covariance (that of the zeros, constant over the log), and the
+/// innovation statistics.
+pub fn smooth(samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal>, Cov, Stats) {
     let n = samples.len();
     let mut stats = Stats::default();
     let mut f = initial(samples, t);
-    update(m, &mut f, &samples[0], t, &mut stats);
+    let mut stages = Stages::default();
+    update(&mut f, &samples[0], t, &mut stats, &mut stages);
     // Forward: checkpoints.
     let mut checkpoints = vec![f.clone()];
     for k in 0..n - 1 {
-        advance(m, &mut f, &samples[k], &samples[k + 1], t, g, &mut stats);
+        advance(
+            &mut f,
+            &samples[k],
+            &samples[k + 1],
+            t,
+            g,
+            &mut stats,
+            &mut stages,
+        );
         if (k + 1) % BLOCK == 0 {
             checkpoints.push(f.clone());
         }
@@ -282,36 +396,32 @@ pub fn smooth(m: &Model, samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal
         s.nis /= s.used.max(1) as f64;
     }
     // Backward, block by block from the last; two blocks' filters are run
-    // again at a time, in parallel.
+    // again at a time, in parallel. `u` is Phi_k^T lambda_{k+1}, nothing
+    // at the log's end.
     let mut out = vec![f.x; n];
-    let mut e_next = Err::zeros();
+    let mut u = Err::zeros();
     let mut b = checkpoints.len();
     while b > 0 {
         let hi = b - 1;
         let lo = hi.saturating_sub(1);
         let (later, earlier) = if lo < hi {
             rayon::join(
-                || rerun(m, samples, t, g, &checkpoints[hi], hi),
-                || rerun(m, samples, t, g, &checkpoints[lo], lo),
+                || rerun(samples, t, g, &checkpoints[hi], hi),
+                || rerun(samples, t, g, &checkpoints[lo], lo),
             )
         } else {
-            (rerun(m, samples, t, g, &checkpoints[hi], hi), Vec::new())
+            (rerun(samples, t, g, &checkpoints[hi], hi), Vec::new())
         };
         for (block, kept) in [(hi, later), (lo, earlier)] {
             let from = block * BLOCK;
             for (j, kp) in kept.iter().enumerate().rev() {
                 let k = from + j;
-                // e_k = P Phi^T P_next^-1 (e_{k+1} + correction_{k+1}).
-                let e = match &kp.p_next {
-                    Some(ch) if k + 1 < n => {
-                        let d = e_next + kp.correction_next;
-                        let s = &samples[k];
-                        kp.p * ins::transition_transpose_times(&kp.x, &s.imu, s.dt, &ch.solve(&d))
-                    }
-                    _ => Err::zeros(),
-                };
-                out[k] = kp.x.corrected(&e);
-                e_next = e;
+                if k + 1 < n {
+                    let s = &samples[k];
+                    let lambda = kp.next.adjoint(u);
+                    u = ins::transition_transpose_times(&kp.x, &s.imu, s.dt, &lambda);
+                }
+                out[k] = kp.x.corrected(&(kp.p * u));
             }
         }
         b = lo;

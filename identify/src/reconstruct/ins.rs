@@ -3,11 +3,12 @@
 //! rate, and the linear error model the filter propagates the covariance
 //! with.
 //!
-//! Error state (18): position and velocity of the IMU point (inertial, m
+//! Error state (16): position and velocity of the IMU point (inertial, m
 //! and m/s), attitude error `dtheta` (a small rotation in inertial axes:
 //! `A_true = (I + [dtheta]x) A`), accelerometer zeros (3, chassis axes,
-//! m/s^2), gyro zeros (3, rad/s), the lean channel's zero (rad) and the
-//! speed scales of the front and rear wheel channels.
+//! m/s^2), gyro zeros (3, rad/s) and the lean channel's zero (rad). The
+//! wheels' speed scales are no states: the wheel speeds are no
+//! measurements of the filter (see [`super`]).
 //!
 //! ```text
 //! d(dp)/dt     = dv
@@ -22,7 +23,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Size of the error state.
-pub const N: usize = 18;
+pub const N: usize = 16;
 /// Offsets of the error state's blocks.
 pub const P: usize = 0;
 /// Velocity.
@@ -35,10 +36,6 @@ pub const BA: usize = 9;
 pub const BG: usize = 12;
 /// Lean zero.
 pub const BL: usize = 15;
-/// Front wheel speed scale.
-pub const SF: usize = 16;
-/// Rear wheel speed scale.
-pub const SR: usize = 17;
 
 /// Covariance of the error state.
 pub type Cov = SMatrix<f64, N, N>;
@@ -60,8 +57,6 @@ pub struct Nominal {
     pub b_g: Vector3<f64>,
     /// Lean zero, rad.
     pub b_lean: f64,
-    /// Wheel speed scales (front, rear).
-    pub scale: [f64; 2],
 }
 
 impl Nominal {
@@ -75,7 +70,6 @@ impl Nominal {
             b_a: self.b_a + dx.fixed_rows::<3>(BA),
             b_g: self.b_g + dx.fixed_rows::<3>(BG),
             b_lean: self.b_lean + dx[BL],
-            scale: [self.scale[0] + dx[SF], self.scale[1] + dx[SR]],
         }
     }
 }
@@ -104,62 +98,94 @@ pub fn propagate(x: &Nominal, imu: &Imu, g: f64, dt: f64) -> Nominal {
     }
 }
 
-/// The covariance `dt` later: `Phi P Phi^T + Q` with `Phi = I + A dt`,
+/// `m v` for a 3 x 3 `m` stored by rows.
+#[inline(always)]
+fn mul3(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    let row = |r: &[f64; 3]| r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+    [row(&m[0]), row(&m[1]), row(&m[2])]
+}
+
+/// Rows P, V, TH of `A` (the only ones with non-zero entries) times a
+/// column `c` of 16: `[c_V; skew c_TH - A_IC c_BA; -A_IC c_BG]` with
+/// `skew = -[A_IC f]x`.
+#[inline(always)]
+fn a_times(a_ic: &[[f64; 3]; 3], skew: &[[f64; 3]; 3], c: &[f64]) -> [f64; 9] {
+    let at = |k: usize| [c[k], c[k + 1], c[k + 2]];
+    let (s_th, a_ba, a_bg) = (mul3(skew, at(TH)), mul3(a_ic, at(BA)), mul3(a_ic, at(BG)));
+    [
+        c[V],
+        c[V + 1],
+        c[V + 2],
+        s_th[0] - a_ba[0],
+        s_th[1] - a_ba[1],
+        s_th[2] - a_ba[2],
+        -a_bg[0],
+        -a_bg[1],
+        -a_bg[2],
+    ]
+}
+
+/// The covariance `dt` later, in place: `Phi P Phi^T + Q` with `Phi = I + A dt`,
 /// formed from `A`'s few non-zero blocks: only the rows of position,
-/// velocity and attitude have any, so `A P` is 9 x 18 and `A P A^T` 9 x 9
-/// (a dense product is 12 times the work). `q_acc` and `q_gyro` are the
-/// white noise of one sample (m/s^2, rad/s), `q_bias` the zeros' and the
-/// scales' random walk per step (their units).
+/// velocity and attitude have any, so `A P` is 9 x 16 and `A P A^T` 9 x 9
+/// (a dense product is 12 times the work). Written on plain arrays: the
+/// filter calls it twice per sample, and nalgebra's views of 3 x 16
+/// blocks took twice as long. `q_acc` and `q_gyro` are the white noise of
+/// one sample (m/s^2, rad/s), `q_bias` the random walk per step of the
+/// accelerometer and gyro zeros (their units).
 pub fn propagate_cov(
-    p: &Cov,
+    p: &mut Cov,
     x: &Nominal,
     imu: &Imu,
     dt: f64,
     q_acc: f64,
     q_gyro: f64,
-    q_bias: [f64; 3],
-) -> Cov {
-    let a_ic: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
-    let skew = -(a_ic * (imu.f - x.b_a)).cross_matrix();
-    // Rows P, V, TH of A times the columns of `m` (18 rows).
-    let rows = |m: &dyn Fn(usize, usize) -> f64, cols: usize, out: &mut [[f64; N]; 9]| {
-        for c in 0..cols {
-            let th = Vector3::new(m(TH, c), m(TH + 1, c), m(TH + 2, c));
-            let ba = Vector3::new(m(BA, c), m(BA + 1, c), m(BA + 2, c));
-            let bg = Vector3::new(m(BG, c), m(BG + 1, c), m(BG + 2, c));
-            let dv = skew * th - a_ic * ba;
-            let dth = -(a_ic * bg);
-            for r in 0..3 {
-                out[r][c] = m(V + r, c);
-                out[3 + r][c] = dv[r];
-                out[6 + r][c] = dth[r];
-            }
-        }
+    q_bias: [f64; 2],
+) {
+    let a: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
+    let skew = -(a * (imu.f - x.b_a)).cross_matrix();
+    let rows = |m: &Matrix3<f64>| {
+        let r = |i: usize| [m[(i, 0)], m[(i, 1)], m[(i, 2)]];
+        [r(0), r(1), r(2)]
     };
-    let mut ap = [[0.0; N]; 9];
-    rows(&|r, c| p[(r, c)], N, &mut ap);
-    // A (A P)^T: its columns are the 9 non-zero rows of A P.
-    let mut apa = [[0.0; N]; 9];
-    rows(&|r, c| ap[c][r], 9, &mut apa);
-    let mut out = *p;
-    for r in 0..9 {
-        for c in 0..N {
-            out[(r, c)] += ap[r][c] * dt;
-            out[(c, r)] += ap[r][c] * dt;
+    let (a_ic, skew) = (rows(&a), rows(&skew));
+    // P is stored by columns: column c is ps[c * N..(c + 1) * N].
+    let ps = p.as_slice();
+    // A P by columns (9 x 16).
+    let mut ap = [[0.0; 9]; N];
+    for (c, col) in ap.iter_mut().enumerate() {
+        *col = a_times(&a_ic, &skew, &ps[c * N..(c + 1) * N]);
+    }
+    // A P A^T = A (A P)^T (P symmetric): its column r is A times row r of
+    // A P.
+    let mut apa = [[0.0; 9]; 9];
+    let mut row = [0.0; N];
+    for (r, col) in apa.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = ap[c][r];
         }
-        for c in 0..9 {
-            out[(r, c)] += apa[r][c] * dt * dt;
+        *col = a_times(&a_ic, &skew, &row);
+    }
+    let os = p.as_mut_slice();
+    for c in 0..N {
+        for r in 0..9 {
+            let v = ap[c][r] * dt;
+            // (r, c) and its mirror (c, r).
+            os[c * N + r] += v;
+            os[r * N + c] += v;
+        }
+    }
+    for c in 0..9 {
+        for r in 0..9 {
+            os[c * N + r] += apa[c][r] * dt * dt;
         }
     }
     for k in 0..3 {
-        out[(V + k, V + k)] += (q_acc * dt).powi(2);
-        out[(TH + k, TH + k)] += (q_gyro * dt).powi(2);
-        out[(BA + k, BA + k)] += q_bias[0].powi(2);
-        out[(BG + k, BG + k)] += q_bias[1].powi(2);
+        p[(V + k, V + k)] += (q_acc * dt).powi(2);
+        p[(TH + k, TH + k)] += (q_gyro * dt).powi(2);
+        p[(BA + k, BA + k)] += q_bias[0].powi(2);
+        p[(BG + k, BG + k)] += q_bias[1].powi(2);
     }
-    out[(SF, SF)] += q_bias[2].powi(2);
-    out[(SR, SR)] += q_bias[2].powi(2);
-    out
 }
 
 /// `Phi^T u` with `Phi = I + A dt`, from `A`'s blocks (the smoother's
@@ -212,7 +238,6 @@ mod tests {
             b_a: Vector3::new(0.05, -0.03, 0.02),
             b_g: Vector3::new(0.003, -0.002, 0.004),
             b_lean: 0.0,
-            scale: [1.0, 1.0],
         };
         let imu = Imu {
             f: Vector3::new(-3.0, 7.5, 12.0),
@@ -285,7 +310,8 @@ mod tests {
         let dt = 0.01;
         let phi = transition(&x, &imu, dt);
         let dense = phi * p * phi.transpose();
-        let sparse = propagate_cov(&p, &x, &imu, dt, 0.0, 0.0, [0.0; 3]);
+        let mut sparse = p;
+        propagate_cov(&mut sparse, &x, &imu, dt, 0.0, 0.0, [0.0; 2]);
         assert!(
             (dense - sparse).abs().max() < 1e-13,
             "{}",

@@ -1,19 +1,17 @@
-//! What each sensor the reconstruction uses should read for a nominal
-//! state, and how that reading moves with the error state (one row of
-//! `H` each): the GPS position, the lean channel and both wheel speeds.
+//! What each sensor the filter uses should read for a nominal state, and
+//! how that reading moves with the error state (one row of `H` each): the
+//! GPS position and the lean channel; and the lever velocities of the IMU
+//! point and both axles with the wheels' rolling directions, from which
+//! the wheels' speed scales are estimated after the smoother.
 //!
-//! A wheel speed is modelled as its axle's velocity along the wheel's
-//! rolling direction (the spin axis crossed with the road normal) times
-//! the wheel's speed scale, the state that takes up the effective rolling
-//! radius and the tyre's mean slip. The axle's velocity follows from the
-//! IMU point's with the generated kinematics at the measured swingarm,
-//! steering and fork, their rates and the chassis rates: the lever arms
-//! are the spec's, not copied here.
+//! The axles' velocities follow from the IMU point's with the generated
+//! kinematics at the measured swingarm, steering and fork, their rates and
+//! the chassis rates: the lever arms are the spec's, not copied here.
 
 use generated::racebike::{self, Model, N_Y, N_Z};
 use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector3};
 
-use super::ins::{BL, N, Nominal, SF, SR, TH, V};
+use super::ins::{BL, N, Nominal, TH};
 
 /// One scalar measurement's row of `H` and what it should read.
 #[derive(Clone, Copy, Debug)]
@@ -100,19 +98,30 @@ pub fn gps(x: &Nominal, k: usize) -> Row {
     }
 }
 
-/// Lean to the road normal plus the lean channel's zero, rad.
+/// Lean to the road normal plus the lean channel's zero, rad: the lean
+/// of [`runtime::bike::lean_angle`] on a level road, `atan2(h_y c_x - h_x
+/// c_y, c_z)` with `h` the chassis x axis's horizontal direction and `c`
+/// its z axis, and its derivative by the attitude error (each axis turned
+/// by `dtheta x`), written out: the filter takes it twice per sample.
 pub fn lean(x: &Nominal) -> Row {
-    let at = |q: &UnitQuaternion<f64>| {
-        let a: Matrix3<f64> = *q.to_rotation_matrix().matrix();
-        runtime::bike::lean_angle(&a, &Vector3::z())
-    };
-    let base = at(&x.q);
+    let a: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
+    let base = runtime::bike::lean_angle(&a, &Vector3::z());
+    let (ex, c) = (a.column(0).into_owned(), a.column(2).into_owned());
+    let r = ex.x.hypot(ex.y).max(1e-12);
+    let (hx, hy) = (ex.x / r, ex.y / r);
+    let (num, den) = (hy * c.x - hx * c.y, c.z);
+    let norm = num * num + den * den;
     let mut h = SVector::zeros();
-    let e = 1e-6;
     for k in 0..3 {
         let mut d = Vector3::zeros();
-        d[k] = e;
-        h[TH + k] = (at(&(UnitQuaternion::from_scaled_axis(d) * x.q)) - base) / e;
+        d[k] = 1.0;
+        let (dc, de) = (d.cross(&c), d.cross(&ex));
+        // The horizontal direction turns with the x axis's horizontal
+        // part, less its component along itself.
+        let along = hx * de.x + hy * de.y;
+        let (dhx, dhy) = ((de.x - hx * along) / r, (de.y - hy * along) / r);
+        let d_num = dhy * c.x + hy * dc.x - dhx * c.y - hx * dc.y;
+        h[TH + k] = (den * d_num - num * dc.z) / norm;
     }
     h[BL] = 1.0;
     Row {
@@ -121,32 +130,48 @@ pub fn lean(x: &Nominal) -> Row {
     }
 }
 
-/// Wheel `w`'s speed (0 front, 1 rear), m/s: the scale times the axle's
-/// velocity along its rolling direction.
-pub fn wheel(m: &Model, x: &Nominal, wheel: usize, joints: &Joints, w_c: &Vector3<f64>) -> Row {
-    let along = |q: &UnitQuaternion<f64>| {
-        let l = levers(m, q, joints, w_c);
-        let v_axle = x.v - l.imu + l.axle[wheel];
-        (v_axle.dot(&l.roll[wheel]), l.roll[wheel])
-    };
-    let (base, roll) = along(&x.q);
-    let s = x.scale[wheel];
-    let mut h = SVector::zeros();
-    for k in 0..3 {
-        h[V + k] = s * roll[k];
-    }
-    // The attitude turns the levers and the rolling direction (the yaw
-    // above all: the rolling direction against the velocity).
-    let e = 1e-6;
-    for k in 0..3 {
-        let mut d = Vector3::zeros();
-        d[k] = e;
-        let (moved, _) = along(&(UnitQuaternion::from_scaled_axis(d) * x.q));
-        h[TH + k] = s * (moved - base) / e;
-    }
-    h[if wheel == 0 { SF } else { SR }] = base;
-    Row {
-        predicted: s * base,
-        h,
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The written-out lean row against central differences of
+    /// `lean_angle` under small rotations, at attitudes from upright to
+    /// 60 deg of lean with pitch and any heading.
+    #[test]
+    fn the_lean_row_is_the_derivative_of_the_lean() {
+        let at = |q: &UnitQuaternion<f64>| {
+            let a: Matrix3<f64> = *q.to_rotation_matrix().matrix();
+            runtime::bike::lean_angle(&a, &Vector3::z())
+        };
+        for (roll, pitch, yaw) in [
+            (0.0, 0.0, 0.0),
+            (0.3, -0.05, 1.2),
+            (-1.05, 0.08, -2.7),
+            (0.9, 0.2, 3.0),
+        ] {
+            let x = Nominal {
+                p: Vector3::zeros(),
+                v: Vector3::zeros(),
+                q: UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+                b_a: Vector3::zeros(),
+                b_g: Vector3::zeros(),
+                b_lean: 0.01,
+            };
+            let row = lean(&x);
+            assert!((row.predicted - at(&x.q) - 0.01).abs() < 1e-15);
+            for k in 0..3 {
+                let e = 1e-6;
+                let mut d = Vector3::zeros();
+                d[k] = e;
+                let turned = |s: f64| at(&(UnitQuaternion::from_scaled_axis(d * s) * x.q));
+                let fd = (turned(1.0) - turned(-1.0)) / (2.0 * e);
+                assert!(
+                    (row.h[TH + k] - fd).abs() < 1e-8,
+                    "lean {roll}: d/dtheta_{k} {} vs {fd}",
+                    row.h[TH + k]
+                );
+            }
+            assert_eq!(row.h[BL], 1.0);
+        }
     }
 }

@@ -1,18 +1,23 @@
 //! Trajectory reconstruction before the AIM balance (issue 11; aircraft
 //! system identification's "flight-path reconstruction"): an error-state
 //! EKF over strapdown navigation of the IMU point ([`ins`]), updated by the
-//! GPS position, the lean channel and both wheel speeds ([`measure`]), with
-//! the sensors' zeros and the wheels' speed scales as states, and a
-//! Rauch-Tung-Striebel smoother over the whole log ([`filter`]).
+//! GPS position and the lean channel ([`measure`]), with the sensors' zeros
+//! as states, and a Rauch-Tung-Striebel smoother over the whole log
+//! ([`filter`]).
 //!
 //! Why a filter and smoother rather than a batch Gauss-Newton over the
 //! laps: it is linear in the log's length, the same equations give the
 //! zeros' covariance, and the innovations say per sensor whether the data
 //! agree with the noise model.
 //!
-//! The wheel speeds are not measurements of the filter as shipped (see
-//! [`filter::Tuning::wheels`]): the tyres' slip under drive and braking is
-//! no white noise. Their scales are estimated after it.
+//! The wheel speeds are not measurements of the filter: the simulated
+//! tyres slip by -5 % under braking and +4 to +7 % under drive, which is no
+//! white noise; with both wheel speeds as measurements (and their scales
+//! as states) the heading was off by 0.6-0.8 deg rms (Sepang, noisy and
+//! exact sensors), without them by 0.002 deg (exact) and 0.02 deg (noisy).
+//! Their scales (the effective rolling radius with the mean slip) are
+//! estimated after the smoother, on steady samples
+//! ([`Reconstruction::wheel_scale`]).
 //!
 //! What it gives the identification ([`Reconstruction::apply`]): the
 //! accelerometer, gyro and lean channels with their zeros taken off, and
@@ -53,17 +58,12 @@ use measure::Joints;
 /// The shipped tuning: the simulated logger's white noise (racebike-sensors.toml)
 /// with room for what the model leaves out.
 pub const TUNING: Tuning = Tuning {
-    wheels: false,
     acc: 0.1,
     gyro: 0.2 * std::f64::consts::PI / 180.0,
     gps: [0.5, 1.0],
     lean: 0.2 * std::f64::consts::PI / 180.0,
-    // The rear tyre's drive slip varies by per cents; the front's rolling
-    // slip by tenths of a per cent.
-    wheel: [0.005, 0.03, 0.03],
-    wheel_gate: 4.0,
-    walk: [1e-6, 1e-8, 1e-7],
-    initial: [2.0, 1.0, 0.02, 0.05, 0.2, 0.01, 0.02, 0.5],
+    walk: [1e-6, 1e-8],
+    initial: [2.0, 1.0, 0.02, 0.05, 0.2, 0.01, 0.02],
 };
 
 /// One estimated zero or scale with its standard deviation.
@@ -90,8 +90,8 @@ pub struct Reconstruction {
     /// along x| below [`STEADY_ACCELERATION`], axle faster than
     /// [`STEADY_SPEED`]); `sd` is the spread of the per-sample ratios.
     pub wheel_scale: [Estimate; 2],
-    /// Innovations: GPS x, y, z, lean, front wheel, rear wheel.
-    pub innovations: [Innovations; 6],
+    /// Innovations: GPS x, y, z, lean.
+    pub innovations: [Innovations; 4],
     /// Heading of the chassis per sample (unwrapped), rad.
     #[serde(skip)]
     pub heading: Vec<f64>,
@@ -227,7 +227,7 @@ pub fn reconstruct(
         })
         .collect();
     let g = m.params().g;
-    let (states, p, innovations) = filter::smooth(m, &samples, tuning, g);
+    let (states, p, innovations) = filter::smooth(&samples, tuning, g);
     for (k, sensor) in [(0, "GPS east"), (1, "GPS north"), (3, "lean")] {
         if innovations[k].nis > NIS_LIMIT {
             return Err(ReconstructError::Inconsistent {

@@ -177,7 +177,6 @@ fn strapdown_follows_the_truth(
         b_a: Vector3::zeros(),
         b_g: Vector3::zeros(),
         b_lean: 0.0,
-        scale: [1.0, 1.0],
     };
     let c = |n: &str| tel.column(n).unwrap();
     let imu = |k: usize| ins::Imu {
