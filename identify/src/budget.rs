@@ -25,8 +25,9 @@
 //!   by ~0.07 mm).
 //! - **whole**: a parameter of the kinematic closure (tyre crown radii, a
 //!   radial stiffness, any geometry), a logger constant, or a sensor zero:
-//!   the lap is prepared again (both passes, the zero estimates) with the
-//!   perturbed bike or with the channel's zero moved (for aSteer and
+//!   the lap is prepared again with the perturbed bike or with the
+//!   channel's zero moved ([`Preparation::moved`]: the second pass, on the
+//!   nominal first pass's tyre loads and steering zero; for aSteer and
 //!   IMU_AccZ, whose zeros the identification estimates, the estimate is
 //!   moved by the spread left after it; for a zero the trajectory
 //!   reconstruction estimated, by its estimate's standard deviation), and
@@ -42,7 +43,7 @@ use telemetry::Telemetry;
 
 use crate::fit;
 use crate::pipeline::{
-    AimSample, Curve, FitReport, Identification, Preparation, WarmStart, ZeroShift, preparation,
+    AimSample, Curve, FitReport, Identification, Preparation, WarmStart, ZeroShift,
 };
 use crate::prep::logger_and_driveline;
 use crate::reconstruct::Reconstruction;
@@ -191,7 +192,7 @@ pub fn budget(
     // solved from the nominal solutions, as the segment route's.
     let whole = |tel: &Telemetry, t: &TeamBike, shift: &ZeroShift| {
         let (setup, driveline) = logger_and_driveline(t)?;
-        preparation(tel, &t.bike, &setup, &driveline, shift)
+        prep.moved(tel, &t.bike, &setup, &driveline, shift)
             .map(|p| p.solve_segment(&t.bike, solutions))
             .map_err(|e| e.to_string())
     };
@@ -471,6 +472,7 @@ pub fn monte_carlo(
     lap: &Telemetry,
     team: &TeamBike,
     nominal: &mut Identification,
+    prep: &Preparation,
     solutions: &[Option<WarmStart>],
     draws: usize,
     seed: u64,
@@ -510,8 +512,10 @@ pub fn monte_carlo(
         }
         let moved = bike.as_ref().unwrap_or(team);
         let (setup, driveline) = logger_and_driveline(moved).ok()?;
-        let prep = preparation(&tel, &moved.bike, &setup, &driveline, &shift).ok()?;
-        let drawn = prep.solve_segment(&moved.bike, solutions);
+        let drawn = prep
+            .moved(&tel, &moved.bike, &setup, &driveline, &shift)
+            .ok()?
+            .solve_segment(&moved.bike, solutions);
         fits.iter()
             .map(|r| {
                 if r.error_budget.is_empty() {

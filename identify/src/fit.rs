@@ -65,6 +65,29 @@ impl Form {
         }
     }
 
+    /// The form's value and its gradient at x (into `g`), sharing the
+    /// exponentials: the fits' normal equations take both at every sample
+    /// of every iteration, and `e^{-bx}` is `1 / e^{bx}`.
+    fn value_and_gradient(&self, c: &[f64], x: f64, g: &mut [f64; MAX_P]) -> f64 {
+        match *self {
+            Form::ExpPair => {
+                let e = (c[1] * x).exp();
+                let f = 1.0 / e;
+                g[..3].copy_from_slice(&[e, x * (c[0] * e - c[2] * f), f]);
+                c[0] * e + c[2] * f
+            }
+            Form::ExpSaturation => {
+                let e = (c[2] * x).exp();
+                g[..3].copy_from_slice(&[1.0, e, c[1] * x * e]);
+                c[0] + c[1] * e
+            }
+            Form::Poly(_) => {
+                self.gradient(c, x, g);
+                self.eval(c, x)
+            }
+        }
+    }
+
     /// Formula text, for reports.
     pub fn formula(&self) -> String {
         match *self {
@@ -188,8 +211,7 @@ fn normal(form: Form, c: &[f64], x: &[f64], y: &[f64]) -> (DMatrix<f64>, DVector
     let (mut jtj, mut jtr, mut e) = (DMatrix::zeros(p, p), DVector::zeros(p), 0.0);
     let mut g = [0.0; MAX_P];
     for (xi, yi) in x.iter().zip(y) {
-        form.gradient(c, *xi, &mut g);
-        let r = yi - form.eval(c, *xi);
+        let r = yi - form.value_and_gradient(c, *xi, &mut g);
         e += r * r;
         for a in 0..p {
             jtr[a] += g[a] * r;

@@ -282,6 +282,10 @@ pub struct Preparation {
     /// The sideslip is solved per sample by the closure (no reconstructed
     /// heading in the telemetry): c_Y is then zero by construction.
     pub sideslip_closure: bool,
+    /// What the first pass gave the second: the steering zero's estimate
+    /// (before any shift) and each sample's vertical tyre loads (rear,
+    /// front; N, 0 where the load solve failed).
+    first_pass: (zeros::Estimate, Vec<(f64, f64)>),
 }
 
 /// Shifts of the estimated sensor zeros (in their logger units), for the
@@ -313,28 +317,43 @@ pub fn preparation(
     let first = prep::prepare(tel, &bike.model, setup, driveline)?;
     // The steering angle's zero from the first pass's straights, taken off
     // before the second pass (the closure and the slip angles use it).
-    let mut a_steer = zeros::steering(tel, &first);
-    if a_steer.not_estimated.is_none() {
-        a_steer.value += shift.a_steer;
-    }
-    let corrected = zeros::without_steering_zero(tel, &a_steer);
-    let tel = &corrected;
+    let a_steer = zeros::steering(tel, &first);
     let mut ellipse = None;
-    let deflections: Vec<(f64, f64)> = first
+    let loads: Vec<(f64, f64)> = first
         .iter()
         .map(|p| {
             let s =
                 aim_loads::solve_from(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z(), ellipse);
             ellipse = s.as_ref().map(|s| s.ellipse);
-            s.map_or((0.0, 0.0), |s| {
-                (
-                    s.fz.0.max(0.0) / bike.tyre_h.c_z,
-                    s.fz.1.max(0.0) / bike.tyre_v.c_z,
-                )
-            })
+            s.map_or((0.0, 0.0), |s| (s.fz.0.max(0.0), s.fz.1.max(0.0)))
         })
         .collect();
-    let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &|i| deflections[i])?;
+    second_pass(tel, bike, setup, driveline, shift, (a_steer, loads))
+}
+
+/// The second pass of [`preparation`] from what the first gave:
+/// `first_pass`'s steering zero (moved by `shift`) taken off, the tyres
+/// deflected by its loads through `bike`'s radial stiffness.
+fn second_pass(
+    tel: &Telemetry,
+    bike: &Bike,
+    setup: &LoggerSetup,
+    driveline: &Driveline,
+    shift: &ZeroShift,
+    first_pass: (zeros::Estimate, Vec<(f64, f64)>),
+) -> Result<Preparation, IdentifyError> {
+    let mut a_steer = first_pass.0.clone();
+    if a_steer.not_estimated.is_none() {
+        a_steer.value += shift.a_steer;
+    }
+    let corrected = zeros::without_steering_zero(tel, &a_steer);
+    let tel = &corrected;
+    let loads = &first_pass.1;
+    let deflection = |i: usize| {
+        let (h, v) = loads.get(i).copied().unwrap_or((0.0, 0.0));
+        (h / bike.tyre_h.c_z, v / bike.tyre_v.c_z)
+    };
+    let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &deflection)?;
     let sideslip_closure = tel.column("vC1_Fwd").is_none() || tel.column("vC1_Lat").is_none();
     // The vertical accelerometer's zero, from the straights (the
     // reconstruction estimates it with the others and has taken it off).
@@ -370,10 +389,31 @@ pub fn preparation(
         distance,
         chi,
         sideslip_closure,
+        first_pass,
     })
 }
 
 impl Preparation {
+    /// `tel` (this preparation's lap, or it with a channel's zero moved)
+    /// prepared for `bike` (this one's, or a neighbour) with this
+    /// preparation's first pass: its steering zero's estimate (moved by
+    /// `shift`) and its tyre loads, which deflect `bike`'s tyres through
+    /// their own radial stiffness. Half the work of [`preparation`], for
+    /// the error budget and the Monte Carlo: a neighbouring bike's first
+    /// pass would move the loads by its parameters' own small share (a
+    /// 1.5 kg mass: ~0.07 mm of deflection) and the straights the
+    /// steering zero is averaged over only at their edges.
+    pub fn moved(
+        &self,
+        tel: &Telemetry,
+        bike: &Bike,
+        setup: &LoggerSetup,
+        driveline: &Driveline,
+        shift: &ZeroShift,
+    ) -> Result<Preparation, IdentifyError> {
+        second_pass(tel, bike, setup, driveline, shift, self.first_pass.clone())
+    }
+
     /// Whether sample `i` lies in the final AIM segment.
     pub fn in_aim_segment(&self, i: usize) -> bool {
         let p = &self.prepared[i];
@@ -562,8 +602,15 @@ pub fn identify_log(
             );
             id.budget = Some(summary);
             if monte_carlo > 0 {
-                let mc =
-                    crate::budget::monte_carlo(&lap, team, &mut id, &solutions, monte_carlo, 1);
+                let mc = crate::budget::monte_carlo(
+                    &lap,
+                    team,
+                    &mut id,
+                    &prep,
+                    &solutions,
+                    monte_carlo,
+                    1,
+                );
                 if let Some(b) = id.budget.as_mut() {
                     b.monte_carlo = mc;
                 }

@@ -111,31 +111,41 @@ fn every_source_moves_the_curves_as_physics_says() {
         );
     }
 
-    // The segment route against the whole identification of the moved bike.
-    let sd = 1.5;
-    let moved = team
-        .with_value("m_C", team.bike.model.params().m_C + sd)
-        .unwrap();
-    let (setup, driveline) = identify::prep::logger_and_driveline(&moved).unwrap();
-    let whole = identify::identify(&lap, &moved.bike, &setup, &driveline).unwrap();
-    for (f, w) in id.fits.iter().zip(&whole.fits) {
-        if f.failed.is_some() || w.failed.is_some() || f.equation != w.equation {
-            continue;
+    // The segment route (a mass) and the whole route (a crown radius,
+    // which moves the closure: the second pass on the nominal first
+    // pass's loads) against a whole identification of the moved bike.
+    for (name, sd) in [("m_C", 1.5), ("r_cH", summary_sd(summary, "r_cH"))] {
+        let value = team.used.iter().find(|u| u.name == name).unwrap().value;
+        let moved = team.with_value(name, value + sd).unwrap();
+        let (setup, driveline) = identify::prep::logger_and_driveline(&moved).unwrap();
+        let whole = identify::identify(&lap, &moved.bike, &setup, &driveline).unwrap();
+        let mut compared = 0;
+        for (f, w) in id.fits.iter().zip(&whole.fits) {
+            if f.failed.is_some() || w.failed.is_some() || f.equation != w.equation {
+                continue;
+            }
+            let curve = identify::pipeline::Curve::of(f).unwrap();
+            for c in &f.error_budget {
+                let coefficients: Vec<f64> = w.coefficients.iter().map(|(_, v)| *v).collect();
+                let want = curve.form.eval(&coefficients, c.x) - c.value;
+                let got = change(c, name);
+                assert!(
+                    (got - want).abs() < 0.1 * want.abs() + 2e-4,
+                    "{} {} at {}: the budget's route moves it by {got:.5} for {name}, a whole identification by {want:.5}",
+                    f.quantity,
+                    f.equation,
+                    c.x
+                );
+                compared += 1;
+            }
         }
-        let curve = identify::pipeline::Curve::of(f).unwrap();
-        for c in &f.error_budget {
-            let coefficients: Vec<f64> = w.coefficients.iter().map(|(_, v)| *v).collect();
-            let want = curve.form.eval(&coefficients, c.x) - c.value;
-            let got = change(c, "m_C");
-            assert!(
-                (got - want).abs() < 0.1 * want.abs() + 2e-4,
-                "{} {} at {}: the segment route moves it by {got:.5}, a whole identification by {want:.5}",
-                f.quantity,
-                f.equation,
-                c.x
-            );
-        }
+        assert!(compared >= 15, "{name}: {compared} checkpoints compared");
     }
+}
+
+/// The standard deviation the budget gave source `name`.
+fn summary_sd(summary: &identify::budget::BudgetSummary, name: &str) -> f64 {
+    summary.sources.iter().find(|s| s.name == name).unwrap().sd
 }
 
 /// The budget's first order against a Monte Carlo of the same sources

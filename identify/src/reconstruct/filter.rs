@@ -91,11 +91,12 @@ struct Filter {
     p: Cov,
 }
 
-/// One scalar update as the backward pass needs it: the row, the gain
-/// `K = P h / s` and `nu / s`.
+/// One scalar update as the backward pass needs it: the row's non-zero
+/// entries, the gain `K = P h / s` and `nu / s`.
 #[derive(Clone, Copy, Debug)]
 struct Stage {
-    h: Err,
+    h: [f64; 4],
+    support: &'static [usize],
     gain: Err,
     nu_over_s: f64,
 }
@@ -110,7 +111,8 @@ struct Stages {
 impl Default for Stages {
     fn default() -> Stages {
         let none = Stage {
-            h: Err::zeros(),
+            h: [0.0; 4],
+            support: &[],
             gain: Err::zeros(),
             nu_over_s: 0.0,
         };
@@ -126,17 +128,55 @@ impl Stages {
     /// `lambda <- (I - K h)^T lambda + h^T nu / s`.
     fn adjoint(&self, mut lambda: Err) -> Err {
         for st in self.stage[..self.used].iter().rev() {
-            lambda += st.h * (st.nu_over_s - st.gain.dot(&lambda));
+            let by = st.nu_over_s - st.gain.dot(&lambda);
+            for (&j, h) in st.support.iter().zip(&st.h) {
+                lambda[j] += h * by;
+            }
         }
         lambda
     }
+}
+
+/// Entries of a covariance's upper triangle.
+const PACKED: usize = N * (N + 1) / 2;
+
+/// The upper triangle of `p` by columns: 1 KB a kept sample instead of 2.
+/// (Single precision moved the smoothed attitude by 1e-8 rad against the
+/// textbook smoother's.)
+fn pack(p: &Cov) -> [f64; PACKED] {
+    let mut out = [0.0; PACKED];
+    let mut i = 0;
+    for c in 0..N {
+        for r in 0..=c {
+            out[i] = p[(r, c)];
+            i += 1;
+        }
+    }
+    out
+}
+
+/// `P u` for `P` packed by [`pack`].
+fn packed_times(p: &[f64; PACKED], u: &Err) -> Err {
+    let mut out = Err::zeros();
+    let mut i = 0;
+    for c in 0..N {
+        for r in 0..c {
+            let v = p[i];
+            out[r] += v * u[c];
+            out[c] += v * u[r];
+            i += 1;
+        }
+        out[c] += p[i] * u[c];
+        i += 1;
+    }
+    out
 }
 
 /// What the smoother needs of sample k: its filtered state and covariance
 /// and the next sample's updates.
 struct Kept {
     x: Nominal,
-    p: Cov,
+    p: [f64; PACKED],
     next: Stages,
 }
 
@@ -155,16 +195,15 @@ fn update(f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats, stages: &mu
     let mut dx = Err::zeros();
     stages.used = 0;
     for (k, &(row, z, sd)) in rows.iter().enumerate() {
-        let nu = z - row.predicted - row.h.dot(&dx);
-        // P h over h's non-zero entries (one for a GPS row, four for the
-        // lean).
+        let mut nu = z - row.predicted;
+        // P h and h^T P h over h's non-zero entries (one for a GPS row,
+        // four for the lean).
         let mut ph = Err::zeros();
-        for (j, &hj) in row.h.iter().enumerate() {
-            if hj != 0.0 {
-                ph += f.p.column(j) * hj;
-            }
+        for &j in row.support {
+            nu -= row.h[j] * dx[j];
+            ph += f.p.column(j) * row.h[j];
         }
-        let var = row.h.dot(&ph) + sd * sd;
+        let var = row.support.iter().map(|&j| row.h[j] * ph[j]).sum::<f64>() + sd * sd;
         if !(var > 0.0) || !nu.is_finite() {
             continue;
         }
@@ -175,8 +214,13 @@ fn update(f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats, stages: &mu
         // P - (P h)(P h)^T / s, in place (a temporary matrix per row was a
         // fifth of the filter's time).
         f.p.ger(-1.0, &ph, &gain, 1.0);
+        let mut h = [0.0; 4];
+        for (v, &j) in h.iter_mut().zip(row.support) {
+            *v = row.h[j];
+        }
         stages.stage[stages.used] = Stage {
-            h: row.h,
+            h,
+            support: row.support,
             gain,
             nu_over_s: nu / var,
         };
@@ -240,6 +284,115 @@ fn advance(
     update(f, next, t, stats, stages);
 }
 
+/// Block `b`'s filter run again from its checkpoint: what the smoother
+/// needs of each of its samples, into `kept` (emptied first, its memory
+/// reused from block to block).
+fn rerun(samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: usize, kept: &mut Vec<Kept>) {
+    let n = samples.len();
+    let (from, to) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+    let mut f = start.clone();
+    let mut scratch = Stats::default();
+    kept.clear();
+    for k in from..to {
+        kept.push(Kept {
+            x: f.x,
+            p: pack(&f.p),
+            next: Stages::default(),
+        });
+        if k + 1 < n {
+            let next = &mut kept[k - from].next;
+            advance(
+                &mut f,
+                &samples[k],
+                &samples[k + 1],
+                t,
+                g,
+                &mut scratch,
+                next,
+            );
+        }
+    }
+}
+
+/// The smoothed nominal state of every sample, the filter's final
+/// covariance (that of the zeros, constant over the log), and the
+/// innovation statistics.
+///
+/// The backward pass over block `b` runs on one thread while block `b - 1`
+/// is run again on the other. (Keeping every sample's covariance from the
+/// forward pass instead, 2 KB a sample, took twice as long on this
+/// machine: the fresh pages of 530 MB cost more than the filter's work.)
+pub fn smooth(samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal>, Cov, Stats) {
+    let n = samples.len();
+    let blocks = n.div_ceil(BLOCK);
+    let mut stats = Stats::default();
+    let mut f = initial(samples, t);
+    let mut stages = Stages::default();
+    update(&mut f, &samples[0], t, &mut stats, &mut stages);
+    // Forward: checkpoints.
+    let mut checkpoints = vec![f.clone()];
+    for k in 0..n - 1 {
+        advance(
+            &mut f,
+            &samples[k],
+            &samples[k + 1],
+            t,
+            g,
+            &mut stats,
+            &mut stages,
+        );
+        if (k + 1) % BLOCK == 0 {
+            checkpoints.push(f.clone());
+        }
+    }
+    let final_p = f.p;
+    for s in stats.iter_mut() {
+        s.nis /= s.used.max(1) as f64;
+    }
+    // Backward, block by block from the last. `u` is Phi_k^T
+    // lambda_{k+1}, nothing at the log's end.
+    let mut out = vec![f.x; n];
+    let mut u = Err::zeros();
+    let mut buffers = [Vec::with_capacity(BLOCK), Vec::with_capacity(BLOCK)];
+    rerun(
+        samples,
+        t,
+        g,
+        &checkpoints[blocks - 1],
+        blocks - 1,
+        &mut buffers[0],
+    );
+    for b in (0..blocks).rev() {
+        let [a, c] = &mut buffers;
+        let (kept, next) = if (blocks - 1 - b) % 2 == 0 {
+            (a, c)
+        } else {
+            (c, a)
+        };
+        let (out, u) = (&mut out, &mut u);
+        rayon::join(
+            || {
+                let from = b * BLOCK;
+                for (j, kp) in kept.iter().enumerate().rev() {
+                    let k = from + j;
+                    if k + 1 < n {
+                        let s = &samples[k];
+                        let lambda = kp.next.adjoint(*u);
+                        *u = ins::transition_transpose_times(&kp.x, &s.imu, s.dt, &lambda);
+                    }
+                    out[k] = kp.x.corrected(&packed_times(&kp.p, u));
+                }
+            },
+            || {
+                if b > 0 {
+                    rerun(samples, t, g, &checkpoints[b - 1], b - 1, next);
+                }
+            },
+        );
+    }
+    (out, final_p, stats)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -277,6 +430,20 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// The packed product is the dense one.
+    #[test]
+    fn the_packed_product_is_the_dense_one() {
+        let mut p = Cov::identity();
+        for r in 0..N {
+            for c in 0..N {
+                p[(r, c)] += 0.1 * ((r + c) as f64).cos();
+            }
+        }
+        let u = Err::from_fn(|r, _| (r as f64 * 0.7).sin());
+        let (dense, packed) = (p * u, packed_times(&pack(&p), &u));
+        assert!((dense - packed).abs().max() < 1e-14 * dense.abs().max());
     }
 
     /// The smoother against the textbook Rauch-Tung-Striebel form on the
@@ -334,97 +501,4 @@ mod tests {
             );
         }
     }
-}
-
-/// Block `b`'s filter run again from its checkpoint: what the smoother
-/// needs of each of its samples.
-fn rerun(samples: &[Sample], t: &Tuning, g: f64, start: &Filter, b: usize) -> Vec<Kept> {
-    let n = samples.len();
-    let (from, to) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-    let mut f = start.clone();
-    let mut scratch = Stats::default();
-    let mut kept = Vec::with_capacity(to - from);
-    for k in from..to {
-        kept.push(Kept {
-            x: f.x,
-            p: f.p,
-            next: Stages::default(),
-        });
-        if k + 1 < n {
-            let next = &mut kept[k - from].next;
-            advance(
-                &mut f,
-                &samples[k],
-                &samples[k + 1],
-                t,
-                g,
-                &mut scratch,
-                next,
-            );
-        }
-    }
-    kept
-}
-
-/// The smoothed nominal state of every sample, the filter's final
-/// covariance (that of the zeros, constant over the log), and the
-/// innovation statistics.
-pub fn smooth(samples: &[Sample], t: &Tuning, g: f64) -> (Vec<Nominal>, Cov, Stats) {
-    let n = samples.len();
-    let mut stats = Stats::default();
-    let mut f = initial(samples, t);
-    let mut stages = Stages::default();
-    update(&mut f, &samples[0], t, &mut stats, &mut stages);
-    // Forward: checkpoints.
-    let mut checkpoints = vec![f.clone()];
-    for k in 0..n - 1 {
-        advance(
-            &mut f,
-            &samples[k],
-            &samples[k + 1],
-            t,
-            g,
-            &mut stats,
-            &mut stages,
-        );
-        if (k + 1) % BLOCK == 0 {
-            checkpoints.push(f.clone());
-        }
-    }
-    let final_p = f.p;
-    for s in stats.iter_mut() {
-        s.nis /= s.used.max(1) as f64;
-    }
-    // Backward, block by block from the last; two blocks' filters are run
-    // again at a time, in parallel. `u` is Phi_k^T lambda_{k+1}, nothing
-    // at the log's end.
-    let mut out = vec![f.x; n];
-    let mut u = Err::zeros();
-    let mut b = checkpoints.len();
-    while b > 0 {
-        let hi = b - 1;
-        let lo = hi.saturating_sub(1);
-        let (later, earlier) = if lo < hi {
-            rayon::join(
-                || rerun(samples, t, g, &checkpoints[hi], hi),
-                || rerun(samples, t, g, &checkpoints[lo], lo),
-            )
-        } else {
-            (rerun(samples, t, g, &checkpoints[hi], hi), Vec::new())
-        };
-        for (block, kept) in [(hi, later), (lo, earlier)] {
-            let from = block * BLOCK;
-            for (j, kp) in kept.iter().enumerate().rev() {
-                let k = from + j;
-                if k + 1 < n {
-                    let s = &samples[k];
-                    let lambda = kp.next.adjoint(u);
-                    u = ins::transition_transpose_times(&kp.x, &s.imu, s.dt, &lambda);
-                }
-                out[k] = kp.x.corrected(&(kp.p * u));
-            }
-        }
-        b = lo;
-    }
-    (out, final_p, stats)
 }

@@ -11,7 +11,7 @@
 use generated::racebike::{self, Model, N_Y, N_Z};
 use nalgebra::{Matrix3, SVector, UnitQuaternion, Vector3};
 
-use super::ins::{BL, N, Nominal, TH};
+use super::ins::{BL, N, Nominal, P, TH};
 
 /// One scalar measurement's row of `H` and what it should read.
 #[derive(Clone, Copy, Debug)]
@@ -20,6 +20,9 @@ pub struct Row {
     pub predicted: f64,
     /// Its derivative with respect to the error state.
     pub h: SVector<f64, N>,
+    /// The error states `h` can be non-zero at (the filter's products run
+    /// over these alone).
+    pub support: &'static [usize],
 }
 
 /// The pose of a sample other than the attitude: joints and their rates.
@@ -95,6 +98,7 @@ pub fn gps(x: &Nominal, k: usize) -> Row {
     Row {
         predicted: x.p[k],
         h,
+        support: [&[P], &[P + 1], &[P + 2]][k],
     }
 }
 
@@ -127,6 +131,7 @@ pub fn lean(x: &Nominal) -> Row {
     Row {
         predicted: base + x.b_lean,
         h,
+        support: &[TH, TH + 1, TH + 2, BL],
     }
 }
 
