@@ -22,8 +22,8 @@
 //! 270,000 samples would hold 550 MB of them. The forward pass keeps a
 //! checkpoint every [`BLOCK`] samples instead, and the backward pass runs
 //! each block's filter again from its checkpoint (the same arithmetic, so
-//! the same numbers), two blocks at a time in parallel: twice the filter's
-//! work in ~10 MB.
+//! the same numbers), the next block on a second thread while the current
+//! one is smoothed: twice the filter's work in ~8 MB.
 
 use nalgebra::Vector3;
 
