@@ -293,6 +293,16 @@ fn levenberg_marquardt(form: Form, mut c: Vec<f64>, x: &[f64], y: &[f64]) -> Vec
         let Some(step) = damped.lu().solve(&g) else {
             break;
         };
+        // A step below the coefficients' last digits: at the minimum,
+        // rounding rejects every trial, and raising the damping to 1e12 on
+        // them took 15-20 more passes over the data.
+        if step
+            .iter()
+            .zip(&c)
+            .all(|(d, a)| d.abs() <= 1e-10 * a.abs().max(1e-12))
+        {
+            break;
+        }
         let trial: Vec<f64> = c.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
         let (jtj_t, g_t, e_trial) = normal(form, &trial, x, y);
         if e_trial < e {
