@@ -17,40 +17,9 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
     let (tel, _) = identify::rate::at_analysis_rate(&logged);
     let team = team_bike(None).unwrap();
     let r = reconstruct(&tel, &team.bike.model, &race.rec.setup, &TUNING).unwrap();
-    // Heading and sideslip of C1 above 30 m/s.
-    let mut rdr = csv::Reader::from_path(race.dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let (iy, iz) = (
-        h.iter().position(|x| x == "y3").unwrap(),
-        h.iter().position(|x| x == "z0").unwrap(),
-    );
-    let wrap = |a: f64| {
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
-    let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
-    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
-        let row = row.unwrap();
-        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
-        let (vx, vy) = (num(iz), num(iz + 1));
-        if vx.hypot(vy) < 30.0 {
-            continue;
-        }
-        // The chassis x axis of the unit quaternion (w, x, y, z), in the
-        // ground plane.
-        let (w, x, y, z) = (num(iy), num(iy + 1), num(iy + 2), num(iy + 3));
-        let psi = (2.0 * (x * y + w * z)).atan2(1.0 - 2.0 * (y * y + z * z));
-        heading += wrap(r.heading[k] - psi).powi(2);
-        let [f, l] = r.v_c1[k];
-        slip += (l.atan2(f) - wrap(vy.atan2(vx) - psi)).powi(2);
-        count += 1;
-    }
-    let rms = |s: f64| (s / count as f64).sqrt().to_degrees();
-    eprintln!(
-        "heading rms {:.4} deg, sideslip rms {:.4} deg",
-        rms(heading),
-        rms(slip)
-    );
-    assert!(rms(heading) < 0.03 && rms(slip) < 0.03);
+    let (heading, slip) = heading_and_sideslip_rms(&r, &race.dir);
+    eprintln!("heading rms {heading:.4} deg, sideslip rms {slip:.4} deg");
+    assert!(heading < 0.03 && slip < 0.03);
     // Each zero within 3 of its standard deviations of the applied offset
     // (a wrong sign or axis is off by twice the offset, 0.1-0.7 of them
     // being 10 to 100 standard deviations).
@@ -106,6 +75,99 @@ fn the_reconstruction_finds_heading_and_zeros_within_their_bounds() {
         !c_y.failed.as_deref().unwrap_or("").contains("closure"),
         "{:?}",
         c_y.failed
+    );
+}
+
+/// The reconstruction's heading and C1's sideslip against the
+/// simulator's above 30 m/s: rms errors, deg.
+fn heading_and_sideslip_rms(
+    r: &identify::reconstruct::Reconstruction,
+    dir: &std::path::Path,
+) -> (f64, f64) {
+    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (iy, iz) = (
+        h.iter().position(|x| x == "y3").unwrap(),
+        h.iter().position(|x| x == "z0").unwrap(),
+    );
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+    };
+    let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
+    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
+        let row = row.unwrap();
+        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
+        let (vx, vy) = (num(iz), num(iz + 1));
+        if vx.hypot(vy) < 30.0 {
+            continue;
+        }
+        // The chassis x axis of the unit quaternion (w, x, y, z), in the
+        // ground plane.
+        let (w, x, y, z) = (num(iy), num(iy + 1), num(iy + 2), num(iy + 3));
+        let psi = (2.0 * (x * y + w * z)).atan2(1.0 - 2.0 * (y * y + z * z));
+        heading += wrap(r.heading[k] - psi).powi(2);
+        let [f, l] = r.v_c1[k];
+        slip += (l.atan2(f) - wrap(vy.atan2(vx) - psi)).powi(2);
+        count += 1;
+    }
+    let rms = |s: f64| (s / count as f64).sqrt().to_degrees();
+    (rms(heading), rms(slip))
+}
+
+/// A logger that holds its GPS between 10 Hz fixes: each fix is one
+/// measurement, not ten (the zeros' spreads grow as the information
+/// shrinks), and the heading still holds. A GPS that never changes is
+/// refused.
+#[test]
+fn a_held_gps_is_one_fix_not_ten() {
+    let race = crate::race::sepang();
+    let logged = crate::race::telemetry(&REQUIRED);
+    let (tel, _) = identify::rate::at_analysis_rate(&logged);
+    let team = team_bike(None).unwrap();
+    let at_100 = reconstruct(&tel, &team.bike.model, &race.rec.setup, &TUNING).unwrap();
+    let hold = |every: usize| {
+        let mut held = tel.clone().into_owned();
+        for c in ["GPS_Latitude", "GPS_Longitude", "GPS_Altitude"] {
+            let k = held.names.iter().position(|n| n == c).unwrap();
+            let col = &mut held.columns[k];
+            for i in 0..col.len() {
+                col[i] = col[i - i % every];
+            }
+        }
+        held
+    };
+    let at_10 = reconstruct(&hold(10), &team.bike.model, &race.rec.setup, &TUNING).unwrap();
+    let n = tel.column("Time").unwrap().len();
+    for k in 0..3 {
+        assert_eq!(at_100.innovations[k].used, n);
+        assert_eq!(at_10.innovations[k].used, n.div_ceil(10));
+    }
+    let (heading, slip) = heading_and_sideslip_rms(&at_10, &race.dir);
+    eprintln!("10 Hz GPS: heading rms {heading:.4} deg, sideslip rms {slip:.4} deg");
+    assert!(heading < 0.05 && slip < 0.05);
+    // A tenth of the fixes never narrows a zero; the accelerometer's
+    // horizontal zeros, which the position pins, widen (by 12-17 % on
+    // this race: the lean channel and gravity's direction hold most of
+    // what the zeros need).
+    let pairs = [
+        (at_100.acc_zero, at_10.acc_zero),
+        (at_100.rate_zero, at_10.rate_zero),
+    ];
+    for (k, (a, b)) in pairs.iter().flat_map(|(a, b)| a.iter().zip(b)).enumerate() {
+        eprintln!("zero {k}: sd {:.6} at 100 Hz, {:.6} at 10 Hz", a.sd, b.sd);
+        assert!(b.sd >= a.sd, "zero {k}");
+    }
+    for k in 0..2 {
+        assert!(
+            at_10.acc_zero[k].sd > 1.08 * at_100.acc_zero[k].sd,
+            "acc zero {k}"
+        );
+    }
+    assert!(at_10.lean_zero.sd >= at_100.lean_zero.sd);
+    let e = reconstruct(&hold(n), &team.bike.model, &race.rec.setup, &TUNING).unwrap_err();
+    assert!(
+        matches!(e, identify::reconstruct::ReconstructError::GpsRate { .. }),
+        "{e}"
     );
 }
 

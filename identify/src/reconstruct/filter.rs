@@ -42,6 +42,9 @@ pub struct Sample {
     pub dt: f64,
     /// GPS position of the antenna (the IMU point), local m.
     pub gps: [f64; 3],
+    /// A new fix at this sample: a logger that holds its 10-20 Hz GPS
+    /// between fixes repeats it, and a repeated fix is no new measurement.
+    pub gps_fresh: bool,
     /// Lean channel, rad.
     pub lean: f64,
     /// Wheel speeds (front, rear), m/s: not measurements of the filter,
@@ -195,6 +198,9 @@ fn update(f: &mut Filter, s: &Sample, t: &Tuning, stats: &mut Stats, stages: &mu
     let mut dx = Err::zeros();
     stages.used = 0;
     for (k, &(row, z, sd)) in rows.iter().enumerate() {
+        if k < 3 && !s.gps_fresh {
+            continue;
+        }
         let mut nu = z - row.predicted;
         // P h and h^T P h over h's non-zero entries (one for a GPS row,
         // four for the lean).
@@ -424,6 +430,7 @@ mod tests {
                         r * psi.sin() + 0.3 * noise(i, 1),
                         0.5 * noise(i, 2),
                     ],
+                    gps_fresh: true,
                     lean: lean + 0.003 * noise(i, 3) + 0.002,
                     wheel: [v, v],
                     joints: Joints::default(),

@@ -5,6 +5,10 @@
 //! as states, and a Rauch-Tung-Striebel smoother over the whole log
 //! ([`filter`]).
 //!
+//! A logger that holds its GPS between fixes (10-20 Hz into a 100 Hz log)
+//! repeats them; only a changed fix is a measurement, and a log with fewer
+//! than [`MIN_GPS_HZ`] new fixes a second is refused.
+//!
 //! Why a filter and smoother rather than a batch Gauss-Newton over the
 //! laps: it is linear in the log's length, the same equations give the
 //! zeros' covariance, and the innovations say per sensor whether the data
@@ -109,6 +113,14 @@ pub enum ReconstructError {
     /// Too few samples.
     #[error("the reconstruction needs at least 100 samples, the log has {0}")]
     TooShort(usize),
+    /// The GPS position changes too seldom to hold the heading.
+    #[error(
+        "the GPS position changes at {hz:.2} Hz (GPS_Latitude, GPS_Longitude, GPS_Altitude), fewer than {MIN_GPS_HZ} new fixes per second: too few to reconstruct the heading"
+    )]
+    GpsRate {
+        /// New fixes per second.
+        hz: f64,
+    },
     /// The data contradict the noise model (a unit or an axis wrong).
     #[error(
         "the {sensor} innovations are {nis:.1} times their expected size squared: the data contradict the noise model (a wrong unit or axis?)"
@@ -145,6 +157,9 @@ pub const CHANNELS: [&str; 16] = [
 pub const STEADY_ACCELERATION: f64 = 1.0;
 /// Least axle speed of a steady sample, m/s.
 pub const STEADY_SPEED: f64 = 20.0;
+
+/// Fewest new GPS fixes per second the reconstruction works with.
+pub const MIN_GPS_HZ: f64 = 1.0;
 
 /// Mean NIS beyond which a sensor's data are refused.
 pub const NIS_LIMIT: f64 = 25.0;
@@ -210,7 +225,10 @@ pub fn reconstruct(
             // their mean (a reading held over the step lags by half of it,
             // 0.14 deg of heading at 0.5 rad/s).
             let (a, b) = (imu_at(i), imu_at((i + 1).min(n - 1)));
+            let gps_fresh =
+                i == 0 || lat[i] != lat[i - 1] || lon[i] != lon[i - 1] || alt[i] != alt[i - 1];
             Sample {
+                gps_fresh,
                 imu: Imu {
                     f: (a.f + b.f) * 0.5,
                     w: (a.w + b.w) * 0.5,
@@ -226,6 +244,11 @@ pub fn reconstruct(
             }
         })
         .collect();
+    let fixes = samples.iter().filter(|s| s.gps_fresh).count();
+    let hz = fixes as f64 / (t[n - 1] - t[0]).max(dt);
+    if hz < MIN_GPS_HZ {
+        return Err(ReconstructError::GpsRate { hz });
+    }
     let g = m.params().g;
     let (states, p, innovations) = filter::smooth(&samples, tuning, g);
     for (k, sensor) in [(0, "GPS east"), (1, "GPS north"), (3, "lean")] {
