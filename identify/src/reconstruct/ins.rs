@@ -87,9 +87,13 @@ pub struct Imu {
 pub fn propagate(x: &Nominal, imu: &Imu, g: f64, dt: f64) -> Nominal {
     let f = imu.f - x.b_a;
     let w = imu.w - x.b_g;
-    let q1 = x.q * UnitQuaternion::from_scaled_axis(w * dt);
-    // The specific force turned with the attitude at mid-step.
-    let a_mid = x.q.slerp(&q1, 0.5) * f + Vector3::new(0.0, 0.0, -g);
+    // The attitude at mid-step (what a slerp halfway to the step's end
+    // gives, without its arccosine) turns the specific force; the step's
+    // end is the second half more.
+    let half = UnitQuaternion::from_scaled_axis(w * (0.5 * dt));
+    let q_mid = x.q * half;
+    let q1 = q_mid * half;
+    let a_mid = q_mid * f + Vector3::new(0.0, 0.0, -g);
     Nominal {
         p: x.p + x.v * dt + 0.5 * a_mid * dt * dt,
         v: x.v + a_mid * dt,
