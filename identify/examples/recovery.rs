@@ -11,8 +11,9 @@
 //! at 9 checkpoints per curve over its samples' range, whether the applied
 //! curve lies inside the identified one's 95 % band: the regression band
 //! for independent residuals, for correlated ones, and the total band of
-//! the error budget. Per curve it ends with the total band's mean
-//! half-width over the rms error at the checkpoints.
+//! the error budget, with the total band's mean half-width and the rms
+//! error at the checkpoints. Per curve it ends with the total band's mean
+//! half-width over the rms error over all races.
 //!
 //! Run: `cargo run --release -p identify --example recovery -- RACE_DIR ...`
 
@@ -137,6 +138,7 @@ fn main() {
             };
             let t = &mut tally[entry].1;
             let mut inside = [0usize; 3];
+            let (mut half_width, mut error2) = (0.0, 0.0);
             for k in 0..9 {
                 let l = lo + (hi - lo) * (0.5 + k as f64) / 9.0;
                 let truth = ft.eval(l);
@@ -154,6 +156,8 @@ fn main() {
                 t.points += 1;
                 t.half_width += 0.5 * (b - a);
                 t.error2 += (fi.eval(l) - truth).powi(2);
+                half_width += 0.5 * (b - a) / 9.0;
+                error2 += (fi.eval(l) - truth).powi(2) / 9.0;
             }
             let error = if r.quantity == "c_D" {
                 let at = if curve.against.starts_with("speed") {
@@ -170,8 +174,11 @@ fn main() {
                 format!("{worst:.4}")
             };
             cells.push(format!(
-                "{label}: {error} ({}/{}/{})",
-                inside[0], inside[1], inside[2]
+                "{label}: {error} ({}/{}/{}; total half-width {half_width:.4}, rms error {:.4})",
+                inside[0],
+                inside[1],
+                inside[2],
+                error2.sqrt()
             ));
         }
         println!(
