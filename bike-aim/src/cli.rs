@@ -61,6 +61,11 @@ pub enum Command {
         /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
         #[arg(long, default_value = sim::race::setup::DEFAULT_TRACK)]
         track: String,
+        /// The race line to follow: a CSV of `x_m,y_m` points in the centre
+        /// line's coordinates (TUMFTM's `racelines/` format). Default: the
+        /// built-in circuit's, or the centre line itself for a file.
+        #[arg(long)]
+        race_line: Option<PathBuf>,
         /// Number of laps.
         #[arg(long, default_value_t = 21)]
         laps: u32,
@@ -211,6 +216,7 @@ pub fn run(cli: Cli) -> Result<()> {
         ),
         Command::Simulate {
             track,
+            race_line,
             laps,
             seed,
             aero,
@@ -224,7 +230,15 @@ pub fn run(cli: Cli) -> Result<()> {
                 Aero::Default => None,
                 Aero::AppendixB => Some(runtime::forces::aero::AeroCoefficients::AppendixB),
             };
-            crate::commands::simulate::simulate(&track, laps, seed, aero, truth, format, &out)
+            let race = crate::commands::simulate::RaceSpec {
+                track: &track,
+                race_line: race_line.as_deref(),
+                laps,
+                seed,
+                aero,
+                truth,
+            };
+            crate::commands::simulate::simulate(&race, format, &out)
         }
     }
 }

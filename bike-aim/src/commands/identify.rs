@@ -158,12 +158,16 @@ fn paths(telemetry: Option<&Path>, out: Option<&Path>) -> Result<(PathBuf, PathB
         None => {
             let track = sim::race::setup::DEFAULT_TRACK;
             let race_dir = crate::commands::simulate::fresh_dir(track, 21, 1);
-            crate::commands::simulate::simulate(
+            let race = crate::commands::simulate::RaceSpec {
                 track,
-                21,
-                1,
-                None,
-                crate::commands::simulate::Truth::Nominal,
+                race_line: None,
+                laps: 21,
+                seed: 1,
+                aero: None,
+                truth: crate::commands::simulate::Truth::Nominal,
+            };
+            crate::commands::simulate::simulate(
+                &race,
                 crate::commands::simulate::LogFormat::Csv,
                 &race_dir,
             )?;

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 use miette::{IntoDiagnostic, Result, miette};
 
+use runtime::track;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
 
@@ -148,19 +149,35 @@ fn write_format(dir: &Path, format: LogFormat, track: &str, seed: u64) -> Result
     Ok(written)
 }
 
+/// What race to run.
+pub struct RaceSpec<'a> {
+    /// Built-in circuit or centre-line file.
+    pub track: &'a str,
+    /// A race-line file to follow instead of the default line.
+    pub race_line: Option<&'a Path>,
+    /// Laps.
+    pub laps: u32,
+    /// Seed of the rider's variation, the sensor noise and a drawn bike.
+    pub seed: u64,
+    /// Aerodynamic coefficients other than the shipped ones.
+    pub aero: Option<runtime::forces::aero::AeroCoefficients>,
+    /// The true bike.
+    pub truth: Truth,
+}
+
 /// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json`
 /// into `out`, all or nothing: a set-up or write failure leaves no files; a
 /// race that stops early (capsize, off track) keeps its telemetry up to the
 /// stop, with the cause in summary.json, and the command fails.
-pub fn simulate(
-    track: &str,
-    laps: u32,
-    seed: u64,
-    aero: Option<runtime::forces::aero::AeroCoefficients>,
-    truth: Truth,
-    format: LogFormat,
-    out: &Path,
-) -> Result<()> {
+pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
+    let RaceSpec {
+        track,
+        race_line,
+        laps,
+        seed,
+        ref aero,
+        truth,
+    } = *race;
     if laps == 0 {
         return Err(miette!("--laps must be at least 1"));
     }
@@ -177,9 +194,17 @@ pub fn simulate(
         }
     };
     if let Some(a) = aero {
-        bike.aero = a;
+        bike.aero = a.clone();
     }
-    let mut race = Race::with_bike(track, seed, bike).map_err(|e| miette!("{e}"))?;
+    let line = match race_line {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| miette!("cannot read race line {}: {e}", p.display()))?;
+            Some(track::parse_line(&text, &p.display().to_string()).map_err(|e| miette!("{e}"))?)
+        }
+        None => None,
+    };
+    let mut race = Race::with_bike_on(track, line, seed, bike).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(

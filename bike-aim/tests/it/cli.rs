@@ -342,6 +342,63 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
         "",
     );
     assert!(!ok && stderr.contains("Nowhere"), "{stderr}");
+    // A centre line that does not close is refused before the race,
+    // naming its file and the last point's line; nothing is written.
+    let open = dir.join("open.csv");
+    let circle: String = (0..300)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 400.0;
+            format!("{},{},6,6\n", 300.0 * a.cos(), 300.0 * a.sin())
+        })
+        .collect();
+    std::fs::write(
+        &open,
+        format!("# x_m,y_m,w_tr_right_m,w_tr_left_m\n{circle}"),
+    )
+    .unwrap();
+    let out = dir.join("d");
+    // A refused set-up: the message as words (the terminal report wraps
+    // it), and nothing written.
+    let refused = |option: &str, file: &std::path::Path| -> String {
+        let (ok, _, stderr) = bike_aim(
+            &[
+                "simulate",
+                option,
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            "",
+        );
+        assert!(!ok && !out.exists(), "{stderr}");
+        stderr
+            .split_whitespace()
+            .filter(|w| *w != "|")
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let words = refused("--track", &open);
+    assert!(
+        words.contains("open.csv:301: the last point is") && words.contains("does not close"),
+        "{words}"
+    );
+    // So is a race line with a spike, and one that cannot be read.
+    let spiky = dir.join("spiky.csv");
+    let line: String = (0..400)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 400.0;
+            let r = if i == 123 { 330.0 } else { 300.0 };
+            format!("{},{}\n", r * a.cos(), r * a.sin())
+        })
+        .collect();
+    std::fs::write(&spiky, format!("# x_m,y_m\n{line}")).unwrap();
+    for (file, want) in [
+        (spiky, "spiky.csv:125: the line turns by"),
+        (dir.join("none.csv"), "cannot read race line"),
+    ] {
+        let words = refused("--race-line", &file);
+        assert!(words.contains(want), "{words}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

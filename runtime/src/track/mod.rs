@@ -9,7 +9,8 @@ mod road;
 mod spline;
 
 pub use centreline::{
-    BUILT_IN, BUILT_IN_LINES, Centreline, TrackError, load, parse, parse_line, race_line,
+    BUILT_IN, BUILT_IN_LINES, CROSSOVER_APART_M, CROSSOVER_DEG, Centreline, OPEN_LOOP_M,
+    OPEN_LOOP_SPACINGS, SPIKE_DEG, TrackError, check, load, parse, parse_line, race_line,
 };
 pub use road::TrackRoad;
 pub use spline::PeriodicSpline;

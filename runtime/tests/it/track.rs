@@ -199,3 +199,157 @@ fn a_track_road_puts_the_tyres_on_its_surface() {
         );
     }
 }
+
+/// The track checks' reference: every circuit of the TUMFTM database
+/// (`../shared/data/tracks`, 14 centre lines and their race lines, the
+/// data the thresholds were set on) passes them.
+#[test]
+fn the_tumftm_circuits_pass_the_track_checks() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/tracks");
+    let mut read = 0;
+    for (folder, is_line) in [("centerlines", false), ("racelines", true)] {
+        let dir = root.join(folder);
+        let entries = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("the shared track data {}: {e}", dir.display()));
+        for entry in entries {
+            let path = entry.unwrap().path();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let name = path.display().to_string();
+            let parsed = if is_line {
+                track::parse_line(&text, &name)
+            } else {
+                track::parse(&text, &name)
+            };
+            if let Err(e) = parsed {
+                panic!("{e}");
+            }
+            read += 1;
+        }
+    }
+    assert_eq!(read, 28);
+}
+
+/// Lines that read but cannot be raced are refused before a race, each
+/// naming the point's line: a spike, a loop that does not close, a turn
+/// tighter than the half-width, a line that crosses itself.
+#[test]
+fn unraceable_lines_are_refused_naming_the_point() {
+    let sepang = track::BUILT_IN
+        .iter()
+        .find(|(n, _)| *n == "Sepang")
+        .unwrap()
+        .1;
+    let rows: Vec<&str> = sepang.lines().collect();
+    // Row k of the file is line k + 1; the header is line 1.
+    let with = |edit: &dyn Fn(usize, &str) -> Option<String>| -> String {
+        rows.iter()
+            .enumerate()
+            .filter_map(|(k, r)| {
+                if k == 0 {
+                    Some(r.to_string())
+                } else {
+                    edit(k, r)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let fields = |r: &str| -> Vec<f64> { r.split(',').map(|v| v.parse().unwrap()).collect() };
+    // A point 10 m off the line (sideways to the segment before it).
+    let spike = with(&|k, r| {
+        let mut v = fields(r);
+        if k == 500 {
+            let u = fields(rows[499]);
+            let (dx, dy) = (v[0] - u[0], v[1] - u[1]);
+            let l = dx.hypot(dy);
+            v[0] -= 10.0 * dy / l;
+            v[1] += 10.0 * dx / l;
+        }
+        Some(format!("{},{},{},{}", v[0], v[1], v[2], v[3]))
+    });
+    match track::parse(&spike, "spike.csv") {
+        Err(e @ TrackError::Spike { line: 501, .. }) => {
+            assert!(
+                e.to_string()
+                    .starts_with("spike.csv:501: the line turns by"),
+                "{e}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    // The last 10 points lost: a 55 m gap.
+    let last = rows.len() - 11;
+    let open = with(&|k, r| (k <= last).then(|| r.to_string()));
+    match track::parse(&open, "open.csv") {
+        Err(TrackError::OpenLoop { line, gap, .. }) => {
+            assert_eq!(line, last as u64 + 1);
+            assert!((50.0..60.0).contains(&gap), "{gap}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Half-widths of 60 m: the hairpins fold the inner edge.
+    let wide = with(&|_, r| {
+        let v = fields(r);
+        Some(format!("{},{},60,60", v[0], v[1]))
+    });
+    match track::parse(&wide, "wide.csv") {
+        Err(TrackError::TightTurn {
+            radius,
+            half_width,
+            line,
+            ..
+        }) => {
+            assert!(radius < half_width && line > 1, "{radius} {line}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // A circle of 5 m radius, counter-clockwise: the left edge is inside.
+    match track::parse(&circle_csv(5.0, 40), "small.csv") {
+        Err(TrackError::TightTurn {
+            side, half_width, ..
+        }) => {
+            assert_eq!((side, half_width), ("left", 6.0));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(track::parse(&circle_csv(10.0, 40), "ten.csv").is_ok());
+    // A figure of eight (Gerono's lemniscate) 60 m across, as a centre
+    // line and as a race line: its passes through the middle cross ~90 m
+    // apart, a line looping over itself. 400 m across (~600 m apart, at 90
+    // deg) it is a crossover, as Suzuka's bridge, and passes.
+    let eight = |a: f64| -> String {
+        (0..200)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 200.0;
+                format!("{},{},2,2\n", a * t.sin(), a * t.sin() * t.cos())
+            })
+            .collect()
+    };
+    let small = eight(30.0);
+    let as_line: String = small
+        .lines()
+        .map(|l| l.rsplitn(3, ',').nth(2).unwrap().to_string() + "\n")
+        .collect();
+    for parsed in [
+        track::parse(&small, "eight.csv"),
+        track::parse_line(&as_line, "eight.csv"),
+    ] {
+        match parsed {
+            Err(e @ TrackError::SelfCrossing { line_a, line_b, .. }) => {
+                // The middle is crossed at t = 0 (line 1) and t = pi (line 101).
+                let near = |l: u64, at: u64| l.abs_diff(at) <= 1 || l.abs_diff(at + 200) <= 1;
+                assert!(
+                    (near(line_a, 1) && near(line_b, 101))
+                        || (near(line_a, 101) && near(line_b, 1)),
+                    "{e}"
+                );
+                assert!(
+                    e.to_string().contains("crosses the segment from line"),
+                    "{e}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(track::parse(&eight(200.0), "crossover.csv").is_ok());
+}

@@ -97,11 +97,23 @@ impl Race {
     /// trims, regulators and lap plan are made with this bike, as a rider
     /// who knows it.
     pub fn with_bike(name: &str, seed: u64, bike: Bike) -> Result<Race, SetupError> {
+        Self::with_bike_on(name, None, seed, bike)
+    }
+
+    /// [`Race::with_bike`] on the race line `line` (a `racelines/` file,
+    /// [`track::parse_line`]) when given, in place of the built-in one or
+    /// the centre line.
+    pub fn with_bike_on(
+        name: &str,
+        line: Option<track::Centreline>,
+        seed: u64,
+        bike: Bike,
+    ) -> Result<Race, SetupError> {
         let centre = track::load(name)?;
-        let line = match track::race_line(name) {
-            Ok(l) => l,
-            Err(TrackError::Unknown { .. }) => centre.clone(),
-            Err(e) => return Err(e.into()),
+        let line = match (line, track::race_line(name)) {
+            (Some(l), _) | (None, Ok(l)) => l,
+            (None, Err(TrackError::Unknown { .. })) => centre.clone(),
+            (None, Err(e)) => return Err(e.into()),
         };
         // The regulators are designed for the control period the race loop
         // runs the rider at; the grid's reach and density are the rider's.

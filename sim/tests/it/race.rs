@@ -81,3 +81,24 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         fin.gross_work
     );
 }
+
+/// A race line given to the set-up (`simulate --race-line FILE`) is the one
+/// the rider plans on: the built-in line given as a line plans the default
+/// race's lap to the bit, the centre line given as the line a slower one.
+#[test]
+fn a_given_race_line_is_the_one_the_rider_plans_on() {
+    use runtime::track;
+    let bike = runtime::bike::Bike::default_racebike;
+    let plan = |line: Option<track::Centreline>| {
+        Race::with_bike_on("Catalunya", line, 1, bike())
+            .expect("race setup")
+            .rider
+            .plan
+            .time
+    };
+    let default = plan(None);
+    assert_eq!(plan(Some(track::race_line("Catalunya").unwrap())), default);
+    let centre = plan(Some(track::load("Catalunya").unwrap()));
+    eprintln!("planned lap: race line {default:.2} s, centre line {centre:.2} s");
+    assert!(centre > default + 1.0, "{centre} against {default}");
+}
