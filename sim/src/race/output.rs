@@ -249,9 +249,14 @@ impl Recorder {
                 }
                 None => *v,
             };
-            row.push(format!("{value}"));
+            row.push(value);
         }
-        self.telemetry.write_record(&row)?;
+        // Through serde: each value by ryu's shortest round trip into the
+        // writer's buffer, no String per value (formatting was most of the
+        // writing's time).
+        self.telemetry
+            .serialize(&row)
+            .map_err(std::io::Error::other)?;
         self.truth_row(s)?;
         let lean = sample
             .iter()
@@ -282,7 +287,7 @@ impl Recorder {
         r.extend([l.tyre_h.slip_angle, l.tyre_v.slip_angle]);
         let u = s.command.inputs;
         r.extend([u.steer_torque, u.drive_torque, u.brake_front, u.brake_rear]);
-        self.truth.write_record(r.iter().map(|v| format!("{v}")))?;
+        self.truth.serialize(&r).map_err(std::io::Error::other)?;
         Ok(())
     }
 
