@@ -122,7 +122,8 @@ pub enum Command {
         /// (default: `model-spec/racebike-tolerances.toml`).
         #[arg(long)]
         tolerances: Option<PathBuf>,
-        /// Leave the error budget out (no total bands; ~5x faster).
+        /// Leave the error budget out (no total bands; 0.6-0.8 s less on
+        /// the default race).
         #[arg(long)]
         no_budget: bool,
         /// How the lateral balance is closed: the trajectory
@@ -131,8 +132,9 @@ pub enum Command {
         #[arg(long, value_enum, default_value = "reconstruction")]
         method: Method,
         /// Also run a Monte Carlo of N draws of every budget source at once
-        /// (each a preparation and AIM solve of the lap, ~0.3 s per draw
-        /// per core), to check the budget's first order against it.
+        /// (each the lap's second preparation pass, its AIM segment's solve
+        /// and the fits again, ~0.05 s per draw per core), to check the
+        /// budget's first order against it.
         #[arg(long, value_name = "N", default_value_t = 0)]
         monte_carlo: usize,
     },
