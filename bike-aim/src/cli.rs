@@ -56,7 +56,7 @@ pub enum Command {
         listing: bool,
     },
     /// Race the built-in Moto2-like bike round a circuit and write
-    /// telemetry.csv, truth.csv and summary.json.
+    /// telemetry.csv, truth.npy (or truth.csv) and summary.json.
     Simulate {
         /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
         #[arg(long, default_value = sim::race::setup::DEFAULT_TRACK)]
@@ -84,6 +84,11 @@ pub enum Command {
         /// every drawn bike (README, "The true bike").
         #[arg(long, value_enum, default_value_t = crate::commands::simulate::Truth::Nominal)]
         truth: crate::commands::simulate::Truth,
+        /// The ground truth's file: NumPy `truth.npy` (named float64
+        /// fields: `pandas.DataFrame(numpy.load("truth.npy"))`) or
+        /// `truth.csv` (MATLAB: `readtable`).
+        #[arg(long, value_enum, default_value_t = crate::commands::simulate::TruthFile::Npy)]
+        truth_file: crate::commands::simulate::TruthFile,
         /// Telemetry file format: bike-aim CSV, MoTeC i2's CSV export, or
         /// MoTeC `.ld` (with its `.ldx` of lap beacons) to open in MoTeC i2.
         #[arg(long, value_enum, default_value_t = LogFormat::Csv)]
@@ -223,6 +228,7 @@ pub fn run(cli: Cli) -> Result<()> {
             seed,
             aero,
             truth,
+            truth_file,
             format,
             out,
         } => {
@@ -239,6 +245,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 seed,
                 aero,
                 truth,
+                truth_file,
             };
             crate::commands::simulate::simulate(&race, format, &out)
         }

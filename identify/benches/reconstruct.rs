@@ -29,6 +29,7 @@ fn bench_reconstruct(c: &mut Criterion) {
         },
         seed: 1,
         sensors: true,
+        truth: sim::truth_table::TruthFormat::Npy,
     };
     record_race(&mut race, 1, &dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();

@@ -38,6 +38,7 @@ fn main() {
         },
         seed: 2,
         sensors: false,
+        truth: sim::truth_table::TruthFormat::Npy,
     };
     let mut truth: Vec<Truth> = Vec::new();
     let rec = record_race(

@@ -26,6 +26,7 @@ fn main() {
         },
         seed,
         sensors: false,
+        truth: sim::truth_table::TruthFormat::Npy,
     };
     let rec =
         record_race(&mut race, laps, dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");

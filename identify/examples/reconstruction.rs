@@ -38,20 +38,18 @@ fn main() {
         };
         let took = started.elapsed();
         let n = rec.heading.len();
-        let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
-        let h = rdr.headers().expect("header").clone();
-        let idx = |c: &str| h.iter().position(|x| x == c).expect("truth column");
+        let table = sim::truth_table::read(dir).expect("the race's truth");
+        let idx = |c: &str| table.index(c).expect("truth column");
         let (iy, iz) = (idx("y3"), idx("z0"));
         let mut heading2 = 0.0;
         let mut slip2 = 0.0;
         let mut speed_err = (0.0, 0.0);
         let mut count = 0usize;
-        for (k, r) in rdr.records().enumerate() {
-            let r = r.expect("row");
+        for (k, r) in table.rows.iter().enumerate() {
             if k >= n {
                 break;
             }
-            let num = |i: usize| -> f64 { r[i].parse().expect("number") };
+            let num = |i: usize| -> f64 { r[i] };
             let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
                 num(iy),
                 num(iy + 1),

@@ -5,7 +5,7 @@
 //! identify` does (the reconstruction route; `METHOD=closure` for the
 //! closure route), with the nominal bike and the shipped tolerances only;
 //! each reported curve's form is fitted to the coefficients the simulator
-//! applied (truth.csv, averaged over the same laps) over the same samples,
+//! applied (the truth file, averaged over the same laps) over the same samples,
 //! and the two are compared: c_D at zero lean in per cent (Eq. 6.1 at 50
 //! m/s), the others as their largest difference over the checkpoints; and
 //! at 9 checkpoints per curve over its samples' range, whether the applied
@@ -84,16 +84,15 @@ fn main() {
         if let Some(why) = &id.reconstruction_refused {
             println!("{}: reconstruction refused: {why}", dir.display());
         }
-        let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).expect("truth.csv");
-        let h = rdr.headers().expect("header").clone();
-        let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.expect("row")).collect();
+        let table = sim::truth_table::read(dir).expect("the race's truth");
         let applied = |name: &str| {
-            let k = h.iter().position(|c| c == name).expect("truth column");
-            let col: Vec<f64> = rows.iter().map(|r| r[k].parse().expect("number")).collect();
-            average_laps(&col, &averaging.ranges)
+            average_laps(
+                &table.column(name).expect("truth column"),
+                &averaging.ranges,
+            )
         };
         // The samples with the applied coefficients in place of the
-        // identified ones (truth.csv is at 100 Hz, the analysis rate).
+        // identified ones (the truth is at 100 Hz, the analysis rate).
         let columns: Vec<Vec<f64>> = ["c_x", "c_y", "c_z", "c_mx", "c_my", "c_mz"]
             .iter()
             .map(|c| applied(c))

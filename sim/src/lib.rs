@@ -5,7 +5,9 @@
 //! ([`stability`]), the circle-holding rider ([`rider`]), the racing
 //! rider's gain schedule ([`schedule`]), the race loop with its racing
 //! rider, set-up and recorder ([`race`]), what the logger's sensors read
-//! ([`sensors`]) and their noise model ([`sensor_model`]). Built on the engine (`runtime`); writes `telemetry`.
+//! ([`sensors`]) and their noise model ([`sensor_model`]), the race's
+//! ground-truth file ([`truth_table`]). Built on the engine (`runtime`);
+//! writes `telemetry`.
 #![warn(missing_docs)]
 
 pub mod lapsim;
@@ -17,3 +19,4 @@ pub mod sensors;
 pub mod stability;
 pub mod trim;
 pub mod truth;
+pub mod truth_table;

@@ -165,6 +165,7 @@ fn paths(telemetry: Option<&Path>, out: Option<&Path>) -> Result<(PathBuf, PathB
                 seed: 1,
                 aero: None,
                 truth: crate::commands::simulate::Truth::Nominal,
+                truth_file: crate::commands::simulate::TruthFile::Npy,
             };
             crate::commands::simulate::simulate(
                 &race,

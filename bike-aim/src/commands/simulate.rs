@@ -79,6 +79,17 @@ pub enum LogFormat {
     Ld,
 }
 
+/// The file format of the race's ground truth (`sim::truth_table`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TruthFile {
+    /// NumPy `truth.npy`: a structured array of named float64 fields
+    /// (`pandas.DataFrame(numpy.load("truth.npy"))`).
+    #[default]
+    Npy,
+    /// `truth.csv` with a names row (MATLAB's `readtable`).
+    Csv,
+}
+
 /// Rewrites the race's `telemetry.csv` in `dir` as `format` (the CSV is
 /// replaced); returns the file names written.
 fn write_format(dir: &Path, format: LogFormat, track: &str, seed: u64) -> Result<Vec<String>> {
@@ -163,9 +174,11 @@ pub struct RaceSpec<'a> {
     pub aero: Option<runtime::forces::aero::AeroCoefficients>,
     /// The true bike.
     pub truth: Truth,
+    /// The truth file's format.
+    pub truth_file: TruthFile,
 }
 
-/// Runs the race and writes `telemetry.csv`, `truth.csv`, `summary.json`
+/// Runs the race and writes `telemetry.csv`, the truth file, `summary.json`
 /// into `out`, all or nothing: a set-up or write failure leaves no files; a
 /// race that stops early (capsize, off track) keeps its telemetry up to the
 /// stop, with the cause in summary.json, and the command fails.
@@ -177,7 +190,12 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         seed,
         ref aero,
         truth,
+        truth_file,
     } = *race;
+    let truth_format = match truth_file {
+        TruthFile::Npy => sim::truth_table::TruthFormat::Npy,
+        TruthFile::Csv => sim::truth_table::TruthFormat::Csv,
+    };
     if laps == 0 {
         return Err(miette!("--laps must be at least 1"));
     }
@@ -219,6 +237,7 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
             gps: gps_reference(track),
             seed,
             sensors: true,
+            truth: truth_format,
         },
         &mut |_| {},
         &mut |t| {
@@ -282,9 +301,10 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         summary.drive_slip_straights
     );
     println!(
-        "wrote {}/{}, truth.csv, summary.json",
+        "wrote {}/{}, {}, summary.json",
         out.display(),
-        files.join(", ")
+        files.join(", "),
+        truth_format.file_name()
     );
     match outcome {
         None => Ok(()),

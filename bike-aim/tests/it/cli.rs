@@ -251,7 +251,7 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
     };
     // The second run writes the .ld: the same race, the same numbers.
     let (a, b) = (run("a", "csv"), run("b", "ld"));
-    for f in ["truth.csv", "summary.json"] {
+    for f in ["truth.npy", "summary.json"] {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
             std::fs::read(b.join(f)).unwrap(),

@@ -10,7 +10,7 @@ use sim::race::output::{Logging, Recorded, record_race};
 use sim::race::setup::Race;
 use telemetry::gps::Reference;
 
-/// The race's directory (telemetry.csv, truth.csv), bike and recording.
+/// The race's directory (telemetry.csv, truth.npy), bike and recording.
 pub struct Shared {
     pub dir: PathBuf,
     pub bike: Bike,
@@ -33,6 +33,7 @@ pub fn sepang() -> &'static Shared {
             },
             seed: 2,
             sensors: true,
+            truth: sim::truth_table::TruthFormat::Npy,
         };
         let rec = record_race(&mut race, 3, &dir, &logging, &mut |_| {}, &mut |_| {}).unwrap();
         assert!(rec.result.is_ok(), "{:?}", rec.result);

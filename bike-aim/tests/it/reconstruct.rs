@@ -84,19 +84,14 @@ fn heading_and_sideslip_rms(
     r: &identify::reconstruct::Reconstruction,
     dir: &std::path::Path,
 ) -> (f64, f64) {
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let (iy, iz) = (
-        h.iter().position(|x| x == "y3").unwrap(),
-        h.iter().position(|x| x == "z0").unwrap(),
-    );
+    let table = sim::truth_table::read(dir).unwrap();
+    let (iy, iz) = (table.index("y3").unwrap(), table.index("z0").unwrap());
     let wrap = |a: f64| {
         (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
     };
     let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
-    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
-        let row = row.unwrap();
-        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
+    for (k, row) in table.rows.iter().enumerate().take(r.heading.len()) {
+        let num = |i: usize| -> f64 { row[i] };
         let (vx, vy) = (num(iz), num(iz + 1));
         if vx.hypot(vy) < 30.0 {
             continue;

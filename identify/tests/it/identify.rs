@@ -100,7 +100,12 @@ pub(crate) fn simulated(
         lon: 101.74,
         alt: 20.0,
     };
-    let logging = Logging { gps, seed, sensors };
+    let logging = Logging {
+        gps,
+        seed,
+        sensors,
+        truth: sim::truth_table::TruthFormat::Npy,
+    };
     let rec = record_race(&mut race, laps, &dir, &logging, also, &mut |_| {}).unwrap();
     assert!(rec.result.is_ok(), "{:?}", rec.result);
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
@@ -225,7 +230,7 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
 /// The recovery check on simulator telemetry as shipped (sensor
 /// noise, quantisation and offsets on): the race's representative lap is
 /// identified, the same form (B.1) is fitted to the drag coefficients the
-/// simulator applied (truth.csv, averaged over the same laps and segments)
+/// simulator applied (the truth file, averaged over the same laps and segments)
 /// over the same samples, and the two agree at zero lean within 3 %.
 #[test]
 fn identified_drag_at_zero_lean_recovers_the_truth() {
@@ -300,17 +305,8 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
     assert!((zeros.imu_acc_z.value - offset("IMU_AccZ")).abs() < 0.015);
     assert!((zeros.a_steer.value - offset("aSteer")).abs() < 0.02);
     // The applied drag coefficient, averaged over the same laps and segments.
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let k = rdr
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|h| h == "c_x")
-        .unwrap();
-    let c_x: Vec<f64> = rdr
-        .records()
-        .map(|r| r.unwrap()[k].parse().unwrap())
-        .collect();
+    let table = sim::truth_table::read(&dir).unwrap();
+    let c_x = table.column("c_x").unwrap();
     let truth = average_laps(&c_x, &averaging.ranges);
     assert_eq!(truth.len(), lap.len());
     let dt = 0.01;
@@ -337,9 +333,6 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         "c_D(0) {c_id} against {c_truth}"
     );
     // The other five curves against the truth fitted the same way.
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
     let seg: Vec<&identify::AimSample> = id.samples.iter().filter(|s| s.aim_segment).collect();
     for (q, name, form, moment) in [
         (1, "c_y", Form::ExpPair, false),
@@ -349,9 +342,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         (1, "c_my", Form::Poly(3), true),
         (2, "c_mz", Form::Poly(1), true),
     ] {
-        let k = h.iter().position(|c| c == name).unwrap();
-        let col: Vec<f64> = rows.iter().map(|r| r[k].parse().unwrap()).collect();
-        let tr = average_laps(&col, &averaging.ranges);
+        let tr = average_laps(&table.column(name).unwrap(), &averaging.ranges);
         let yi: Vec<f64> = seg
             .iter()
             .map(|s| if moment { s.c_moment[q] } else { s.c_force[q] })

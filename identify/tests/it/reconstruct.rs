@@ -19,16 +19,10 @@ fn errors(
     averaging: &identify::representative::Averaging,
     dir: &std::path::Path,
 ) -> Vec<(String, f64)> {
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    let table = sim::truth_table::read(dir).unwrap();
     let columns: Vec<Vec<f64>> = ["c_x", "c_y", "c_z", "c_mx", "c_my", "c_mz"]
         .iter()
-        .map(|c| {
-            let k = h.iter().position(|x| x == *c).unwrap();
-            let col: Vec<f64> = rows.iter().map(|r| r[k].parse().unwrap()).collect();
-            average_laps(&col, &averaging.ranges)
-        })
+        .map(|c| average_laps(&table.column(c).unwrap(), &averaging.ranges))
         .collect();
     let truth: Vec<identify::AimSample> = id
         .samples
@@ -74,16 +68,11 @@ fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
     strapdown_follows_the_truth(&tel, &team.bike.model, &dir);
     // The heading against the simulator's, above 30 m/s.
     let r = reconstruct(&tel, &team.bike.model, &rec.setup, &TUNING).unwrap();
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let (iy, iz) = (
-        h.iter().position(|x| x == "y3").unwrap(),
-        h.iter().position(|x| x == "z0").unwrap(),
-    );
+    let table = sim::truth_table::read(&dir).unwrap();
+    let (iy, iz) = (table.index("y3").unwrap(), table.index("z0").unwrap());
     let (mut sum, mut count) = (0.0, 0);
-    for (k, row) in rdr.records().enumerate().take(r.heading.len()) {
-        let row = row.unwrap();
-        let num = |i: usize| -> f64 { row[i].parse().unwrap() };
+    for (k, row) in table.rows.iter().enumerate().take(r.heading.len()) {
+        let num = |i: usize| -> f64 { row[i] };
         if num(iz).hypot(num(iz + 1)) < 30.0 {
             continue;
         }
@@ -141,22 +130,9 @@ fn strapdown_follows_the_truth(
 ) {
     use identify::reconstruct::ins;
     use nalgebra::Vector3;
-    let mut rdr = csv::Reader::from_path(dir.join("truth.csv")).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let rows: Vec<Vec<f64>> = rdr
-        .records()
-        .take(2001)
-        .map(|r| {
-            r.unwrap()
-                .iter()
-                .map(|v| v.parse().unwrap_or(0.0))
-                .collect()
-        })
-        .collect();
-    let (iy, iz) = (
-        h.iter().position(|x| x == "y0").unwrap(),
-        h.iter().position(|x| x == "z0").unwrap(),
-    );
+    let table = sim::truth_table::read(dir).unwrap();
+    let rows = &table.rows;
+    let (iy, iz) = (table.index("y0").unwrap(), table.index("z0").unwrap());
     let truth = |k: usize| {
         let y: [f64; 12] = std::array::from_fn(|i| rows[k][iy + i]);
         let z: [f64; 11] = std::array::from_fn(|i| rows[k][iz + i]);

@@ -1,7 +1,8 @@
 //! What `bike-aim simulate` writes: `telemetry.csv` (the logger's channels
 //! with seeded sensor noise, quantisation and offsets, names row and units
-//! row), `truth.csv` (state, acceleration, applied aerodynamics, tyre forces
-//! and the rider's torque on the same time base) and `summary.json`.
+//! row), `truth.npy` or `truth.csv` (state, acceleration, applied
+//! aerodynamics, tyre forces and the rider's torque on the same time base;
+//! [`crate::truth_table`]) and `summary.json`.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -19,6 +20,7 @@ use telemetry::channels;
 use telemetry::logger::LoggerSetup;
 
 use crate::sensor_model::SensorModel;
+use crate::truth_table::{NpyWriter, TruthFormat};
 
 /// Race summary.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -83,10 +85,16 @@ pub struct Event {
     pub duration: f64,
 }
 
+/// Where the truth rows go.
+enum TruthOut {
+    Npy(NpyWriter),
+    Csv(csv::Writer<BufWriter<File>>),
+}
+
 /// Writers of the three files and the running summary.
 pub struct Recorder {
     telemetry: csv::Writer<BufWriter<File>>,
-    truth: csv::Writer<BufWriter<File>>,
+    truth: TruthOut,
     setup: LoggerSetup,
     driveline: Driveline,
     model: generated::racebike::Model,
@@ -154,7 +162,7 @@ fn truth_header() -> Vec<String> {
 }
 
 impl Recorder {
-    /// Creates `telemetry.csv` and `truth.csv` in `dir` (which must exist and
+    /// Creates `telemetry.csv` and the truth file in `dir` (which must exist and
     /// must not hold them already: nothing a user wrote is overwritten).
     pub fn create(
         dir: &Path,
@@ -162,6 +170,7 @@ impl Recorder {
         driveline: Driveline,
         model: generated::racebike::Model,
         seed: u64,
+        truth: TruthFormat,
     ) -> std::io::Result<Recorder> {
         let open = |name: &str| -> std::io::Result<csv::Writer<BufWriter<File>>> {
             let f = File::create_new(dir.join(name)).map_err(|e| {
@@ -169,8 +178,17 @@ impl Recorder {
             })?;
             Ok(csv::Writer::from_writer(BufWriter::new(f)))
         };
-        let mut truth = open("truth.csv")?;
-        truth.write_record(truth_header())?;
+        let truth = match truth {
+            TruthFormat::Npy => TruthOut::Npy(NpyWriter::create(
+                &dir.join(truth.file_name()),
+                truth_header(),
+            )?),
+            TruthFormat::Csv => {
+                let mut w = open(truth.file_name())?;
+                w.write_record(truth_header())?;
+                TruthOut::Csv(w)
+            }
+        };
         Ok(Recorder {
             telemetry: open("telemetry.csv")?,
             truth,
@@ -287,14 +305,20 @@ impl Recorder {
         r.extend([l.tyre_h.slip_angle, l.tyre_v.slip_angle]);
         let u = s.command.inputs;
         r.extend([u.steer_torque, u.drive_torque, u.brake_front, u.brake_rear]);
-        self.truth.serialize(&r).map_err(std::io::Error::other)?;
+        match &mut self.truth {
+            TruthOut::Npy(w) => w.write_row(&r)?,
+            TruthOut::Csv(w) => w.serialize(&r).map_err(std::io::Error::other)?,
+        }
         Ok(())
     }
 
-    /// Flushes the CSV files.
+    /// Flushes the files.
     pub fn finish(mut self) -> std::io::Result<Summary> {
         self.telemetry.flush()?;
-        self.truth.flush()?;
+        match self.truth {
+            TruthOut::Npy(w) => w.finish()?,
+            TruthOut::Csv(mut w) => w.flush()?,
+        }
         Ok(self.tally.summary)
     }
 }
@@ -383,12 +407,14 @@ pub struct Logging {
     pub seed: u64,
     /// Sensor noise, quantisation and offsets on (as shipped) or off.
     pub sensors: bool,
+    /// The truth file's format.
+    pub truth: TruthFormat,
 }
 
 /// Why a race could not be recorded.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// Writing telemetry.csv or truth.csv failed (the message names the file).
+    /// Writing telemetry.csv or the truth file failed (the message names the file).
     #[error(transparent)]
     Io(#[from] std::io::Error),
     /// The logger's constants are missing or have a wrong unit.
@@ -399,7 +425,7 @@ pub enum RecordError {
     Shipped(&'static model_spec::SpecError),
 }
 
-/// Races `laps` laps of `race` into `dir` (telemetry.csv, truth.csv),
+/// Races `laps` laps of `race` into `dir` (telemetry.csv, the truth file),
 /// handing every snapshot also to `also`.
 pub fn record_race(
     race: &mut super::setup::Race,
@@ -409,7 +435,12 @@ pub fn record_race(
     also: &mut dyn FnMut(&Snapshot),
     progress: &mut dyn FnMut(f64),
 ) -> Result<Recorded, RecordError> {
-    let Logging { gps, seed, sensors } = *logging;
+    let Logging {
+        gps,
+        seed,
+        sensors,
+        truth,
+    } = *logging;
     let f = runtime::bike::shipped_forces().map_err(RecordError::Shipped)?;
     let setup = LoggerSetup::from_file(f, race.bike.swingarm_length(), gps)?;
     let driveline = race.rider.driveline.clone();
@@ -419,6 +450,7 @@ pub fn record_race(
         driveline.clone(),
         race.bike.model.clone(),
         seed,
+        truth,
     )?;
     rec.sensors = sensors;
     let mut io_error = None;
