@@ -58,7 +58,10 @@ pub enum Command {
     /// Race the built-in Moto2-like bike round a circuit and write
     /// telemetry.csv, truth.npy (or truth.csv) and summary.json.
     Simulate {
-        /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin) or a centre-line CSV.
+        /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin,
+        /// Shanghai, Suzuka, Hockenheim, Nuerburgring, Budapest, SaoPaulo, Monza,
+        /// BrandsHatch, Oschersleben; the rider finishes Sepang, Catalunya and
+        /// Spielberg, README "Race simulation") or a centre-line CSV.
         #[arg(long, default_value = sim::race::setup::DEFAULT_TRACK)]
         track: String,
         /// The race line to follow: a CSV of `x_m,y_m` points in the centre

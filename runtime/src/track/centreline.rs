@@ -389,7 +389,7 @@ pub fn parse_line(text: &str, file: &str) -> Result<Centreline, TrackError> {
 }
 
 /// Race lines of the shipped circuits (`runtime/data/racelines/`, LGPL-3.0).
-pub const BUILT_IN_LINES: [(&str, &str); 5] = [
+pub const BUILT_IN_LINES: [(&str, &str); 14] = [
     ("Sepang", include_str!("../../data/racelines/Sepang.csv")),
     (
         "Catalunya",
@@ -404,6 +404,36 @@ pub const BUILT_IN_LINES: [(&str, &str); 5] = [
         include_str!("../../data/racelines/Spielberg.csv"),
     ),
     ("Austin", include_str!("../../data/racelines/Austin.csv")),
+    (
+        "Shanghai",
+        include_str!("../../data/racelines/Shanghai.csv"),
+    ),
+    ("Suzuka", include_str!("../../data/racelines/Suzuka.csv")),
+    (
+        "Hockenheim",
+        include_str!("../../data/racelines/Hockenheim.csv"),
+    ),
+    (
+        "Nuerburgring",
+        include_str!("../../data/racelines/Nuerburgring.csv"),
+    ),
+    (
+        "Budapest",
+        include_str!("../../data/racelines/Budapest.csv"),
+    ),
+    (
+        "SaoPaulo",
+        include_str!("../../data/racelines/SaoPaulo.csv"),
+    ),
+    ("Monza", include_str!("../../data/racelines/Monza.csv")),
+    (
+        "BrandsHatch",
+        include_str!("../../data/racelines/BrandsHatch.csv"),
+    ),
+    (
+        "Oschersleben",
+        include_str!("../../data/racelines/Oschersleben.csv"),
+    ),
 ];
 
 /// The race line of a built-in circuit.
@@ -424,8 +454,11 @@ pub fn race_line(name: &str) -> Result<Centreline, TrackError> {
     }
 }
 
-/// The circuits shipped with bike-aim (`runtime/data/tracks/`, LGPL-3.0).
-pub const BUILT_IN: [(&str, &str); 5] = [
+/// The circuits shipped with bike-aim (`runtime/data/tracks/`, LGPL-3.0):
+/// the 14 of the TUMFTM racetrack database, where motorcycles race or
+/// raced (the rider finishes Sepang, Catalunya and Spielberg so far:
+/// README, "Race simulation").
+pub const BUILT_IN: [(&str, &str); 14] = [
     ("Sepang", include_str!("../../data/tracks/Sepang.csv")),
     ("Catalunya", include_str!("../../data/tracks/Catalunya.csv")),
     (
@@ -434,6 +467,27 @@ pub const BUILT_IN: [(&str, &str); 5] = [
     ),
     ("Spielberg", include_str!("../../data/tracks/Spielberg.csv")),
     ("Austin", include_str!("../../data/tracks/Austin.csv")),
+    ("Shanghai", include_str!("../../data/tracks/Shanghai.csv")),
+    ("Suzuka", include_str!("../../data/tracks/Suzuka.csv")),
+    (
+        "Hockenheim",
+        include_str!("../../data/tracks/Hockenheim.csv"),
+    ),
+    (
+        "Nuerburgring",
+        include_str!("../../data/tracks/Nuerburgring.csv"),
+    ),
+    ("Budapest", include_str!("../../data/tracks/Budapest.csv")),
+    ("SaoPaulo", include_str!("../../data/tracks/SaoPaulo.csv")),
+    ("Monza", include_str!("../../data/tracks/Monza.csv")),
+    (
+        "BrandsHatch",
+        include_str!("../../data/tracks/BrandsHatch.csv"),
+    ),
+    (
+        "Oschersleben",
+        include_str!("../../data/tracks/Oschersleben.csv"),
+    ),
 ];
 
 /// A built-in circuit by name (case-insensitive), or a CSV file by path.

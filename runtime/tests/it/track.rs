@@ -63,15 +63,36 @@ fn projection_round_trips_on_a_real_circuit() {
 
 #[test]
 fn shipped_circuits_have_their_published_lengths() {
-    // Polyline lengths of the upstream README; the spline through the same points is slightly longer.
-    for (name, polyline) in [
+    // Polyline lengths of the data's README (to the metre); the spline
+    // through the same points is slightly longer than their polyline.
+    let lengths = [
         ("Sepang", 5537.0),
         ("Catalunya", 4650.0),
         ("Silverstone", 5887.0),
         ("Spielberg", 4315.0),
         ("Austin", 5508.0),
-    ] {
-        let t = Track::new(&track::load(name).unwrap()).unwrap();
+        ("Shanghai", 5445.0),
+        ("Suzuka", 5803.0),
+        ("Hockenheim", 4569.0),
+        ("Nuerburgring", 5144.0),
+        ("Budapest", 4377.0),
+        ("SaoPaulo", 4305.0),
+        ("Monza", 5790.0),
+        ("BrandsHatch", 3905.0),
+        ("Oschersleben", 3692.0),
+    ];
+    assert_eq!(lengths.len(), track::BUILT_IN.len());
+    for (name, published) in lengths {
+        let c = track::load(name).unwrap();
+        let n = c.x.len();
+        let polyline: f64 = (0..n)
+            .map(|i| (c.x[(i + 1) % n] - c.x[i]).hypot(c.y[(i + 1) % n] - c.y[i]))
+            .sum();
+        assert!(
+            (polyline - published).abs() < 1.0,
+            "{name}: polyline {polyline} m"
+        );
+        let t = Track::new(&c).unwrap();
         let rel = (t.length() - polyline) / polyline;
         assert!(
             (0.0..0.002).contains(&rel),
