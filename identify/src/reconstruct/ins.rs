@@ -214,9 +214,10 @@ pub fn transition_transpose_times(x: &Nominal, imu: &Imu, dt: f64, u: &Err) -> E
     out
 }
 
-/// The transition `Phi = I + A dt` as a dense matrix (for the smoother and
-/// the tests).
-pub fn transition(x: &Nominal, imu: &Imu, dt: f64) -> Cov {
+/// The transition `Phi = I + A dt` as a dense matrix: the tests'
+/// reference for the sparse products above (the filter never forms it).
+#[cfg(test)]
+pub(crate) fn transition(x: &Nominal, imu: &Imu, dt: f64) -> Cov {
     let a_ic: Matrix3<f64> = *x.q.to_rotation_matrix().matrix();
     let fi = a_ic * (imu.f - x.b_a);
     let mut phi = Cov::identity();
