@@ -38,37 +38,21 @@ fn main() {
         };
         let took = started.elapsed();
         let n = rec.heading.len();
-        let table = sim::truth_table::read(dir).expect("the race's truth");
-        let idx = |c: &str| table.index(c).expect("truth column");
-        let (iy, iz) = (idx("y3"), idx("z0"));
+        let truth = sim::truth_table::read(dir)
+            .expect("the race's truth")
+            .ground_motion()
+            .expect("attitude and velocity columns");
         let mut heading2 = 0.0;
         let mut slip2 = 0.0;
         let mut speed_err = (0.0, 0.0);
         let mut count = 0usize;
-        for (k, r) in table.rows.iter().enumerate() {
-            if k >= n {
-                break;
-            }
-            let num = |i: usize| -> f64 { r[i] };
-            let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-                num(iy),
-                num(iy + 1),
-                num(iy + 2),
-                num(iy + 3),
-            ));
-            let v = nalgebra::Vector3::new(num(iz), num(iz + 1), num(iz + 2));
-            let speed = v.x.hypot(v.y);
+        for (k, g) in truth.iter().enumerate().take(n) {
+            let speed = g.speed;
             if speed < 30.0 {
                 continue;
             }
-            let fwd = q * nalgebra::Vector3::x();
-            let psi = fwd.y.atan2(fwd.x);
-            let wrap = |a: f64| {
-                (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-            };
-            let d_heading = wrap(rec.heading[k] - psi);
-            let course = v.y.atan2(v.x);
-            let slip_true = wrap(course - psi);
+            let d_heading = sim::truth_table::wrap(rec.heading[k] - g.heading);
+            let slip_true = g.sideslip();
             let [vf, vl] = rec.v_c1[k];
             let slip = vl.atan2(vf);
             heading2 += d_heading.powi(2);

@@ -131,6 +131,58 @@ impl TruthTable {
     }
 }
 
+/// C1's motion in the ground plane at one instant of the truth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundMotion {
+    /// Heading of the chassis' x axis, rad.
+    pub heading: f64,
+    /// Direction of C1's horizontal velocity, rad.
+    pub course: f64,
+    /// C1's horizontal speed, m/s.
+    pub speed: f64,
+}
+
+impl GroundMotion {
+    /// The course less the heading, in (-pi, pi].
+    pub fn sideslip(&self) -> f64 {
+        wrap(self.course - self.heading)
+    }
+}
+
+/// An angle in (-pi, pi].
+pub fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    (a + PI).rem_euclid(TAU) - PI
+}
+
+impl TruthTable {
+    /// Every row's [`GroundMotion`]: the attitude quaternion (w, x, y, z)
+    /// in `y3`-`y6` and C1's inertial velocity in `z0`, `z1` (`None`: the
+    /// table lacks them).
+    pub fn ground_motion(&self) -> Option<Vec<GroundMotion>> {
+        let (iy, iz) = (self.index("y3")?, self.index("z0")?);
+        Some(
+            self.rows
+                .iter()
+                .map(|r| {
+                    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                        r[iy],
+                        r[iy + 1],
+                        r[iy + 2],
+                        r[iy + 3],
+                    ));
+                    let fwd = q * nalgebra::Vector3::x();
+                    GroundMotion {
+                        heading: fwd.y.atan2(fwd.x),
+                        course: r[iz + 1].atan2(r[iz]),
+                        speed: r[iz].hypot(r[iz + 1]),
+                    }
+                })
+                .collect(),
+        )
+    }
+}
+
 /// Why a truth file cannot be read.
 #[derive(Debug, Error)]
 pub enum TruthError {

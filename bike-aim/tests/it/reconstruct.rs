@@ -84,25 +84,18 @@ fn heading_and_sideslip_rms(
     r: &identify::reconstruct::Reconstruction,
     dir: &std::path::Path,
 ) -> (f64, f64) {
-    let table = sim::truth_table::read(dir).unwrap();
-    let (iy, iz) = (table.index("y3").unwrap(), table.index("z0").unwrap());
-    let wrap = |a: f64| {
-        (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
-    };
+    let truth = sim::truth_table::read(dir)
+        .unwrap()
+        .ground_motion()
+        .unwrap();
     let (mut heading, mut slip, mut count) = (0.0, 0.0, 0);
-    for (k, row) in table.rows.iter().enumerate().take(r.heading.len()) {
-        let num = |i: usize| -> f64 { row[i] };
-        let (vx, vy) = (num(iz), num(iz + 1));
-        if vx.hypot(vy) < 30.0 {
+    for (k, g) in truth.iter().enumerate().take(r.heading.len()) {
+        if g.speed < 30.0 {
             continue;
         }
-        // The chassis x axis of the unit quaternion (w, x, y, z), in the
-        // ground plane.
-        let (w, x, y, z) = (num(iy), num(iy + 1), num(iy + 2), num(iy + 3));
-        let psi = (2.0 * (x * y + w * z)).atan2(1.0 - 2.0 * (y * y + z * z));
-        heading += wrap(r.heading[k] - psi).powi(2);
+        heading += sim::truth_table::wrap(r.heading[k] - g.heading).powi(2);
         let [f, l] = r.v_c1[k];
-        slip += (l.atan2(f) - wrap(vy.atan2(vx) - psi)).powi(2);
+        slip += (l.atan2(f) - g.sideslip()).powi(2);
         count += 1;
     }
     let rms = |s: f64| (s / count as f64).sqrt().to_degrees();

@@ -68,24 +68,16 @@ fn the_reconstruction_identifies_the_side_force_with_exact_sensors() {
     strapdown_follows_the_truth(&tel, &team.bike.model, &dir);
     // The heading against the simulator's, above 30 m/s.
     let r = reconstruct(&tel, &team.bike.model, &rec.setup, &TUNING).unwrap();
-    let table = sim::truth_table::read(&dir).unwrap();
-    let (iy, iz) = (table.index("y3").unwrap(), table.index("z0").unwrap());
+    let truth = sim::truth_table::read(&dir)
+        .unwrap()
+        .ground_motion()
+        .unwrap();
     let (mut sum, mut count) = (0.0, 0);
-    for (k, row) in table.rows.iter().enumerate().take(r.heading.len()) {
-        let num = |i: usize| -> f64 { row[i] };
-        if num(iz).hypot(num(iz + 1)) < 30.0 {
+    for (g, heading) in truth.iter().zip(&r.heading) {
+        if g.speed < 30.0 {
             continue;
         }
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            num(iy),
-            num(iy + 1),
-            num(iy + 2),
-            num(iy + 3),
-        ));
-        let fwd = q * nalgebra::Vector3::x();
-        let d = r.heading[k] - fwd.y.atan2(fwd.x);
-        let d = (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-        sum += d * d;
+        sum += sim::truth_table::wrap(heading - g.heading).powi(2);
         count += 1;
     }
     let rms = (sum / count as f64).sqrt().to_degrees();
