@@ -130,7 +130,7 @@ pub enum Command {
         /// (default: `model-spec/racebike-tolerances.toml`).
         #[arg(long)]
         tolerances: Option<PathBuf>,
-        /// Leave the error budget out (no total bands; 0.6-0.8 s less on
+        /// Leave the error budget out (no total bands; ~0.6 s less on
         /// the default race).
         #[arg(long)]
         no_budget: bool,

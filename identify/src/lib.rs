@@ -3,7 +3,8 @@
 //! The AIM identification of thesis chapters 5-6, from telemetry alone:
 //! the trajectory reconstruction of the whole log ([`reconstruct`]: heading,
 //! sideslip and the sensors' zeros), smoothing differentiation
-//! ([`smooth`]), data preparation ([`prep`]), sensor zeros on the straights
+//! ([`smooth`]), data preparation ([`prep`]) and its reuse by neighbouring
+//! preparations ([`memo`]), sensor zeros on the straights
 //! ([`zeros`]), the tyre-load solve ([`aim_loads`]), the AIM core
 //! ([`aim`]), the representative lap ([`representative`]), race-data
 //! analysis ([`analysis`]), regression fits ([`fit`]), the fitted curves
@@ -19,6 +20,7 @@ pub mod budget;
 pub mod curves;
 pub mod fallback;
 pub mod fit;
+pub mod memo;
 pub mod pipeline;
 pub mod prep;
 pub mod rate;

@@ -5,6 +5,8 @@
 //! segments (chi and lean groups, the final AIM criteria) and the fits of
 //! Eq. 6.1 and Appendix B with their 95 % bounds.
 
+use std::sync::Arc;
+
 use generated::racebike;
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
@@ -14,6 +16,7 @@ use crate::aim_loads;
 use crate::analysis::{self, aim_segment};
 use crate::curves::fits;
 pub use crate::curves::{C_Y_NOT_IDENTIFIED, CURVES, Curve, EQ_6_1_LEAN_DEG, FitReport, STAND_INS};
+use crate::memo::Memo;
 use crate::prep::{self, Prepared};
 use crate::smooth::savitzky_golay;
 use crate::zeros::{self, SensorZeros};
@@ -286,6 +289,9 @@ pub struct Preparation {
     /// (before any shift) and each sample's vertical tyre loads (rear,
     /// front; N, 0 where the load solve failed).
     first_pass: (zeros::Estimate, Vec<(f64, f64)>),
+    /// The second pass's smoothed channels and closure, for the moved
+    /// preparations of [`Self::moved`] to take what they share.
+    memo: Arc<Memo>,
 }
 
 /// Shifts of the estimated sensor zeros (in their logger units), for the
@@ -314,7 +320,8 @@ pub fn preparation(
     // from the drive torque by ~2 %), and it follows from the loads, which
     // follow from the prepared data. The second pass uses the first pass's
     // loads through the tyres' radial stiffness.
-    let first = prep::prepare(tel, &bike.model, setup, driveline)?;
+    let (first, memo) =
+        prep::prepare_with(tel, &bike.model, setup, driveline, &|_| (0.0, 0.0), None)?;
     // The steering angle's zero from the first pass's straights, taken off
     // before the second pass (the closure and the slip angles use it).
     let a_steer = zeros::steering(tel, &first);
@@ -328,12 +335,13 @@ pub fn preparation(
             s.map_or((0.0, 0.0), |s| (s.fz.0.max(0.0), s.fz.1.max(0.0)))
         })
         .collect();
-    second_pass(tel, bike, setup, driveline, shift, (a_steer, loads))
+    second_pass(tel, bike, setup, driveline, shift, (a_steer, loads), &memo)
 }
 
 /// The second pass of [`preparation`] from what the first gave:
 /// `first_pass`'s steering zero (moved by `shift`) taken off, the tyres
-/// deflected by its loads through `bike`'s radial stiffness.
+/// deflected by its loads through `bike`'s radial stiffness; what its
+/// inputs share with the preparation `reuse` made is taken from it.
 fn second_pass(
     tel: &Telemetry,
     bike: &Bike,
@@ -341,6 +349,7 @@ fn second_pass(
     driveline: &Driveline,
     shift: &ZeroShift,
     first_pass: (zeros::Estimate, Vec<(f64, f64)>),
+    reuse: &Memo,
 ) -> Result<Preparation, IdentifyError> {
     let mut a_steer = first_pass.0.clone();
     if a_steer.not_estimated.is_none() {
@@ -353,7 +362,8 @@ fn second_pass(
         let (h, v) = loads.get(i).copied().unwrap_or((0.0, 0.0));
         (h / bike.tyre_h.c_z, v / bike.tyre_v.c_z)
     };
-    let mut prepared = prep::prepare_with(tel, &bike.model, setup, driveline, &deflection)?;
+    let (mut prepared, memo) =
+        prep::prepare_with(tel, &bike.model, setup, driveline, &deflection, Some(reuse))?;
     let sideslip_closure = tel.column("vC1_Fwd").is_none() || tel.column("vC1_Lat").is_none();
     // The vertical accelerometer's zero, from the straights (the
     // reconstruction estimates it with the others and has taken it off).
@@ -390,6 +400,7 @@ fn second_pass(
         chi,
         sideslip_closure,
         first_pass,
+        memo: Arc::new(memo),
     })
 }
 
@@ -411,7 +422,15 @@ impl Preparation {
         driveline: &Driveline,
         shift: &ZeroShift,
     ) -> Result<Preparation, IdentifyError> {
-        second_pass(tel, bike, setup, driveline, shift, self.first_pass.clone())
+        second_pass(
+            tel,
+            bike,
+            setup,
+            driveline,
+            shift,
+            self.first_pass.clone(),
+            &self.memo,
+        )
     }
 
     /// Whether sample `i` lies in the final AIM segment.

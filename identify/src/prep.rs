@@ -39,7 +39,7 @@
 use generated::racebike::{self, Model, N_Y, N_Z};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
-use crate::smooth::savitzky_golay;
+use crate::memo::{Memo, Recall};
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
 use runtime::integrate::State;
@@ -291,18 +291,23 @@ pub fn prepare(
     setup: &LoggerSetup,
     driveline: &Driveline,
 ) -> Result<Vec<Prepared>, PrepError> {
-    prepare_with(tel, m, setup, driveline, &|_| (0.0, 0.0))
+    Ok(prepare_with(tel, m, setup, driveline, &|_| (0.0, 0.0), None)?.0)
 }
 
 /// [`prepare`] with the tyres' radial deflections (rear, front) of each
-/// sample, m: the closure puts the deflected contacts on the road.
+/// sample, m: the closure puts the deflected contacts on the road. Its
+/// smoothed channels and closure are taken from `reuse` (a neighbouring
+/// preparation's) where their inputs are the same, and returned with the
+/// prepared samples for the next one ([`crate::memo`]).
 pub fn prepare_with(
     tel: &Telemetry,
     m: &Model,
     setup: &LoggerSetup,
     driveline: &Driveline,
     deflection: &dyn Fn(usize) -> (f64, f64),
-) -> Result<Vec<Prepared>, PrepError> {
+    reuse: Option<&Memo>,
+) -> Result<(Vec<Prepared>, Memo), PrepError> {
+    let mut recall = Recall::new(reuse);
     let col = |n: &str| {
         tel.column(n)
             .map(|c| c.to_vec())
@@ -317,7 +322,6 @@ pub fn prepare_with(
         });
     }
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-    let sg = |x: &[f64]| savitzky_golay(x, dt, WINDOW_HALF, 3);
     let deg = |x: Vec<f64>| x.iter().map(|v| v.to_radians()).collect::<Vec<_>>();
     let lean = deg(col("aLean")?);
     let steer = deg(col("aSteer")?);
@@ -349,9 +353,11 @@ pub fn prepare_with(
             (p.0, p.1)
         })
         .unzip();
-    let course_window = |x: &[f64]| savitzky_golay(x, dt, 4 * WINDOW_HALF, 2);
-    let (sx, sy) = (course_window(&gx), course_window(&gy));
-    let mut course: Vec<f64> = (0..n).map(|i| sy.d1[i].atan2(sx.d1[i])).collect();
+    let (sx, sy) = (
+        recall.smoothed(&gx, dt, 4 * WINDOW_HALF, 2),
+        recall.smoothed(&gy, dt, 4 * WINDOW_HALF, 2),
+    );
+    let mut course: Vec<f64> = (0..n).map(|i| sy.out.d1[i].atan2(sx.out.d1[i])).collect();
     unwrap(&mut course);
     // C1's horizontal velocity along and across the heading, when the
     // trajectory reconstruction gave it (`identify::reconstruct`): the
@@ -370,26 +376,45 @@ pub fn prepare_with(
         .iter()
         .map(|c| col(c))
         .collect::<Result<_, _>>()?;
-    let (ts, td, tg) = (sg(&theta_s), sg(&steer), sg(&s_g));
-    let (sv, sw_v, sw_h) = (sg(&v), sg(&om_v), sg(&om_h));
-    let srates: Vec<_> = rates.iter().map(|r| sg(r)).collect();
+    // Joint angles, wheel spins and chassis rates, smoothed (the same
+    // window for all).
+    let mut sg = |x: &[f64]| recall.smoothed(x, dt, WINDOW_HALF, 3);
+    let smoothed: Vec<_> = [&theta_s, &steer, &s_g, &v, &om_v, &om_h]
+        .into_iter()
+        .chain(&rates)
+        .map(|x| sg(x))
+        .collect();
+    let [ts, td, tg, sv, sw_v, sw_h, rx, ry, rz] =
+        [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|k| &smoothed[k].out);
+    let srates = [rx, ry, rz];
     // Closure per sample, warm-started.
     let p = m.params();
     let r_imu = Vector3::new(0.0, 0.0, p.z_C1IMU);
-    let mut guess = (0.0, 0.44);
-    let mut pitch = vec![0.0; n];
-    let mut z_c = vec![0.0; n];
-    for i in 0..n {
-        let joints = [theta_s[i], steer[i], s_g[i]];
-        let d = deflection(i);
-        let (th, zc) = closure(m, lean[i], joints, d, guess)
-            .or_else(|| closure(m, lean[i], joints, d, (0.0, 0.44)))
-            .ok_or(PrepError::Closure { row: i, t: t[i] })?;
-        pitch[i] = th;
-        z_c[i] = zc;
-        guess = (th, zc);
-    }
-    let sz = sg(&z_c);
+    let input: Vec<f64> = (0..n)
+        .flat_map(|i| {
+            let d = deflection(i);
+            [lean[i], theta_s[i], steer[i], s_g[i], d.0, d.1]
+        })
+        .collect();
+    let solved = recall.closure(m, input, || {
+        let mut guess = (0.0, 0.44);
+        let mut pitch = vec![0.0; n];
+        let mut z_c = vec![0.0; n];
+        for i in 0..n {
+            let joints = [theta_s[i], steer[i], s_g[i]];
+            let d = deflection(i);
+            let (th, zc) = closure(m, lean[i], joints, d, guess)
+                .or_else(|| closure(m, lean[i], joints, d, (0.0, 0.44)))
+                .ok_or(PrepError::Closure { row: i, t: t[i] })?;
+            pitch[i] = th;
+            z_c[i] = zc;
+            guess = (th, zc);
+        }
+        Ok((pitch, z_c))
+    })?;
+    let (pitch, z_c) = (&solved.pitch, &solved.z_c);
+    let sz = recall.smoothed(z_c, dt, WINDOW_HALF, 3);
+    let sz = &sz.out;
     let (laps, lap_t) = (col("NLap")?, col("NTime")?);
     let crank = col("MRiderTrq")?;
     let engine = col("nEngine720")?;
@@ -454,5 +479,5 @@ pub fn prepare_with(
             lean: lean[i],
         });
     }
-    Ok(out)
+    Ok((out, recall.own))
 }

@@ -132,8 +132,12 @@ pub fn write_report(
     // aim.csv is megabytes of numbers; rasterising is most of the time).
     let (tables, pngs) = rayon::join(
         || -> Result<(), ReportError> {
-            serde_json::to_writer_pretty(create("coefficients.json")?, &report)
+            // Buffered: serde_json writes token by token (unbuffered, the
+            // 0.4 MB file took 0.15 s of system calls).
+            let mut json = std::io::BufWriter::new(create("coefficients.json")?);
+            serde_json::to_writer_pretty(&mut json, &report)
                 .map_err(|e| encode("coefficients.json")(e.into()))?;
+            json.flush().map_err(file_error("coefficients.json"))?;
             write_aim_csv(id, create("aim.csv")?).map_err(|e| encode("aim.csv")(e.into()))
         },
         || raster::png_all(&plots),
