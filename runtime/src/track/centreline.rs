@@ -130,6 +130,14 @@ pub enum TrackError {
         /// Built-in names.
         known: String,
     },
+    /// No minimum-curvature race line could be computed for the circuit.
+    #[error("{name}: no race line computed: {why}")]
+    RaceLine {
+        /// The circuit.
+        name: String,
+        /// What failed.
+        why: String,
+    },
 }
 
 const COLUMNS: [&str; 4] = ["x_m", "y_m", "w_tr_right_m", "w_tr_left_m"];

@@ -5,6 +5,7 @@
 //! of a point onto (s, n).
 
 mod centreline;
+pub mod min_curvature;
 mod road;
 mod spline;
 

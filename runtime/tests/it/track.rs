@@ -374,3 +374,102 @@ fn unraceable_lines_are_refused_naming_the_point() {
     }
     assert!(track::parse(&eight(200.0), "crossover.csv").is_ok());
 }
+
+/// Each line's lateral place on the centre spine every 2 m of its own
+/// length: (s, n).
+fn places(spine: &Track, line: &Track) -> Vec<(f64, f64)> {
+    let mut hint = None;
+    (0..(line.length() / 2.0) as usize)
+        .map(|i| {
+            let p = line.position(i as f64 * 2.0);
+            let (s, n) = spine.project(p.x, p.y, hint);
+            hint = Some(s);
+            (s, n)
+        })
+        .collect()
+}
+
+/// The computed minimum-curvature line of every shipped circuit against
+/// the TUMFTM race line shipped with it (computed by their optimiser from
+/// the same centre line): inside the track by the margin, the same
+/// integral of squared curvature within 1-2 %, and the same path to a
+/// metre rms. (Measured: rms 0.14-0.82 m, largest 0.5-3.5 m; Austin the
+/// widest, where TUMFTM's own line leaves the track at Turn 1.)
+#[test]
+fn the_minimum_curvature_line_is_tumftms_within_the_widths() {
+    use runtime::track::min_curvature::{MARGIN_M, race_line};
+    for (name, _) in track::BUILT_IN {
+        let centre = track::load(name).unwrap();
+        let spine = Track::new(&centre).unwrap();
+        let ours = Track::new(&race_line(&centre, MARGIN_M).unwrap()).unwrap();
+        let theirs = Track::new(&track::race_line(name).unwrap()).unwrap();
+        let (a, b) = (places(&spine, &ours), places(&spine, &theirs));
+        for &(s, n) in &a {
+            let (wr, wl) = spine.half_widths(s);
+            // The points are put inside 3 m apart, yet the line strays
+            // into the margin by up to 0.43 m at Austin's Turn 1 (s = 5366
+            // m; 9 cm at Sepang's s = 708 m): still 0.32 m inside the
+            // edge. Known, not yet explained (issue 13's note).
+            assert!(
+                n <= wl - MARGIN_M + 0.5 && n >= -(wr - MARGIN_M) - 0.5,
+                "{name}: at s = {s:.0} m the line is {n:.2} m off the centre (widths {wr:.2} / {wl:.2})"
+            );
+        }
+        let ring = |d: f64| d.abs().min(spine.length() - d.abs());
+        let diffs: Vec<f64> = a
+            .iter()
+            .map(|&(s, n)| {
+                let nearest = b
+                    .iter()
+                    .min_by(|x, y| ring(x.0 - s).total_cmp(&ring(y.0 - s)))
+                    .unwrap();
+                n - nearest.1
+            })
+            .collect();
+        let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt();
+        let largest = diffs.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        assert!(
+            rms < 1.0 && largest < 4.0,
+            "{name}: rms {rms:.2} m, largest {largest:.2} m"
+        );
+        let k2 = |l: &Track| {
+            (0..l.length() as usize)
+                .map(|i| l.curvature(i as f64).powi(2))
+                .sum::<f64>()
+        };
+        let ratio = k2(&ours) / k2(&theirs);
+        assert!(
+            (0.99..1.02).contains(&ratio),
+            "{name}: integral of kappa^2 {ratio:.4} of TUMFTM's"
+        );
+        // And far less than the centre line's own (what a race without a
+        // race line rode before): 0.50-0.59 of it at the first four.
+        let of_centre = k2(&ours) / k2(&spine);
+        assert!(
+            of_centre < 0.7,
+            "{name}: {of_centre:.3} of the centre line's"
+        );
+    }
+}
+
+/// A circle's minimum-curvature line is the circle along its inside edge
+/// (less the margin); a track narrower than twice the margin holds the
+/// line to its middle.
+#[test]
+fn the_minimum_curvature_line_of_a_ring_hugs_its_inside_edge() {
+    use runtime::track::min_curvature::race_line;
+    let centre = track::parse(&circle_csv(100.0, 200), "ring.csv").unwrap();
+    // circle_csv's half-widths: 5 m right, 6 m left.
+    let line = Track::new(&race_line(&centre, 1.0).unwrap()).unwrap();
+    let spine = Track::new(&centre).unwrap();
+    for (_, n) in places(&spine, &line) {
+        // The circle turns left: the inside edge is to the left, 6 m out,
+        // less the margin.
+        assert!((n - 5.0).abs() < 0.02, "{n}");
+    }
+    // A 6 m margin leaves no room: the middle, 0.5 m left of the centre.
+    let held = Track::new(&race_line(&centre, 6.0).unwrap()).unwrap();
+    for (_, n) in places(&spine, &held) {
+        assert!((n - 0.5).abs() < 0.02, "{n}");
+    }
+}

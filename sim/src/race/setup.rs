@@ -101,8 +101,9 @@ impl Race {
     }
 
     /// [`Race::with_bike`] on the race line `line` (a `racelines/` file,
-    /// [`track::parse_line`]) when given, in place of the built-in one or
-    /// the centre line.
+    /// [`track::parse_line`]) when given, in place of the built-in one or,
+    /// for a circuit file without one, the minimum-curvature line computed
+    /// from its centre line ([`track::min_curvature`]).
     pub fn with_bike_on(
         name: &str,
         line: Option<track::Centreline>,
@@ -112,7 +113,11 @@ impl Race {
         let centre = track::load(name)?;
         let line = match (line, track::race_line(name)) {
             (Some(l), _) | (None, Ok(l)) => l,
-            (None, Err(TrackError::Unknown { .. })) => centre.clone(),
+            // A circuit given as a centre line alone: its minimum-curvature
+            // line (the centre line's kinks ask for steps in lean).
+            (None, Err(TrackError::Unknown { .. })) => {
+                track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M)?
+            }
             (None, Err(e)) => return Err(e.into()),
         };
         // The regulators are designed for the control period the race loop
