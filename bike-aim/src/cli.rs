@@ -60,13 +60,16 @@ pub enum Command {
     Simulate {
         /// Built-in circuit (Sepang, Catalunya, Silverstone, Spielberg, Austin,
         /// Shanghai, Suzuka, Hockenheim, Nuerburgring, Budapest, SaoPaulo, Monza,
-        /// BrandsHatch, Oschersleben; the rider finishes Sepang, Catalunya and
-        /// Spielberg, README "Race simulation") or a centre-line CSV.
+        /// BrandsHatch, Oschersleben; the rider finishes all 14, README "The
+        /// rider on every circuit") or a centre-line CSV.
         #[arg(long, default_value = sim::race::setup::DEFAULT_TRACK)]
         track: String,
         /// The race line to follow: a CSV of `x_m,y_m` points in the centre
-        /// line's coordinates (TUMFTM's `racelines/` format). Default: the
-        /// built-in circuit's, or the centre line itself for a file.
+        /// line's coordinates (TUMFTM's `racelines/` format), which must lie
+        /// inside the track, or `computed` for the minimum-curvature line of
+        /// the circuit's centre line. Default: the built-in circuit's (the
+        /// computed one where it leaves the track: Austin), or the computed
+        /// one for a file.
         #[arg(long)]
         race_line: Option<PathBuf>,
         /// Number of laps.

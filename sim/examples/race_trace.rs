@@ -16,12 +16,22 @@ fn env(k: &str, d: f64) -> f64 {
         .unwrap_or(d)
 }
 
+/// Lean angle of the chassis, rad (positive right).
+fn lean(model: &generated::racebike::Model, s: &runtime::integrate::State) -> f64 {
+    let mut a = [[0.0; 3]; 3];
+    generated::racebike::f_AIC(model, &s.y, &mut a);
+    runtime::bike::lean_angle(
+        &nalgebra::Matrix3::from_fn(|i, j| a[i][j]),
+        &nalgebra::Vector3::z(),
+    )
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let name = a.get(1).cloned().unwrap_or("Sepang".into());
     let laps: u32 = a.get(2).and_then(|x| x.parse().ok()).unwrap_or(1);
     let t0 = std::time::Instant::now();
-    let mut race = Race::new(&name, 1).expect("race setup");
+    let mut race = Race::new(&name, env("SEED", 1.0) as u64).expect("race setup");
     println!(
         "setup {:.2?}, plan {:.2} s, plan top speed {:.1} km/h",
         t0.elapsed(),
@@ -34,8 +44,26 @@ fn main() {
         ..Settings::default()
     };
     let every = env("EVERY", 100.0);
+    if std::env::var("PLAN").is_ok() {
+        // The plan alone: station, curvature, speed and steady lean.
+        let p = &race.rider.plan;
+        let step = ((every / (p.s[1] - p.s[0])).round() as usize).max(1);
+        for i in (0..p.s.len()).step_by(step) {
+            println!(
+                "s {:6.0} kappa {:8.5} v {:5.1} v_brake {:5.1} lean {:5.1} a_x {:5.1}",
+                p.s[i],
+                p.curvature[i],
+                p.v[i] * 3.6,
+                p.v_brake[i] * 3.6,
+                p.lean[i].to_degrees(),
+                p.a_x[i]
+            );
+        }
+        return;
+    }
     let quiet = std::env::var("QUIET").is_ok();
     let plan = race.rider.plan.clone();
+    let model = race.bike.model.clone();
     let mut next = 0.0;
     let t1 = std::time::Instant::now();
     let r = race.run(
@@ -49,7 +77,7 @@ fn main() {
             next = (c.s_line / every).floor() * every + every;
             let i = ((c.s_line / (plan.s[1] - plan.s[0])) as usize) % plan.v.len();
             println!(
-                "t {:7.2} s {:6.0} v {:5.1} plan {:5.1} thr {:.2} gear {} pF {:5.1} bar FzF {:5.0} FzR {:5.0} slipR {:6.3} n {:5.2}",
+                "t {:7.2} s {:6.0} v {:5.1} plan {:5.1} thr {:.2} gear {} pF {:5.1} bar FzF {:5.0} FzR {:5.0} slipR {:6.3} n {:5.2} lean {:5.1} steer {:6.1} uF {:4.2} uR {:4.2} aF {:5.3} aR {:5.3}",
                 s.time,
                 c.s_line,
                 s.state.z[0].hypot(s.state.z[1]) * 3.6,
@@ -60,7 +88,13 @@ fn main() {
                 s.loads.tyre_v.fz,
                 s.loads.tyre_h.fz,
                 s.loads.tyre_h.slip_x,
-                c.n_line
+                c.n_line,
+                lean(&model, s.state).to_degrees(),
+                c.inputs.steer_torque,
+                s.loads.tyre_v.fy.abs() / s.loads.tyre_v.fz.max(1.0) / 1.6,
+                s.loads.tyre_h.fy.abs() / s.loads.tyre_h.fz.max(1.0) / 1.6,
+                s.loads.tyre_v.slip_angle,
+                s.loads.tyre_h.slip_angle
             );
         },
         &mut |_| {},

@@ -44,6 +44,11 @@ pub struct Envelope {
     /// Lateral limit over speed (m/s, m/s^2) where the full model's steady
     /// turns set it (`Schedule::lateral_limit`); empty: `mu_y g` at every speed.
     pub lateral: Vec<(f64, f64)>,
+    /// Largest rate of change of the steady lean along the path, rad/s
+    /// (infinite: none). A flick from one lean to the other takes time:
+    /// where the curvature changes fast (chicanes, S-bends) the plan slows
+    /// until the lean's rate at its speed stays below this.
+    pub lean_rate_max: f64,
 }
 
 impl Envelope {
@@ -75,7 +80,40 @@ impl Envelope {
             driveline: driveline.clone(),
             decel_max,
             lateral: Vec::new(),
+            lean_rate_max: f64::INFINITY,
         }
+    }
+
+    /// The envelope with a limit on the rate of the steady lean, rad/s.
+    pub fn with_lean_rate_limit(mut self, rate: f64) -> Envelope {
+        self.lean_rate_max = rate;
+        self
+    }
+
+    /// Rate of the steady lean at speed `v` on curvature `kappa` changing
+    /// along the path by `dkappa_ds` (1/m^2), rad/s: d/dt atan(v^2 kappa / g)
+    /// at constant speed.
+    pub fn lean_rate(&self, v: f64, kappa: f64, dkappa_ds: f64) -> f64 {
+        let tan = v * v * kappa / self.g;
+        v * v * v * dkappa_ds.abs() / (self.g * (1.0 + tan * tan))
+    }
+
+    /// The fastest speed up to `v_cap` from which every slower speed keeps
+    /// the steady lean's rate within [`Envelope::lean_rate_max`], m/s
+    /// (scanned upwards in steps of 0.25 m/s from 5 m/s).
+    pub fn lean_rate_speed(&self, kappa: f64, dkappa_ds: f64, v_cap: f64) -> f64 {
+        if !self.lean_rate_max.is_finite() {
+            return v_cap;
+        }
+        let mut v = 5.0f64.min(v_cap);
+        while v < v_cap {
+            let next = (v + 0.25).min(v_cap);
+            if self.lean_rate(next, kappa, dkappa_ds) > self.lean_rate_max {
+                break;
+            }
+            v = next;
+        }
+        v
     }
 
     /// The envelope with the lateral limit `a_y_max(v)` tabulated over speed.
@@ -193,6 +231,10 @@ pub struct Lap {
     pub time: f64,
 }
 
+/// Half-length of the path over which the lean rate's curvature change is
+/// measured, m.
+pub const LEAN_RATE_SPAN_M: f64 = 6.0;
+
 /// Plans the fastest quasi-steady lap along `path` with stations every `ds` metres.
 pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
     let l = path.length();
@@ -201,9 +243,26 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
     let s: Vec<f64> = (0..n).map(|i| i as f64 * ds).collect();
     let curvature: Vec<f64> = s.iter().map(|&x| path.curvature(x)).collect();
     let v_top = env.top_speed();
-    let v_corner: Vec<f64> = curvature
-        .iter()
-        .map(|&k| env.corner_speed(k, v_top))
+    // The curvature's rate along the path over +-LEAN_RATE_SPAN_M (the
+    // rider's flick is a transition of that length, not one station's
+    // step), and the speed it allows held over the same span each side, so
+    // the plan rides a flick at one speed instead of braking and driving
+    // between its stations.
+    let span = ((LEAN_RATE_SPAN_M / ds).round() as usize).max(1);
+    let v_rate: Vec<f64> = (0..n)
+        .map(|i| {
+            let dk = (curvature[(i + span) % n] - curvature[(i + n - span) % n])
+                / (2.0 * span as f64 * ds);
+            env.lean_rate_speed(curvature[i], dk, v_top)
+        })
+        .collect();
+    let v_corner: Vec<f64> = (0..n)
+        .map(|i| {
+            let held = (0..=2 * span)
+                .map(|k| v_rate[(i + n + k - span) % n])
+                .fold(f64::INFINITY, f64::min);
+            env.corner_speed(curvature[i], v_top).min(held)
+        })
         .collect();
     // Start the sweeps at the slowest corner, where the speed is known.
     let start = (0..n)

@@ -224,6 +224,14 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         bike.aero = a.clone();
     }
     let line = match race_line {
+        // The keyword, unless a file of that name is there.
+        Some(p) if p.as_os_str() == "computed" && !p.exists() => {
+            let centre = track::load(track).map_err(|e| miette!("{e}"))?;
+            Some(
+                track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M)
+                    .map_err(|e| miette!("{e}"))?,
+            )
+        }
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .map_err(|e| miette!("cannot read race line {}: {e}", p.display()))?;

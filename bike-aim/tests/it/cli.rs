@@ -392,8 +392,18 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
         })
         .collect();
     std::fs::write(&spiky, format!("# x_m,y_m\n{line}")).unwrap();
+    // A clean circle is a race line, but not one inside Catalunya.
+    let circle = dir.join("circle.csv");
+    let line: String = (0..400)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 400.0;
+            format!("{},{}\n", 300.0 * a.cos(), 300.0 * a.sin())
+        })
+        .collect();
+    std::fs::write(&circle, format!("# x_m,y_m\n{line}")).unwrap();
     for (file, want) in [
         (spiky, "spiky.csv:125: the line turns by"),
+        (circle, "circle.csv: race line point"),
         (dir.join("none.csv"), "cannot read race line"),
     ] {
         let words = refused("--race-line", &file);

@@ -130,6 +130,24 @@ pub enum TrackError {
         /// Built-in names.
         known: String,
     },
+    /// A race line point lies beyond the track's edge.
+    #[error(
+        "{file}: race line point {point} (file line {line}) lies {by:.2} m beyond the {side} edge of the track, at {s:.0} m along its centre line"
+    )]
+    LineOutside {
+        /// The race line's file (or built-in name).
+        file: String,
+        /// The file's line of the point.
+        line: u64,
+        /// 1-based index of the point in the line.
+        point: usize,
+        /// Station of its projection on the centre line, m.
+        s: f64,
+        /// How far beyond the edge, m.
+        by: f64,
+        /// "left" or "right".
+        side: &'static str,
+    },
     /// No minimum-curvature race line could be computed for the circuit.
     #[error("{name}: no race line computed: {why}")]
     RaceLine {

@@ -47,6 +47,15 @@ fn segment_length(x: &PeriodicSpline, y: &PeriodicSpline, t0: f64, t1: f64) -> f
         * half
 }
 
+/// Spacing at which [`Track::check_inside`] samples a race line, m.
+pub const LINE_SAMPLE_M: f64 = 0.5;
+
+/// How far a race line may stray beyond an edge before it is refused, m:
+/// the TUMFTM widths are smoothed to about a decimetre, and a car's line
+/// touches the kerbs (Catalunya's shipped line strays 0.13 m beyond at
+/// 4,186 m; Austin's, 1.16 m at Turn 1, is refused).
+pub const LINE_TOLERANCE_M: f64 = 0.25;
+
 impl Track {
     /// Builds the spine through the centre-line points, reparameterised so
     /// that the spline parameter is the arc length (|dr/ds| = 1 to ~1e-6).
@@ -188,6 +197,47 @@ impl Track {
     /// measured along the (banked) road surface.
     pub fn point(&self, s: f64, n: f64) -> Vector3<f64> {
         self.position(s) + self.tripod(s).column(1) * n
+    }
+
+    /// Checks that race line `line` stays inside this track's edges: its
+    /// spline, sampled every [`LINE_SAMPLE_M`], may stray beyond an edge by
+    /// at most `tolerance` metres. Where it strays further, the error is the
+    /// place it strays most, naming the line's nearest point by file and line.
+    pub fn check_inside(&self, line: &Centreline, tolerance: f64) -> Result<(), TrackError> {
+        let spline = Track::new(line)?;
+        let mut hint = None;
+        let n_samples = (spline.length() / LINE_SAMPLE_M).ceil() as usize;
+        // (excess, station on the centre line, side, sample position)
+        let mut worst: Option<(f64, f64, &'static str, Vector3<f64>)> = None;
+        for k in 0..n_samples {
+            let p = spline.position(k as f64 * LINE_SAMPLE_M);
+            let (s, n) = self.project(p.x, p.y, hint);
+            hint = Some(s);
+            let (w_right, w_left) = self.half_widths(s);
+            let (by, side) = if n > 0.0 {
+                (n - w_left, "left")
+            } else {
+                (-n - w_right, "right")
+            };
+            if by > tolerance && worst.is_none_or(|w| by > w.0) {
+                worst = Some((by, s, side, p));
+            }
+        }
+        let Some((by, s, side, p)) = worst else {
+            return Ok(());
+        };
+        let d = |i: usize| (line.x[i] - p.x).hypot(line.y[i] - p.y);
+        let i = (0..line.x.len())
+            .min_by(|&a, &b| d(a).total_cmp(&d(b)))
+            .unwrap_or(0);
+        Err(TrackError::LineOutside {
+            file: line.name.clone(),
+            line: line.lines[i],
+            point: i + 1,
+            s,
+            by,
+            side,
+        })
     }
 
     /// Projects a horizontal position onto the spine: returns (s, n) with s in

@@ -473,3 +473,57 @@ fn the_minimum_curvature_line_of_a_ring_hugs_its_inside_edge() {
         assert!((n - 0.5).abs() < 0.02, "{n}");
     }
 }
+
+/// A race line is checked against its track's edges along its spline:
+/// 13 of TUMFTM's 14 shipped lines stay inside within the tolerance,
+/// Austin's leaves the left edge by 1.16 m at Turn 1 (its spline between
+/// two points inside); a line moved 2 m sideways is refused naming its point.
+#[test]
+fn race_lines_outside_their_track_are_refused_naming_the_point() {
+    for (name, _) in track::BUILT_IN_LINES {
+        let spine = Track::new(&track::load(name).unwrap()).unwrap();
+        let line = track::race_line(name).unwrap();
+        let got = spine.check_inside(&line, track::LINE_TOLERANCE_M);
+        if name == "Austin" {
+            match got {
+                Err(e @ TrackError::LineOutside { side: "left", .. }) => {
+                    let TrackError::LineOutside { by, s, .. } = e else {
+                        unreachable!()
+                    };
+                    assert!(
+                        (1.0..1.3).contains(&by) && (660.0..680.0).contains(&s),
+                        "{e}"
+                    );
+                }
+                other => panic!("Austin: {other:?}"),
+            }
+        } else {
+            got.unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+    // Sepang's line shifted 2 m to the right of travel from point 400 to 420.
+    let spine = Track::new(&track::load("Sepang").unwrap()).unwrap();
+    let mut line = track::race_line("Sepang").unwrap();
+    let n = line.x.len();
+    for i in 0..n {
+        if (400..420).contains(&i) {
+            let (j, k) = ((i + n - 1) % n, (i + 1) % n);
+            let (dx, dy) = (line.x[k] - line.x[j], line.y[k] - line.y[j]);
+            let l = dx.hypot(dy);
+            // Right of travel: (dy, -dx); far enough to be beyond any edge.
+            line.x[i] += 12.0 * dy / l;
+            line.y[i] -= 12.0 * dx / l;
+        }
+    }
+    line.name = "shifted.csv".into();
+    match spine.check_inside(&line, track::LINE_TOLERANCE_M) {
+        Err(e @ TrackError::LineOutside { point, .. }) => {
+            assert!((399..=421).contains(&point), "{e}");
+            assert!(
+                e.to_string().starts_with("shifted.csv: race line point"),
+                "{e}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -233,7 +233,10 @@ pub fn run(
             cmd = rider.command(t, &s, &felt);
             // A new lap when the line station wraps round.
             if cmd.s_line < prev_s_line - 0.5 * line_length {
-                lap_times.push(t - lap_start);
+                // To the microsecond: the difference of two step-count times
+                // carries binary noise (129.0250000000001 s), which a lap
+                // time in summary.json should not.
+                lap_times.push(((t - lap_start) * 1e6).round() / 1e6);
                 lap_start = t;
                 if lap == laps {
                     break;
@@ -331,7 +334,7 @@ pub fn run(
     }
     Ok(Finished {
         lap_times,
-        time: t,
+        time: (t * 1e6).round() / 1e6,
         distance,
         energy: (e0, kinetic_energy(m, &s) + potential_energy(m, &s)),
         work,

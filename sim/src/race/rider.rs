@@ -6,12 +6,14 @@
 //!   time ahead (the rider looks ahead and leans in before the apex), with
 //!   the error measured in the line's frame at the bike's projection onto it.
 //!   The torque is countersteering by construction: the regulator's only
-//!   input is the steering torque.
+//!   input is the steering torque. A slow integral of the line's offset
+//!   takes out what the steady-turn regulators leave under drive or braking.
 //! - Speed: the plan's acceleration plus a proportional correction of the
 //!   speed error, turned into drive torque through throttle and gear, or
 //!   into engine braking and front/rear brake pressures. Traction control
 //!   and anti-wheelie cut the throttle when the rear slip or the front load
-//!   says so; the front brake is eased when the rear lifts.
+//!   says so, and the drive keeps the front loaded for the curvature of the
+//!   next 1.5 s; the front brake is eased when the rear lifts.
 //! - Gears: the gear with the most wheel torque at full throttle, at most
 //!   one shift per `shift_time`.
 //! - Variation: each lap the rider's pace (share of the planned braking
@@ -67,8 +69,14 @@ pub struct RiderStyle {
     pub pace_sd: f64,
     /// Lap-to-lap standard deviation of the line's lateral offset, m.
     pub line_sd: f64,
+    /// Largest rate of the planned steady lean, rad/s.
+    pub lean_rate_max: f64,
     /// Preview time of the curvature, s.
     pub preview: f64,
+    /// Time over which the integral of the line's offset is corrected, s.
+    pub line_integral_time: f64,
+    /// Largest integral of the line's offset, m s.
+    pub line_integral_bound: f64,
     /// Speed error gain, 1/s.
     pub speed_gain: f64,
     /// Largest steering torque, N m.
@@ -96,6 +104,10 @@ pub struct RiderStyle {
     pub drive_share: f64,
     /// Front load share of the static load below which anti-wheelie caps the drive.
     pub wheelie_share: f64,
+    /// Look-ahead time of the front's load for steering, s.
+    pub front_steer_window: f64,
+    /// Front load kept (share of the static) per unit lateral use of the front ahead.
+    pub front_steer_load: f64,
     /// Share of the braking force on the front.
     pub front_brake_share: f64,
     /// Share of the rear's friction the rider uses for braking.
@@ -123,7 +135,10 @@ impl RiderStyle {
             pace: one("rider_pace")?,
             pace_sd: one("rider_pace_sd")?,
             line_sd: f.get("rider_line_sd", "m")?,
+            lean_rate_max: f.get("rider_lean_rate_max", "rad/s")?,
             preview: f.get("rider_preview", "s")?,
+            line_integral_time: f.get("rider_line_integral_time", "s")?,
+            line_integral_bound: f.get("rider_line_integral_bound", "m s")?,
             speed_gain: f.get("rider_speed_gain", "1/s")?,
             steer_limit: f.get("rider_steer_limit", "N m")?,
             lag: f.get("rider_lag", "s")?,
@@ -137,6 +152,8 @@ impl RiderStyle {
             lateral_reserve: one("rider_lateral_reserve")?,
             drive_share: one("rider_drive_share")?,
             wheelie_share: one("rider_wheelie_share")?,
+            front_steer_window: f.get("rider_front_steer_window", "s")?,
+            front_steer_load: one("rider_front_steer_load")?,
             front_brake_share: one("rider_front_brake_share")?,
             rear_brake_share: one("rider_rear_brake_share")?,
             rear_brake_min_free: one("rider_rear_brake_min_free")?,
@@ -196,6 +213,7 @@ pub struct Rider {
     last_t: f64,
     smooth: (f64, f64, f64),
     front_feel: f64,
+    n_integral: f64,
 }
 
 /// What the rider knows of the bike: mass, static load split and geometry,
@@ -214,7 +232,14 @@ pub struct BikeFacts {
     pub fx_max: f64,
     /// Lateral friction limit of the rear tyre, F_y,max / F_z.
     pub fy_max: f64,
+    /// Lateral friction limit of the front tyre, F_y,max / F_z.
+    pub fy_max_front: f64,
+    /// Gravity, m/s^2.
+    pub g: f64,
 }
+
+/// Points at which the rider looks along the front-steer window.
+const STEER_SAMPLES: usize = 6;
 
 /// Linear interpolation of a periodic station table.
 fn at_station(lap: &Lap, values: &[f64], s: f64) -> f64 {
@@ -253,6 +278,7 @@ impl Rider {
             last_t: 0.0,
             smooth: (0.0, 0.0, 0.0),
             front_feel: f64::NAN,
+            n_integral: 0.0,
         };
         r.new_lap();
         r
@@ -318,8 +344,17 @@ impl Rider {
         let kappa = self.line.curvature(s_line + v * self.style.preview);
         let point = self.schedule.at(v, v * v * kappa);
         let x = coords(s, &origin, heading);
-        let steer = point
-            .steer_torque(&x)
+        // The regulators hold no integral: on a long corner under drive or
+        // braking (no steady turn of the schedule) the line's offset settles
+        // beside it (1.5 m at Budapest's Turn 4 exit, off the track), so the
+        // rider also corrects its integral, over `line_integral_time`,
+        // through the offset's own gain. Bounded: a rider does not wind up
+        // a correction while running wide.
+        let dn = x[0] - point.x0[0];
+        let bound = self.style.line_integral_bound;
+        self.n_integral = (self.n_integral + dt * dn).clamp(-bound, bound);
+        let steer = (point.steer_torque(&x)
+            - point.gain[0] * self.n_integral / self.style.line_integral_time)
             .clamp(-self.style.steer_limit, self.style.steer_limit);
         // Speed: planned acceleration plus the error correction.
         let (v_ref, a_plan) = self.target(s_line);
@@ -389,7 +424,26 @@ impl Rider {
         // above its floor can give up through the load transfer
         // (dF_z,front = -dF_x h / l); a cap, not a cut, so that the pitch
         // does not oscillate against the throttle lag.
-        let floor = self.style.wheelie_share * self.bike.front_static;
+        // The front keeps load for what the line asks of it ahead: the
+        // steering torque of a flick and the next corner's side force come
+        // from the front tyre, so the drive may not unload it below
+        // `front_steer_load` of its static load times the lateral use (at
+        // the current speed) of the tightest curvature within
+        // `front_steer_window` (Nuerburgring's S-bend after Turn 7 ran
+        // wide on an unloaded front). Never below anti-wheelie's floor.
+        let window = v * self.style.front_steer_window;
+        let a_ahead = (0..=STEER_SAMPLES)
+            .map(|k| {
+                let ahead = s_line + window * k as f64 / STEER_SAMPLES as f64;
+                v * v * self.line.curvature(ahead).abs()
+            })
+            .fold(0.0, f64::max);
+        let use_ahead = a_ahead / (self.bike.g * self.bike.fy_max_front);
+        let floor = self.bike.front_static
+            * self
+                .style
+                .wheelie_share
+                .max(self.style.front_steer_load * use_ahead);
         let f_now = last.tyre_h.fx.max(0.0);
         let f_cap = f_now + (self.front_feel - floor) * self.bike.wheelbase / self.bike.cog_height;
         let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);

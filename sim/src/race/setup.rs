@@ -103,7 +103,9 @@ impl Race {
     /// [`Race::with_bike`] on the race line `line` (a `racelines/` file,
     /// [`track::parse_line`]) when given, in place of the built-in one or,
     /// for a circuit file without one, the minimum-curvature line computed
-    /// from its centre line ([`track::min_curvature`]).
+    /// from its centre line ([`track::min_curvature`]). A given line that
+    /// leaves the track is an error ([`Track::check_inside`]); a built-in
+    /// one that does (Austin's) gives way to the computed line.
     pub fn with_bike_on(
         name: &str,
         line: Option<track::Centreline>,
@@ -111,13 +113,23 @@ impl Race {
         bike: Bike,
     ) -> Result<Race, SetupError> {
         let centre = track::load(name)?;
+        let track = Track::new(&centre)?;
+        let computed = || track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M);
         let line = match (line, track::race_line(name)) {
-            (Some(l), _) | (None, Ok(l)) => l,
+            // A line the user gave must lie inside the track.
+            (Some(l), _) => {
+                track.check_inside(&l, track::LINE_TOLERANCE_M)?;
+                l
+            }
+            // A shipped line that leaves its track (TUMFTM's Austin, 1.16 m
+            // beyond the edge at Turn 1) gives way to the computed one.
+            (None, Ok(l)) => match track.check_inside(&l, track::LINE_TOLERANCE_M) {
+                Ok(()) => l,
+                Err(_) => computed()?,
+            },
             // A circuit given as a centre line alone: its minimum-curvature
             // line (the centre line's kinks ask for steps in lean).
-            (None, Err(TrackError::Unknown { .. })) => {
-                track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M)?
-            }
+            (None, Err(TrackError::Unknown { .. })) => computed()?,
             (None, Err(e)) => return Err(e.into()),
         };
         // The regulators are designed for the control period the race loop
@@ -131,13 +143,7 @@ impl Race {
             style.schedule_reach,
             settings.step * settings.control_every as f64,
         )?;
-        Self::with(
-            bike,
-            Track::new(&centre)?,
-            Track::new(&line)?,
-            schedule,
-            seed,
-        )
+        Self::with(bike, track, Track::new(&line)?, schedule, seed)
     }
 
     /// A race of `bike` with a prepared schedule.
@@ -174,7 +180,8 @@ impl Race {
             cog_height,
             front_share,
         )
-        .with_lateral_limit(table);
+        .with_lateral_limit(table)
+        .with_lean_rate_limit(style.lean_rate_max);
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let facts = BikeFacts {
             mass_eff: envelope.mass_eff,
@@ -183,6 +190,8 @@ impl Race {
             cog_height,
             fx_max: bike.tyre_h.fx_max,
             fy_max: bike.tyre_h.fy_max,
+            fy_max_front: bike.tyre_v.fy_max,
+            g: bike.model.params().g,
         };
         let rider = Rider::new(schedule, line, plan, driveline, style, facts, seed);
         Ok(Race {

@@ -92,3 +92,62 @@ fn every_shipped_circuit_gets_a_plan() {
         assert!(lap.time > 80.0 && lap.time < 150.0 && v_max > 200.0);
     }
 }
+
+/// The largest rate of the planned steady lean over the lap, rad/s: the
+/// lean's change over +-6 m divided by the time the plan takes for it.
+fn planned_lean_rate(lap: &lapsim::Lap) -> (f64, f64) {
+    let n = lap.s.len();
+    let span = 3;
+    let ds = lap.s[1] - lap.s[0];
+    (0..n)
+        .map(|i| {
+            let (a, b) = ((i + n - span) % n, (i + span) % n);
+            let dt: f64 = (0..2 * span)
+                .map(|k| {
+                    let j = (a + k) % n;
+                    2.0 * ds / (lap.v[j] + lap.v[(j + 1) % n])
+                })
+                .sum();
+            ((lap.lean[b] - lap.lean[a]).abs() / dt, lap.s[i])
+        })
+        .fold((0.0, 0.0), |m, x| if x.0 > m.0 { x } else { m })
+}
+
+/// Monza's first chicane asks a flick the rider cannot make at the
+/// cornering limit's speed; with a lean-rate limit the plan slows there
+/// until the planned lean changes no faster than the limit (measured on the
+/// plan's own lean and speed, not the limit's formula), and the lap is
+/// slower by the time it costs.
+#[test]
+fn the_lean_rate_limit_slows_the_plan_through_a_chicane() {
+    let path = Track::new(&track::race_line("Monza").unwrap()).unwrap();
+    let free = lapsim::plan(&envelope(), &path, 2.0);
+    let limit = 2.0;
+    let held = lapsim::plan(&envelope().with_lean_rate_limit(limit), &path, 2.0);
+    let (rate_free, at_free) = planned_lean_rate(&free);
+    let (rate_held, at_held) = planned_lean_rate(&held);
+    eprintln!(
+        "lean rate {rate_free:.2} rad/s at {at_free:.0} m without the limit, {rate_held:.2} at {at_held:.0} m with it; lap {:.2} -> {:.2} s",
+        free.time, held.time
+    );
+    assert!(rate_free > 1.25 * limit, "{rate_free} rad/s");
+    // The limit holds on the plan's own speeds to the speed changes within
+    // the span (the limit is set at constant speed).
+    assert!(rate_held < 1.1 * limit, "{rate_held} rad/s at {at_held} m");
+    assert!(held.time > free.time + 0.1 && held.time < free.time + 3.0);
+    // The speed the limit gives is the fastest within it, to the scan step.
+    let e = envelope().with_lean_rate_limit(limit);
+    for (kappa, dk) in [(0.0, 4e-4), (0.01, 2e-3), (-0.02, 5e-3)] {
+        let v = e.lean_rate_speed(kappa, dk, 90.0);
+        assert!(e.lean_rate(v, kappa, dk) <= limit, "{kappa} {dk}: {v}");
+        assert!(
+            e.lean_rate(v + 0.25, kappa, dk) > limit,
+            "{kappa} {dk}: {v}"
+        );
+        // Against the closed form at zero curvature: v^3 |kappa'| / g = limit.
+        if kappa == 0.0 {
+            let exact = (limit * e.g / dk).cbrt();
+            assert!((exact - v).abs() <= 0.25, "{v} against {exact}");
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! Integration tests of the simulator: coast-down and energy balance,
 //! steady turns, the lap plan, the logger's channels, stability, races.
 
+mod circuits;
 mod coastdown;
 mod cornering;
 mod lapsim;

@@ -4,31 +4,14 @@
 //! is within 10 % of the rider's quasi-steady plan and the energy balance
 //! over the race closes.
 
-use runtime::bike::lean_angle;
-use sim::race::Settings;
-use sim::race::output::Tally;
+use crate::circuits::{assert_energy_balance, ride};
 use sim::race::setup::Race;
 
 #[test]
 fn the_default_21_lap_race_looks_like_a_moto2_race() {
     let mut race = Race::new(sim::race::setup::DEFAULT_TRACK, 1).expect("race setup");
-    let m = race.bike.model.clone();
-    let mut tally = Tally::default();
-    let fin = race
-        .run(
-            21,
-            &Settings::default(),
-            &mut |s| {
-                let mut a = [[0.0; 3]; 3];
-                generated::racebike::f_AIC(&m, &s.state.y, &mut a);
-                let a_ic = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
-                let lean = lean_angle(&a_ic, &s.loads.contact_h.axes[2]).to_degrees();
-                tally.observe(s, lean);
-            },
-            &mut |_| {},
-        )
-        .unwrap_or_else(|stop| panic!("{stop}"));
-    let sm = &tally.summary;
+    let (fin, summary) = ride(&mut race, 21).unwrap_or_else(|stop| panic!("{stop}"));
+    let sm = &summary;
     assert_eq!(fin.lap_times.len(), 21, "every lap completes");
     // Each flying lap within 10 % of the plan (the rider uses its envelope).
     let plan = race.rider.plan.time;
@@ -67,19 +50,10 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         "top speed {} km/h",
         sm.top_speed_kmh
     );
-    // Work of all non-gravitational forces = change of kinetic + potential
-    // energy. The work is integrated with the same RK4 stages as the state,
-    // so the balance is the augmented system's first integral and its error
-    // is the integration error: measured 2.4e-8 of the gross work per lap at
+    // The energy balance: measured 2.4e-8 of the gross work per lap at
     // h = 1 ms and 2e-7 .. 2e-5 at the race's h = 5 ms (the O(h^4) growth,
     // 625x, plus non-smooth events: tyres leaving the road, end stops).
-    let change = fin.energy.1 - fin.energy.0;
-    assert!(
-        (change - fin.work).abs() < 1e-4 * fin.gross_work,
-        "energy change {change} J, work {} J, gross {} J",
-        fin.work,
-        fin.gross_work
-    );
+    assert_energy_balance(&fin, "default race");
 }
 
 /// A race line given to the set-up (`simulate --race-line FILE`) is the one
