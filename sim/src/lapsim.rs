@@ -10,6 +10,7 @@
 use runtime::bike::Bike;
 use runtime::forces::aero;
 use runtime::forces::driveline::Driveline;
+use runtime::forces::tyre::TyreParams;
 use runtime::track::Track;
 
 /// What limits the bike, as point-mass accelerations.
@@ -49,6 +50,12 @@ pub struct Envelope {
     /// where the curvature changes fast (chicanes, S-bends) the plan slows
     /// until the lean's rate at its speed stays below this.
     pub lean_rate_max: f64,
+    /// The rear tyre (its drive slip sets the engine speed).
+    pub tyre_rear: TyreParams,
+    /// Static rear load share of the weight.
+    pub rear_share: f64,
+    /// CoG height over wheelbase (load transfer per unit longitudinal force).
+    pub transfer: f64,
 }
 
 impl Envelope {
@@ -81,6 +88,34 @@ impl Envelope {
             decel_max,
             lateral: Vec::new(),
             lean_rate_max: f64::INFINITY,
+            tyre_rear: bike.tyre_h.clone(),
+            rear_share: 1.0 - front_share,
+            transfer: cog_height / wheelbase,
+        }
+    }
+
+    /// Drive slip of the rear tyre carrying drive force `f_x` at speed `v`
+    /// and lateral acceleration `a_y` (its static load plus the load
+    /// transfer, less its share of the lift): TMsimple (Eqs. 3.50-3.51)
+    /// inverted on its rising branch, at most the slip of its peak.
+    pub fn drive_slip(&self, f_x: f64, v: f64, a_y: f64) -> f64 {
+        let p = &self.tyre_rear;
+        let fz = (self.rear_share * (self.mass * self.g - self.lift(v, a_y)) + f_x * self.transfer)
+            .max(1.0);
+        let b = std::f64::consts::PI - (p.fx_inf / p.fx_max).asin();
+        let a = p.fx_max * b / p.dfx;
+        let ratio = (f_x.max(0.0) / (p.fx_max * fz)).min(1.0);
+        -a * (1.0 - ratio.asin() / b).ln()
+    }
+
+    /// The engine's force at the rear contact at full throttle in the best
+    /// gear for rear-wheel speed `omega`, none beyond the rev limit, N.
+    fn engine_force(&self, omega: f64) -> f64 {
+        let gear = self.driveline.best_gear(omega);
+        if self.driveline.engine_speed(omega, gear) <= self.driveline.rev_limit {
+            self.driveline.wheel_torque(omega, gear, 1.0) / self.r_rear
+        } else {
+            0.0
         }
     }
 
@@ -171,17 +206,18 @@ impl Envelope {
 
     /// Largest forward acceleration at speed v and lateral acceleration a_y.
     pub fn a_accel(&self, v: f64, a_y: f64) -> f64 {
-        let omega = v / self.r_rear;
-        let gear = self.driveline.best_gear(omega);
-        let f_engine = if self.driveline.engine_speed(omega, gear) <= self.driveline.rev_limit {
-            self.driveline.wheel_torque(omega, gear, 1.0) / self.r_rear
-        } else {
-            0.0
-        };
         let normal = self.mass * self.g - self.lift(v, a_y);
         // Rear traction (the rear carries the load transfer), wheelie limit, both inside the ellipse.
         let grip =
             (self.mu_x * normal).min(self.wheelie * self.mass * self.g) * self.ellipse(v, a_y);
+        // The rear wheel turns faster than the road by the drive slip its
+        // force needs (slip = (r omega - v) / (r omega)): the engine meets
+        // its rev limit below the slip-free speed (~7 % at Monza's top
+        // speed, where the rider reached the limiter 3 % below the plan).
+        // One pass: the slip of the slip-free force.
+        let omega = v / self.r_rear;
+        let slip = self.drive_slip(self.engine_force(omega).min(grip), v, a_y);
+        let f_engine = self.engine_force(omega / (1.0 - slip));
         (f_engine.min(grip) - self.drag(v, a_y) - self.f_rr * normal) / self.mass_eff
     }
 

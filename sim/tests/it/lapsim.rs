@@ -151,3 +151,32 @@ fn the_lean_rate_limit_slows_the_plan_through_a_chicane() {
         }
     }
 }
+
+/// The plan's drive slip is TMsimple's inverse on its rising branch: the
+/// tyre model at that slip and the rear's load gives back the force; and
+/// the engine's speed with it puts the plan's top speed below the
+/// slip-free one (the rider meets the rev limiter there).
+#[test]
+fn the_plans_drive_slip_inverts_the_tyre_model() {
+    let e = envelope();
+    for f_x in [50.0, 400.0, 1200.0, 2000.0] {
+        let s = e.drive_slip(f_x, 0.0, 0.0);
+        let fz = e.rear_share * e.mass * e.g + f_x * e.transfer;
+        let back = runtime::forces::tyre::tmsimple(&e.tyre_rear, s, fz);
+        assert!(
+            (back - f_x).abs() < 1e-9 * f_x,
+            "{f_x} N: slip {s}, back {back} N"
+        );
+        assert!(s > 0.0 && s < 0.2, "{f_x} N: slip {s}");
+    }
+    // Beyond the tyre's peak: the peak's slip, not a NaN.
+    let s = e.drive_slip(1e6, 0.0, 0.0);
+    assert!(s.is_finite() && s > 0.05, "{s}");
+    // A tyre without slip (a stiffness a million times the real one) lets
+    // the engine reach its rev limit at a higher road speed.
+    let mut stiff = envelope();
+    stiff.tyre_rear.dfx *= 1e6;
+    let (top, top_stiff) = (e.top_speed() * 3.6, stiff.top_speed() * 3.6);
+    eprintln!("top speed {top:.1} km/h with the drive slip, {top_stiff:.1} without");
+    assert!(top < top_stiff - 2.0, "{top} against {top_stiff} km/h");
+}

@@ -43,8 +43,9 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         sm.drive_slip_straights
     );
     // Top speed on the longest straight 270-305 km/h (Table 5.1: 282 km/h;
-    // Catalunya's main straight ends near 274 km/h, the bike's terminal
-    // speed is ~297 km/h).
+    // Catalunya's main straight ends near 273 km/h; the drag-limited
+    // terminal speed is ~297 km/h, but with ~7 % drive slip the engine meets
+    // its rev limit in sixth near 280 km/h).
     assert!(
         (270.0..305.0).contains(&sm.top_speed_kmh),
         "top speed {} km/h",
