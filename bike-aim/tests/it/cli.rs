@@ -527,3 +527,45 @@ fn identify_checks_a_tolerance_file_at_its_lines() {
     assert!(err.contains("team-tolerances.toml:6:1"), "{err}");
     assert!(err.contains("the zero spread of `aLean` is in m"), "{err}");
 }
+
+/// `--race-line computed` races the minimum-curvature line of the
+/// circuit's centre line: the plan in summary.json is that line's (to the
+/// bit, against the set-up given the line directly), not the built-in
+/// TUMFTM line's.
+#[test]
+fn simulate_races_the_computed_line_on_request() {
+    use runtime::track;
+    use sim::race::setup::Race;
+    let out = std::env::temp_dir().join(format!("bike-aim-computed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let (ok, stdout, stderr) = bike_aim(
+        &[
+            "simulate",
+            "--track",
+            "Sepang",
+            "--race-line",
+            "computed",
+            "--laps",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(ok, "{stdout}\n{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let planned = summary["planned_lap_time"].as_f64().unwrap();
+    let bike = runtime::bike::Bike::default_racebike;
+    let centre = track::load("Sepang").unwrap();
+    let line = track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M).unwrap();
+    let computed = Race::with_bike_on("Sepang", Some(line), 1, bike()).unwrap();
+    let built_in = Race::with_bike_on("Sepang", None, 1, bike()).unwrap();
+    assert_eq!(planned, computed.rider.plan.time);
+    assert!(
+        (planned - built_in.rider.plan.time).abs() > 0.05,
+        "{planned} s against the built-in line's {} s",
+        built_in.rider.plan.time
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -482,8 +482,8 @@ pub fn race_line(name: &str) -> Result<Centreline, TrackError> {
 
 /// The circuits shipped with bike-aim (`runtime/data/tracks/`, LGPL-3.0):
 /// the 14 of the TUMFTM racetrack database, where motorcycles race or
-/// raced (the rider finishes Sepang, Catalunya and Spielberg so far:
-/// README, "Race simulation").
+/// raced (the rider finishes all 14, 21 laps, seeds 1-10: README, "The
+/// rider on every circuit").
 pub const BUILT_IN: [(&str, &str); 14] = [
     ("Sepang", include_str!("../../data/tracks/Sepang.csv")),
     ("Catalunya", include_str!("../../data/tracks/Catalunya.csv")),
