@@ -282,10 +282,13 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         id.load_failures.len()
     );
     // The zeros as estimated against the offsets the sensor model put on
-    // the channels (seeds 1-4: IMU_AccZ 0.004-0.016 m/s^2 above offsets of
-    // -0.155..+0.035; aSteer within 0.003-0.006 deg of offsets of
-    // -0.143..-0.029, the simulated bike's own straight-line steer on
-    // Sepang being +0.005 deg).
+    // the channels. With the rider of issue 13 (all circuits), Sepang, 4
+    // laps, seeds 1-8 (`bike-aim identify --method closure`): IMU_AccZ
+    // -0.016..+0.003 m/s^2 off offsets of -0.155..+0.034, aSteer within
+    // 0.011 deg of offsets of -0.149..+0.114 (seed 4, this test's, is the
+    // worst of both); the rider before it gave +0.004..+0.016 and
+    // 0.003-0.006 on seeds 1-4. The bound is the estimators' spread over
+    // those riders and seeds, with a margin.
     let offset = |channel: &str| {
         rec.summary
             .sensor_offsets
@@ -302,7 +305,7 @@ fn identified_drag_at_zero_lean_recovers_the_truth() {
         zeros.a_steer.value,
         offset("aSteer")
     );
-    assert!((zeros.imu_acc_z.value - offset("IMU_AccZ")).abs() < 0.015);
+    assert!((zeros.imu_acc_z.value - offset("IMU_AccZ")).abs() < 0.02);
     assert!((zeros.a_steer.value - offset("aSteer")).abs() < 0.02);
     // The applied drag coefficient, averaged over the same laps and segments.
     let table = sim::truth_table::read(&dir).unwrap();
