@@ -6,8 +6,9 @@
 //! three laps. Every race finishes inside the track, each lap within 4 % of
 //! the rider's own plan, lean peaks 50-62 deg both ways (Table 5.1), top
 //! speed within 3.5 % of the plan's (3 % over a 21-lap race, see below),
-//! and the energy balance closes. Seeds 3
-//! and 4: the rider's tunables were swept on seeds 1 and 2.
+//! and the energy balance closes. Seeds 3 and 4 are two of the five the
+//! rider's tunables were swept on (21 laps, seeds 1-5); seeds 6-10, not
+//! tuned on, finish every circuit too (README, "The rider on every circuit").
 
 use runtime::bike::lean_angle;
 use sim::race::output::{Summary, Tally};
