@@ -1,10 +1,13 @@
 //! Rides laps of a circuit with the racing rider and prints, every `EVERY`
 //! metres of the race line, the speed against the plan's, throttle,
-//! brake, wheel loads, slip and lateral error: where the lap time goes.
+//! brake, wheel loads, slip, lateral error, lean, steering torque, each
+//! tyre's share of its lateral limit and slip angle: where the lap time
+//! goes, and what happens before a race stops.
 //!
 //! Run: `cargo run --release -p sim --example race_trace -- [TRACK] [LAPS]`
-//! (env: `STEP` integration step in s, `CONTROL` steps per rider command,
-//! `EVERY` print spacing in m, `QUIET=1` only the result).
+//! (env: `SEED` the rider's seed, `STEP` integration step in s, `CONTROL`
+//! steps per rider command, `EVERY` print spacing in m, `QUIET=1` only the
+//! result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
 use sim::race::Settings;
 use sim::race::setup::Race;
@@ -64,6 +67,7 @@ fn main() {
     let quiet = std::env::var("QUIET").is_ok();
     let plan = race.rider.plan.clone();
     let model = race.bike.model.clone();
+    let fy_max = (race.bike.tyre_v.fy_max, race.bike.tyre_h.fy_max);
     let mut next = 0.0;
     let t1 = std::time::Instant::now();
     let r = race.run(
@@ -91,8 +95,8 @@ fn main() {
                 c.n_line,
                 lean(&model, s.state).to_degrees(),
                 c.inputs.steer_torque,
-                s.loads.tyre_v.fy.abs() / s.loads.tyre_v.fz.max(1.0) / 1.6,
-                s.loads.tyre_h.fy.abs() / s.loads.tyre_h.fz.max(1.0) / 1.6,
+                s.loads.tyre_v.fy.abs() / (fy_max.0 * s.loads.tyre_v.fz.max(1.0)),
+                s.loads.tyre_h.fy.abs() / (fy_max.1 * s.loads.tyre_h.fz.max(1.0)),
                 s.loads.tyre_v.slip_angle,
                 s.loads.tyre_h.slip_angle
             );
