@@ -209,3 +209,11 @@ pub fn lean_angle(a_ic: &Matrix3<f64>, n: &Vector3<f64>) -> f64 {
     let e_z = a_ip.transpose() * a_ic.column(2);
     (-e_z.y).atan2(e_z.z)
 }
+
+/// The chassis's lean angle at coordinates `y` relative to road normal
+/// `n` ([`lean_angle`] of the generated `A_IC`), rad.
+pub fn chassis_lean(m: &Model, y: &[f64; N_Y], n: &Vector3<f64>) -> f64 {
+    let mut a = [[0.0; 3]; 3];
+    racebike::f_AIC(m, y, &mut a);
+    lean_angle(&Matrix3::from_fn(|i, j| a[i][j]), n)
+}

@@ -9,6 +9,8 @@
 //! steps per rider command, `EVERY` print spacing in m, `QUIET=1` only the
 //! result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
+use nalgebra::Vector3;
+use runtime::bike::chassis_lean;
 use sim::race::Settings;
 use sim::race::setup::Race;
 
@@ -17,16 +19,6 @@ fn env(k: &str, d: f64) -> f64 {
         .ok()
         .and_then(|x| x.parse().ok())
         .unwrap_or(d)
-}
-
-/// Lean angle of the chassis, rad (positive right).
-fn lean(model: &generated::racebike::Model, s: &runtime::integrate::State) -> f64 {
-    let mut a = [[0.0; 3]; 3];
-    generated::racebike::f_AIC(model, &s.y, &mut a);
-    runtime::bike::lean_angle(
-        &nalgebra::Matrix3::from_fn(|i, j| a[i][j]),
-        &nalgebra::Vector3::z(),
-    )
 }
 
 fn main() {
@@ -93,7 +85,7 @@ fn main() {
                 s.loads.tyre_h.fz,
                 s.loads.tyre_h.slip_x,
                 c.n_line,
-                lean(&model, s.state).to_degrees(),
+                chassis_lean(&model, &s.state.y, &Vector3::z()).to_degrees(),
                 c.inputs.steer_torque,
                 s.loads.tyre_v.fy.abs() / (fy_max.0 * s.loads.tyre_v.fz.max(1.0)),
                 s.loads.tyre_h.fy.abs() / (fy_max.1 * s.loads.tyre_h.fz.max(1.0)),

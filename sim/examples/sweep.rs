@@ -9,10 +9,9 @@
 
 use std::sync::Mutex;
 
-use generated::racebike;
-use nalgebra::{Matrix3, Vector3};
-use runtime::bike::lean_angle;
+use runtime::bike::chassis_lean;
 use sim::race::Settings;
+use sim::race::output::Tally;
 use sim::race::setup::Race;
 
 /// One race's outcome as a table row.
@@ -23,23 +22,21 @@ fn race(track: &str, seed: u64, laps: u32) -> String {
     };
     let plan = race.rider.plan.time;
     let plan_top = race.rider.plan.v.iter().cloned().fold(0.0, f64::max) * 3.6;
-    let (mut top, mut right, mut left) = (0.0f64, 0.0f64, 0.0f64);
     let model = race.bike.model.clone();
+    let mut tally = Tally::default();
     let t0 = std::time::Instant::now();
     let r = race.run(
         laps,
         &Settings::default(),
         &mut |s| {
-            top = top.max(s.state.z[0].hypot(s.state.z[1]) * 3.6);
-            let mut a = [[0.0; 3]; 3];
-            racebike::f_AIC(&model, &s.state.y, &mut a);
-            let lean = lean_angle(&Matrix3::from_fn(|i, j| a[i][j]), &Vector3::z()).to_degrees();
-            right = right.max(lean);
-            left = left.min(lean);
+            let lean = chassis_lean(&model, &s.state.y, &s.loads.contact_h.axes[2]).to_degrees();
+            tally.observe(s, lean);
         },
         &mut |_| {},
     );
     let wall = t0.elapsed().as_secs_f64();
+    let sm = &tally.summary;
+    let (top, left, right) = (sm.top_speed_kmh, sm.lean_left_deg, sm.lean_right_deg);
     match r {
         Ok(f) => {
             let best = f

@@ -10,7 +10,7 @@
 use runtime::bike::Bike;
 use runtime::forces::aero;
 use runtime::forces::driveline::Driveline;
-use runtime::forces::tyre::TyreParams;
+use runtime::forces::tyre::{self, TyreParams};
 use runtime::track::Track;
 
 /// What limits the bike, as point-mass accelerations.
@@ -99,13 +99,9 @@ impl Envelope {
     /// transfer, less its share of the lift): TMsimple (Eqs. 3.50-3.51)
     /// inverted on its rising branch, at most the slip of its peak.
     pub fn drive_slip(&self, f_x: f64, v: f64, a_y: f64) -> f64 {
-        let p = &self.tyre_rear;
         let fz = (self.rear_share * (self.mass * self.g - self.lift(v, a_y)) + f_x * self.transfer)
             .max(1.0);
-        let b = std::f64::consts::PI - (p.fx_inf / p.fx_max).asin();
-        let a = p.fx_max * b / p.dfx;
-        let ratio = (f_x.max(0.0) / (p.fx_max * fz)).min(1.0);
-        -a * (1.0 - ratio.asin() / b).ln()
+        tyre::tmsimple_slip(&self.tyre_rear, f_x, fz)
     }
 
     /// The engine's force at the rear contact at full throttle in the best

@@ -8,7 +8,7 @@ use miette::{IntoDiagnostic, Result, miette};
 
 use runtime::track;
 use sim::race::output::{Logging, record_race};
-use sim::race::setup::Race;
+use sim::race::setup::{Race, RaceLine};
 
 use super::staged::Staged;
 use telemetry::gps::Reference;
@@ -225,19 +225,15 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
     }
     let line = match race_line {
         // The keyword, unless a file of that name is there.
-        Some(p) if p.as_os_str() == "computed" && !p.exists() => {
-            let centre = track::load(track).map_err(|e| miette!("{e}"))?;
-            Some(
-                track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M)
-                    .map_err(|e| miette!("{e}"))?,
-            )
-        }
+        Some(p) if p.as_os_str() == "computed" && !p.exists() => RaceLine::Computed,
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .map_err(|e| miette!("cannot read race line {}: {e}", p.display()))?;
-            Some(track::parse_line(&text, &p.display().to_string()).map_err(|e| miette!("{e}"))?)
+            RaceLine::Given(
+                track::parse_line(&text, &p.display().to_string()).map_err(|e| miette!("{e}"))?,
+            )
         }
-        None => None,
+        None => RaceLine::Shipped,
     };
     let mut race = Race::with_bike_on(track, line, seed, bike).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;

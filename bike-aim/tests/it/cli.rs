@@ -535,7 +535,7 @@ fn identify_checks_a_tolerance_file_at_its_lines() {
 #[test]
 fn simulate_races_the_computed_line_on_request() {
     use runtime::track;
-    use sim::race::setup::Race;
+    use sim::race::setup::{Race, RaceLine};
     let out = std::env::temp_dir().join(format!("bike-aim-computed-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let (ok, stdout, stderr) = bike_aim(
@@ -559,8 +559,8 @@ fn simulate_races_the_computed_line_on_request() {
     let bike = runtime::bike::Bike::default_racebike;
     let centre = track::load("Sepang").unwrap();
     let line = track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M).unwrap();
-    let computed = Race::with_bike_on("Sepang", Some(line), 1, bike()).unwrap();
-    let built_in = Race::with_bike_on("Sepang", None, 1, bike()).unwrap();
+    let computed = Race::with_bike_on("Sepang", RaceLine::Given(line), 1, bike()).unwrap();
+    let built_in = Race::with_bike_on("Sepang", RaceLine::Shipped, 1, bike()).unwrap();
     assert_eq!(planned, computed.rider.plan.time);
     assert!(
         (planned - built_in.rider.plan.time).abs() > 0.05,

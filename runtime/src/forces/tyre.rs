@@ -54,10 +54,23 @@ pub struct TyreParams {
 /// model's parameters at vertical load `fz`.
 pub fn tmsimple(p: &TyreParams, s: f64, fz: f64) -> f64 {
     let k = p.fx_max * fz;
+    let (b, a) = tmsimple_shape(p);
+    k * (b * (1.0 - (-s.abs() / a).exp())).sin() * s.signum()
+}
+
+/// TMsimple's shape factors (B, A) per unit load.
+fn tmsimple_shape(p: &TyreParams) -> (f64, f64) {
     let b = std::f64::consts::PI - (p.fx_inf / p.fx_max).asin();
     // A = K B / dF_x makes the slope at s = 0 equal dF_x (times F_z).
-    let a = p.fx_max * b / p.dfx;
-    k * (b * (1.0 - (-s.abs() / a).exp())).sin() * s.signum()
+    (b, p.fx_max * b / p.dfx)
+}
+
+/// The slip at which [`tmsimple`] gives force `fx >= 0` at load `fz`, on
+/// its rising branch; the slip of the peak for a force at or beyond it.
+pub fn tmsimple_slip(p: &TyreParams, fx: f64, fz: f64) -> f64 {
+    let (b, a) = tmsimple_shape(p);
+    let ratio = (fx.max(0.0) / (p.fx_max * fz)).min(1.0);
+    -a * (1.0 - ratio.asin() / b).ln()
 }
 
 /// Longitudinal and lateral slip (Eqs. 3.43-3.47) with one denominator:

@@ -200,11 +200,16 @@ impl Track {
     }
 
     /// Checks that race line `line` stays inside this track's edges: its
-    /// spline, sampled every [`LINE_SAMPLE_M`], may stray beyond an edge by
-    /// at most `tolerance` metres. Where it strays further, the error is the
-    /// place it strays most, naming the line's nearest point by file and line.
-    pub fn check_inside(&self, line: &Centreline, tolerance: f64) -> Result<(), TrackError> {
-        let spline = Track::new(line)?;
+    /// spline `spline` (`Track::new(line)`), sampled every
+    /// [`LINE_SAMPLE_M`], may stray beyond an edge by at most `tolerance`
+    /// metres. Where it strays further, the error is the place it strays
+    /// most, naming the line's nearest point by file and line.
+    pub fn check_inside(
+        &self,
+        line: &Centreline,
+        spline: &Track,
+        tolerance: f64,
+    ) -> Result<(), TrackError> {
         let mut hint = None;
         let n_samples = (spline.length() / LINE_SAMPLE_M).ceil() as usize;
         // (excess, station on the centre line, side, sample position)

@@ -483,7 +483,7 @@ fn race_lines_outside_their_track_are_refused_naming_the_point() {
     for (name, _) in track::BUILT_IN_LINES {
         let spine = Track::new(&track::load(name).unwrap()).unwrap();
         let line = track::race_line(name).unwrap();
-        let got = spine.check_inside(&line, track::LINE_TOLERANCE_M);
+        let got = spine.check_inside(&line, &Track::new(&line).unwrap(), track::LINE_TOLERANCE_M);
         if name == "Austin" {
             match got {
                 Err(e @ TrackError::LineOutside { side: "left", .. }) => {
@@ -516,7 +516,7 @@ fn race_lines_outside_their_track_are_refused_naming_the_point() {
         }
     }
     line.name = "shifted.csv".into();
-    match spine.check_inside(&line, track::LINE_TOLERANCE_M) {
+    match spine.check_inside(&line, &Track::new(&line).unwrap(), track::LINE_TOLERANCE_M) {
         Err(e @ TrackError::LineOutside { point, .. }) => {
             assert!((399..=421).contains(&point), "{e}");
             assert!(

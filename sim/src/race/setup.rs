@@ -37,6 +37,20 @@ pub enum SetupError {
     Schedule(#[from] crate::schedule::ScheduleError),
 }
 
+/// Which race line the rider follows.
+#[derive(Clone, Debug)]
+pub enum RaceLine {
+    /// The built-in circuit's (where it lies inside the track), else the
+    /// computed one.
+    Shipped,
+    /// This line (a `racelines/` file, [`track::parse_line`]), which must
+    /// lie inside the track.
+    Given(track::Centreline),
+    /// The minimum-curvature line of the circuit's centre line
+    /// ([`track::min_curvature`]).
+    Computed,
+}
+
 /// A race ready to run.
 #[derive(Clone, Debug)]
 pub struct Race {
@@ -97,40 +111,50 @@ impl Race {
     /// trims, regulators and lap plan are made with this bike, as a rider
     /// who knows it.
     pub fn with_bike(name: &str, seed: u64, bike: Bike) -> Result<Race, SetupError> {
-        Self::with_bike_on(name, None, seed, bike)
+        Self::with_bike_on(name, RaceLine::Shipped, seed, bike)
     }
 
-    /// [`Race::with_bike`] on the race line `line` (a `racelines/` file,
-    /// [`track::parse_line`]) when given, in place of the built-in one or,
-    /// for a circuit file without one, the minimum-curvature line computed
-    /// from its centre line ([`track::min_curvature`]). A given line that
-    /// leaves the track is an error ([`Track::check_inside`]); a built-in
-    /// one that does (Austin's) gives way to the computed line.
+    /// [`Race::with_bike`] on the race line `line` chosen as [`RaceLine`]
+    /// says. A given line that leaves the track is an error
+    /// ([`Track::check_inside`]); a built-in one that does (Austin's) gives
+    /// way to the computed line.
     pub fn with_bike_on(
         name: &str,
-        line: Option<track::Centreline>,
+        line: RaceLine,
         seed: u64,
         bike: Bike,
     ) -> Result<Race, SetupError> {
         let centre = track::load(name)?;
         let track = Track::new(&centre)?;
-        let computed = || track::min_curvature::race_line(&centre, track::min_curvature::MARGIN_M);
-        let line = match (line, track::race_line(name)) {
+        let computed = || -> Result<Track, TrackError> {
+            Track::new(&track::min_curvature::race_line(
+                &centre,
+                track::min_curvature::MARGIN_M,
+            )?)
+        };
+        let line = match line {
             // A line the user gave must lie inside the track.
-            (Some(l), _) => {
-                track.check_inside(&l, track::LINE_TOLERANCE_M)?;
-                l
+            RaceLine::Given(l) => {
+                let spline = Track::new(&l)?;
+                track.check_inside(&l, &spline, track::LINE_TOLERANCE_M)?;
+                spline
             }
-            // A shipped line that leaves its track (TUMFTM's Austin, 1.16 m
-            // beyond the edge at Turn 1) gives way to the computed one.
-            (None, Ok(l)) => match track.check_inside(&l, track::LINE_TOLERANCE_M) {
-                Ok(()) => l,
-                Err(_) => computed()?,
+            RaceLine::Computed => computed()?,
+            RaceLine::Shipped => match track::race_line(name) {
+                // A shipped line that leaves its track (TUMFTM's Austin, 1.16 m
+                // beyond the edge at Turn 1) gives way to the computed one.
+                Ok(l) => {
+                    let spline = Track::new(&l)?;
+                    match track.check_inside(&l, &spline, track::LINE_TOLERANCE_M) {
+                        Ok(()) => spline,
+                        Err(_) => computed()?,
+                    }
+                }
+                // A circuit given as a centre line alone: its minimum-curvature
+                // line (the centre line's kinks ask for steps in lean).
+                Err(TrackError::Unknown { .. }) => computed()?,
+                Err(e) => return Err(e.into()),
             },
-            // A circuit given as a centre line alone: its minimum-curvature
-            // line (the centre line's kinks ask for steps in lean).
-            (None, Err(TrackError::Unknown { .. })) => computed()?,
-            (None, Err(e)) => return Err(e.into()),
         };
         // The regulators are designed for the control period the race loop
         // runs the rider at; the grid's reach and density are the rider's.
@@ -143,7 +167,7 @@ impl Race {
             style.schedule_reach,
             settings.step * settings.control_every as f64,
         )?;
-        Self::with(bike, track, Track::new(&line)?, schedule, seed)
+        Self::with(bike, track, line, schedule, seed)
     }
 
     /// A race of `bike` with a prepared schedule.

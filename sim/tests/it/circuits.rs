@@ -10,7 +10,7 @@
 //! rider's tunables were swept on (21 laps, seeds 1-5); seeds 6-10, not
 //! tuned on, finish every circuit too (README, "The rider on every circuit").
 
-use runtime::bike::lean_angle;
+use runtime::bike::chassis_lean;
 use sim::race::output::{Summary, Tally};
 use sim::race::setup::Race;
 use sim::race::{Finished, Settings, Stop};
@@ -24,10 +24,7 @@ pub fn ride(race: &mut Race, laps: u32) -> Result<(Finished, Summary), Stop> {
         laps,
         &Settings::default(),
         &mut |s| {
-            let mut a = [[0.0; 3]; 3];
-            generated::racebike::f_AIC(&m, &s.state.y, &mut a);
-            let a_ic = nalgebra::Matrix3::from_fn(|i, j| a[i][j]);
-            let lean = lean_angle(&a_ic, &s.loads.contact_h.axes[2]).to_degrees();
+            let lean = chassis_lean(&m, &s.state.y, &s.loads.contact_h.axes[2]).to_degrees();
             tally.observe(s, lean);
         },
         &mut |_| {},

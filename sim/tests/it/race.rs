@@ -5,7 +5,7 @@
 //! over the race closes.
 
 use crate::circuits::{assert_energy_balance, ride};
-use sim::race::setup::Race;
+use sim::race::setup::{Race, RaceLine};
 
 #[test]
 fn the_default_21_lap_race_looks_like_a_moto2_race() {
@@ -64,16 +64,19 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
 fn a_given_race_line_is_the_one_the_rider_plans_on() {
     use runtime::track;
     let bike = runtime::bike::Bike::default_racebike;
-    let plan = |line: Option<track::Centreline>| {
+    let plan = |line: RaceLine| {
         Race::with_bike_on("Catalunya", line, 1, bike())
             .expect("race setup")
             .rider
             .plan
             .time
     };
-    let default = plan(None);
-    assert_eq!(plan(Some(track::race_line("Catalunya").unwrap())), default);
-    let centre = plan(Some(track::load("Catalunya").unwrap()));
+    let default = plan(RaceLine::Shipped);
+    assert_eq!(
+        plan(RaceLine::Given(track::race_line("Catalunya").unwrap())),
+        default
+    );
+    let centre = plan(RaceLine::Given(track::load("Catalunya").unwrap()));
     eprintln!("planned lap: race line {default:.2} s, centre line {centre:.2} s");
     assert!(centre > default + 1.0, "{centre} against {default}");
 }
