@@ -6,8 +6,8 @@
 //!
 //! Run: `cargo run --release -p sim --example race_trace -- [TRACK] [LAPS]`
 //! (env: `SEED` the rider's seed, `STEP` integration step in s, `CONTROL`
-//! steps per rider command, `EVERY` print spacing in m, `QUIET=1` only the
-//! result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
+//! steps per rider command, `EVERY` print spacing in m, `DRAWN=1` the
+//! seed's drawn true bike, `QUIET=1` only the result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
 use nalgebra::Vector3;
 use runtime::bike::chassis_lean;
@@ -26,7 +26,16 @@ fn main() {
     let name = a.get(1).cloned().unwrap_or("Sepang".into());
     let laps: u32 = a.get(2).and_then(|x| x.parse().ok()).unwrap_or(1);
     let t0 = std::time::Instant::now();
-    let mut race = Race::new(&name, env("SEED", 1.0) as u64).expect("race setup");
+    let seed = env("SEED", 1.0) as u64;
+    let mut race = if std::env::var("DRAWN").is_ok() {
+        // The race's true bike drawn for the seed, as `simulate --truth drawn`.
+        let tolerances = sim::truth::shipped_tolerances().expect("shipped tolerances");
+        let (team, _) = sim::truth::drawn_bike(&tolerances, seed).expect("a drawn bike");
+        Race::with_bike(&name, seed, team.bike)
+    } else {
+        Race::new(&name, seed)
+    }
+    .expect("race setup");
     println!(
         "setup {:.2?}, plan {:.2} s, plan top speed {:.1} km/h",
         t0.elapsed(),
