@@ -21,6 +21,12 @@ fn main() {
             std::process::exit(1);
         }
     };
+    for w in &spec.warnings {
+        println!(
+            "cargo:warning={}",
+            model_spec::WarningReport::one_line(w, SPEC_LABEL, &src)
+        );
+    }
     let model = codegen::generate(&spec, SPEC_LABEL);
     let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("racebike.rs");
     std::fs::write(&out, model.rust()).expect("write generated code");

@@ -178,8 +178,21 @@ pub enum Aero {
     AppendixB,
 }
 
+/// Loads a spec; its warnings (unused parameters) go to stderr with the
+/// spec's own excerpt, and the job goes on.
 fn load_spec(path: &Path) -> Result<model_spec::Spec> {
-    model_spec::load(path).map_err(miette::Report::new)
+    let spec = model_spec::load(path).map_err(miette::Report::new)?;
+    if !spec.warnings.is_empty() {
+        let label = path.display().to_string();
+        let src = std::fs::read_to_string(path).into_diagnostic()?;
+        for w in &spec.warnings {
+            eprintln!(
+                "{:?}",
+                miette::Report::new(model_spec::WarningReport::new(w, &label, &src))
+            );
+        }
+    }
+    Ok(spec)
 }
 
 /// Runs the CLI.
@@ -274,12 +287,19 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
     let t_all = t0.elapsed();
     println!("bike-aim: model `{}` from {}", model.model_name, label);
     println!(
-        "  {} bodies, y: {} coordinates, z: {} velocities, {} parameters",
+        "  {} bodies, y: {} coordinates, z: {} velocities, {} parameters ({} derived)",
         model.body_ids.len(),
         model.y_names.len(),
         model.z_names.len(),
-        model.params.len()
+        model.params.len(),
+        model.derived.len()
     );
+    for d in &model.derived {
+        println!(
+            "    {} = {} = {:.6} {}",
+            d.name, d.written, d.value, d.si_unit
+        );
+    }
     println!(
         "  derived in {:.1} ms, emitted {} lines of Rust in {:.1} ms more ({} DAG nodes)",
         t_gen.as_secs_f64() * 1e3,

@@ -49,6 +49,39 @@ impl Interpreted {
         }
     }
 
+    /// This model with base parameters set to new SI values (by name), the
+    /// parameter-only table recomputed: derived parameters follow, since the
+    /// programs read base parameters only. Names that are not base
+    /// parameters of the model are returned as the error.
+    pub fn with_base_values(&self, values: &[(&str, f64)]) -> Result<Self, String> {
+        let mut out = self.clone();
+        for (name, v) in values {
+            match out.model.params.iter().any(|p| p.name == *name) {
+                true => {
+                    let i = out
+                        .model
+                        .all_param_names
+                        .iter()
+                        .position(|n| n == name)
+                        .expect("a base parameter is a parameter");
+                    out.params[i] = *v;
+                }
+                false if out.model.derived.iter().any(|d| d.name == *name) => {
+                    return Err(format!(
+                        "`{name}` is derived: set the parameters it is computed from"
+                    ));
+                }
+                false => return Err(format!("no parameter `{name}` in the model")),
+            }
+        }
+        let mut k = vec![Vec::new()];
+        out.model
+            .derive
+            .eval(&[], &out.params, &[], &mut Vec::new(), &mut k);
+        out.k = k.pop().unwrap();
+        Ok(out)
+    }
+
     /// Runs the program `name` on the given inputs; returns its outputs.
     pub fn run(&self, name: &str, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
         let p = &self.model.programs[self.by_name[name]];

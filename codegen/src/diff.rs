@@ -82,6 +82,17 @@ impl Graph {
                     let den = self.mul(two, id);
                     self.div(da, den)
                 }
+                Node::Atan2(a, b) => {
+                    // atan2(a, b)' = (b a' - a b') / (a^2 + b^2)
+                    let (da, db) = (d(&t, a), d(&t, b));
+                    let x = self.mul(b, da);
+                    let y = self.mul(a, db);
+                    let n = self.sub(x, y);
+                    let aa = self.mul(a, a);
+                    let bb = self.mul(b, b);
+                    let den = self.add(aa, bb);
+                    self.div(n, den)
+                }
             };
             if !self.is_zero(tan) {
                 t.insert(id, tan);

@@ -13,6 +13,7 @@ use quote::{format_ident, quote};
 use crate::Generated;
 use crate::expr::Graph;
 use crate::program::{Op, Operand, Program, Shape};
+use model_spec::expr::ParamExpr;
 
 /// Largest number of operations folded into one inlined expression.
 const INLINE_LIMIT: usize = 4;
@@ -85,6 +86,10 @@ impl FnEmitter<'_> {
             Op::Sin => quote!(#a.sin()),
             Op::Cos => quote!(#a.cos()),
             Op::Sqrt => quote!(#a.sqrt()),
+            Op::Atan2 => {
+                let b = b();
+                quote!(#a.atan2(#b))
+            }
         }
     }
 }
@@ -382,6 +387,130 @@ pub fn rust_source(model: &Generated) -> String {
     out
 }
 
+/// `p.name` for a base parameter, `p.name()` for a derived one.
+fn access(model: &Generated, recv: &TokenStream, name: &str) -> TokenStream {
+    let n = format_ident!("{}", name);
+    if model.derived.iter().any(|d| d.name == name) {
+        quote!(#recv.#n())
+    } else {
+        quote!(#recv.#n)
+    }
+}
+
+/// A derived parameter's definition as a Rust expression on `self`, with
+/// parentheses only where precedence needs them. Returns the tokens and
+/// their precedence (1 sums, 2 products, 3 negation, 4 atoms).
+fn derived_expr(model: &Generated, e: &ParamExpr) -> (TokenStream, u8) {
+    use model_spec::expr::{BinOp, Func};
+    let recv = quote!(self);
+    let wrap = |e: &ParamExpr, min: u8| {
+        let (t, p) = derived_expr(model, e);
+        if p < min { quote!((#t)) } else { t }
+    };
+    match e {
+        ParamExpr::Num(v) if *v == std::f64::consts::PI => (quote!(core::f64::consts::PI), 4),
+        ParamExpr::Num(v) => {
+            let l = Literal::f64_suffixed(v.abs());
+            if *v < 0.0 {
+                (quote!(-#l), 3)
+            } else {
+                (quote!(#l), 4)
+            }
+        }
+        ParamExpr::Param(i) => (access(model, &recv, &model.all_param_names[*i]), 4),
+        ParamExpr::Neg(a) => {
+            let a = wrap(a, 3);
+            (quote!(-#a), 3)
+        }
+        ParamExpr::Bin(op, a, b) => {
+            let p = if matches!(op, BinOp::Add | BinOp::Sub) {
+                1
+            } else {
+                2
+            };
+            let l = wrap(a, p);
+            // The right side of - and / binds tighter.
+            let r = wrap(
+                b,
+                if matches!(op, BinOp::Sub | BinOp::Div) {
+                    p + 1
+                } else {
+                    p
+                },
+            );
+            let t = match op {
+                BinOp::Add => quote!(#l + #r),
+                BinOp::Sub => quote!(#l - #r),
+                BinOp::Mul => quote!(#l * #r),
+                BinOp::Div => quote!(#l / #r),
+            };
+            (t, p)
+        }
+        ParamExpr::Powi(a, n) => {
+            let a = wrap(a, 4);
+            let n = Literal::i32_suffixed(*n);
+            (quote!(#a.powi(#n)), 4)
+        }
+        ParamExpr::Call(f, args) => {
+            let a = wrap(&args[0], 4);
+            let t = match f {
+                Func::Sin => quote!(#a.sin()),
+                Func::Cos => quote!(#a.cos()),
+                Func::Tan => quote!(#a.tan()),
+                Func::Asin => quote!(#a.asin()),
+                Func::Acos => quote!(#a.acos()),
+                Func::Atan => quote!(#a.atan()),
+                Func::Atan2 => {
+                    let (b, _) = derived_expr(model, &args[1]);
+                    quote!(#a.atan2(#b))
+                }
+                Func::Sqrt => quote!(#a.sqrt()),
+            };
+            (t, 4)
+        }
+    }
+}
+
+/// The derived parameters as methods of `Params`, and their list.
+fn derived_items(model: &Generated) -> TokenStream {
+    let methods = model.derived.iter().map(|d| {
+        let n = format_ident!("{}", d.name);
+        let doc = format!(
+            " `{}` in the spec ({} in SI), derived: recomputed from the base parameters; {} at the spec's values.",
+            d.written,
+            d.si_unit,
+            d.value
+        );
+        let (body, _) = derived_expr(model, &d.expr);
+        quote! {
+            #[doc = #doc]
+            pub fn #n(&self) -> f64 {
+                #body
+            }
+        }
+    });
+    let names: Vec<&str> = model.derived.iter().map(|d| d.name.as_str()).collect();
+    let calls = model.derived.iter().map(|d| {
+        let n = format_ident!("{}", d.name);
+        quote!(self.#n())
+    });
+    let nd = Literal::usize_unsuffixed(names.len());
+    quote! {
+        #[allow(non_snake_case, clippy::all)]
+        impl Params {
+            #(#methods)*
+
+            /// Derived parameter names, in spec order.
+            pub const DERIVED_NAMES: [&'static str; #nd] = [#(#names),*];
+
+            /// The derived parameters' values, in the order of `DERIVED_NAMES`.
+            pub fn derived(&self) -> [f64; #nd] {
+                [#(#calls),*]
+            }
+        }
+    }
+}
+
 /// The `Params` struct with its defaults and array conversions.
 fn params_items(model: &Generated) -> TokenStream {
     let names: Vec<_> = model
@@ -398,6 +527,7 @@ fn params_items(model: &Generated) -> TokenStream {
     let name_strs: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
     let np = Literal::usize_unsuffixed(model.params.len());
     let idx = (0..model.params.len()).map(Literal::usize_unsuffixed);
+    let derived = derived_items(model);
     quote! {
         /// Model parameters in SI units; `Default` holds the spec's values.
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -426,6 +556,8 @@ fn params_items(model: &Generated) -> TokenStream {
                 Params { #(#names: a[#idx],)* }
             }
         }
+
+        #derived
     }
 }
 
@@ -440,22 +572,28 @@ fn model_items(model: &Generated) -> TokenStream {
     } else {
         quote!(_p)
     };
+    let p = quote!(p);
     let checks = model.checks.iter().map(|c| {
-        let (a, b, msg) = (
-            format_ident!("{}", c.a),
-            format_ident!("{}", c.b),
-            &c.message,
-        );
+        let (a, b, msg) = (access(model, &p, &c.a), access(model, &p, &c.b), &c.message);
         quote! {
-            if p.#a != p.#b { return Err(ParamError { message: #msg }); }
+            if #a != #b { return Err(ParamError { message: #msg }); }
         }
     });
     let positive = model.positive.iter().map(|(n, msg)| {
-        let n = format_ident!("{}", n);
+        let n = access(model, &p, n);
         quote! {
-            if !(p.#n > 0.0f64) { return Err(ParamError { message: #msg }); }
+            if !(#n > 0.0f64) { return Err(ParamError { message: #msg }); }
         }
     });
+    let derived_finite = if model.derived.is_empty() {
+        quote!()
+    } else {
+        quote! {
+            if !p.derived().iter().all(|v| v.is_finite()) {
+                return Err(ParamError { message: "every derived parameter must be finite (a definition is out of its domain)" });
+            }
+        }
+    };
     let finite = quote! {
         if !p.to_array().iter().all(|v| v.is_finite()) {
             return Err(ParamError { message: "every parameter must be finite" });
@@ -491,6 +629,7 @@ fn model_items(model: &Generated) -> TokenStream {
             pub fn new(params: Params) -> Result<Model, ParamError> {
                 let p = &params;
                 #finite
+                #derived_finite
                 #(#positive)*
                 #(#checks)*
                 Ok(Model { k: derive(&params), params })
@@ -528,12 +667,10 @@ fn tables(model: &Generated) -> TokenStream {
         }
         None => quote!(None),
     };
+    let p = quote!(p);
     let value = |v: &crate::Value| match v {
         crate::Value::Const(c) => lit(*c),
-        crate::Value::Param(n) => {
-            let n = format_ident!("{}", n);
-            quote!(p.#n)
-        }
+        crate::Value::Param(n) => access(model, &p, n),
     };
     let uses_params = |vs: &[crate::Value]| {
         if vs.iter().any(|v| matches!(v, crate::Value::Param(_))) {

@@ -22,6 +22,8 @@
 
 use std::collections::HashMap;
 
+use model_spec::expr::{BinOp, Func, ParamExpr};
+
 /// Index of a node in a [`Graph`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Id(u32);
@@ -58,6 +60,8 @@ pub enum Node {
     Cos(Id),
     /// sqrt a
     Sqrt(Id),
+    /// atan2(a, b), the angle of the point (b, a)
+    Atan2(Id, Id),
 }
 
 impl Node {
@@ -65,9 +69,11 @@ impl Node {
     pub fn children(&self) -> impl Iterator<Item = Id> {
         let (a, b) = match *self {
             Node::Const(_) | Node::Var(_) | Node::Param(_) => (None, None),
-            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) => {
-                (Some(a), Some(b))
-            }
+            Node::Add(a, b)
+            | Node::Sub(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Atan2(a, b) => (Some(a), Some(b)),
             Node::Neg(a) | Node::Sin(a) | Node::Cos(a) | Node::Sqrt(a) => (Some(a), None),
         };
         a.into_iter().chain(b)
@@ -88,6 +94,10 @@ pub struct Graph {
     param_only: Vec<bool>,
     var_names: Vec<String>,
     param_names: Vec<String>,
+    /// Per parameter: its definition, when it is derived from others.
+    definitions: Vec<Option<ParamExpr>>,
+    /// Derived parameters already expanded, and their nodes.
+    expanded: HashMap<usize, Id>,
 }
 
 impl Graph {
@@ -95,6 +105,17 @@ impl Graph {
     pub fn new(param_names: Vec<String>) -> Self {
         Graph {
             param_names,
+            ..Default::default()
+        }
+    }
+
+    /// An empty graph whose parameters are those of `params`: a derived
+    /// parameter becomes the graph of its definition in terms of the base
+    /// ones ([`Graph::param`]), so generated code recomputes it.
+    pub fn for_params(params: &[model_spec::Param]) -> Self {
+        Graph {
+            param_names: params.iter().map(|p| p.name.clone()).collect(),
+            definitions: params.iter().map(|p| p.expr.clone()).collect(),
             ..Default::default()
         }
     }
@@ -175,9 +196,91 @@ impl Graph {
         }
     }
 
-    /// The parameter node for parameter index `p`.
+    /// The node of parameter `p`: a parameter node for a base parameter,
+    /// the expanded definition for a derived one.
     pub fn param(&mut self, p: usize) -> Id {
-        self.intern(Node::Param(p as u32))
+        if let Some(&id) = self.expanded.get(&p) {
+            return id;
+        }
+        match self.definitions.get(p).cloned().flatten() {
+            Some(def) => {
+                let id = self.expand(&def);
+                self.expanded.insert(p, id);
+                id
+            }
+            None => self.intern(Node::Param(p as u32)),
+        }
+    }
+
+    /// The graph of a parameter expression. The inverse functions are
+    /// written with `atan2`, the one inverse the graph has (exact identities
+    /// on their domains).
+    fn expand(&mut self, e: &ParamExpr) -> Id {
+        match e {
+            ParamExpr::Num(v) => self.constant(*v),
+            ParamExpr::Param(i) => self.param(*i),
+            ParamExpr::Neg(a) => {
+                let a = self.expand(a);
+                self.neg(a)
+            }
+            ParamExpr::Bin(op, a, b) => {
+                let (a, b) = (self.expand(a), self.expand(b));
+                match op {
+                    BinOp::Add => self.add(a, b),
+                    BinOp::Sub => self.sub(a, b),
+                    BinOp::Mul => self.mul(a, b),
+                    BinOp::Div => self.div(a, b),
+                }
+            }
+            ParamExpr::Powi(a, n) => {
+                let a = self.expand(a);
+                let mut acc = self.one();
+                for _ in 0..n.unsigned_abs() {
+                    acc = self.mul(acc, a);
+                }
+                if *n < 0 {
+                    let one = self.one();
+                    self.div(one, acc)
+                } else {
+                    acc
+                }
+            }
+            ParamExpr::Call(f, args) => {
+                let x = self.expand(&args[0]);
+                // sqrt(1 - x^2), the cosine of asin x.
+                let cofactor = |g: &mut Graph| {
+                    let one = g.one();
+                    let xx = g.mul(x, x);
+                    let d = g.sub(one, xx);
+                    g.sqrt(d)
+                };
+                match f {
+                    Func::Sin => self.sin(x),
+                    Func::Cos => self.cos(x),
+                    Func::Tan => {
+                        let (s, c) = (self.sin(x), self.cos(x));
+                        self.div(s, c)
+                    }
+                    Func::Asin => {
+                        let c = cofactor(self);
+                        self.atan2(x, c)
+                    }
+                    Func::Acos => {
+                        let c = cofactor(self);
+                        self.atan2(c, x)
+                    }
+                    Func::Atan => {
+                        let one = self.one();
+                        self.atan2(x, one)
+                    }
+                    Func::Atan2 => {
+                        let b = self.expand(&args[1]);
+                        self.atan2(x, b)
+                    }
+                    Func::Sqrt => self.sqrt(x),
+                }
+            }
+        }
     }
 
     /// A literal.
@@ -351,6 +454,14 @@ impl Graph {
         self.intern(Node::Sqrt(a))
     }
 
+    /// atan2(a, b)
+    pub fn atan2(&mut self, a: Id, b: Id) -> Id {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
+            return self.constant(x.atan2(y));
+        }
+        self.intern(Node::Atan2(a, b))
+    }
+
     /// Sum of many terms (left fold, zeros dropped).
     pub fn sum(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
         let mut acc = self.zero();
@@ -377,6 +488,7 @@ impl Graph {
                 Node::Sin(a) => v(a).sin(),
                 Node::Cos(a) => v(a).cos(),
                 Node::Sqrt(a) => v(a).sqrt(),
+                Node::Atan2(a, b) => v(a).atan2(v(b)),
             };
         }
         val[id.index()]

@@ -100,6 +100,56 @@ fn axis_index(a: Axis) -> usize {
     }
 }
 
+/// A joint axis in the graph: literal (unit), or set by parameters.
+#[derive(Clone, Copy, Debug)]
+pub enum JointAxis {
+    /// A literal unit vector.
+    Fixed([f64; 3]),
+    /// A unit vector of parameter-only nodes (the spec's direction, normalised).
+    Sym(V3),
+}
+
+impl JointAxis {
+    /// The axis of `joint` (revolute or prismatic).
+    pub fn of(g: &mut Graph, spec: &Spec, joint: &model_spec::Joint) -> JointAxis {
+        match &joint.axis_params {
+            Some(v) => {
+                let v = vec3(g, v);
+                JointAxis::Sym(g.v_normalize(&v))
+            }
+            None => JointAxis::Fixed(spec.joint_axis(joint)),
+        }
+    }
+
+    /// The axis as nodes.
+    pub fn nodes(self, g: &mut Graph) -> V3 {
+        match self {
+            JointAxis::Fixed(a) => g.v_const(a),
+            JointAxis::Sym(v) => v,
+        }
+    }
+
+    /// The rotation by (cos c, sin s) about it.
+    pub fn rotation(self, g: &mut Graph, c: Id, s: Id) -> M3 {
+        match self {
+            JointAxis::Fixed(a) => g.axis_rotation(a, c, s),
+            JointAxis::Sym(v) => g.axis_rotation_sym(v, c, s),
+        }
+    }
+}
+
+/// The product of fixed elementary rotations (a pre-rotation, an inertia frame).
+pub fn rotations(g: &mut Graph, list: &[(Axis, Scalar)]) -> M3 {
+    let mut r = g.m_identity();
+    for (ax, ang) in list {
+        let a = scalar(g, *ang);
+        let (ca, sa) = (g.cos(a), g.sin(a));
+        let e = g.elementary_rotation(axis_index(*ax), ca, sa);
+        r = g.mat_mul(&r, &e);
+    }
+    r
+}
+
 /// Linear combination `sum_j cols[j] z_j`.
 pub fn combine(g: &mut Graph, cols: &[V3], z: &[Id]) -> V3 {
     let mut acc = g.v_zero();
@@ -121,6 +171,10 @@ fn spin_invariant(spec: &Spec, b: usize) -> Option<(usize, Option<(usize, usize)
     let JointKind::Revolute { axis } = j.kind else {
         return None;
     };
+    // An axis or an inertia frame the parameters set: no structural claim.
+    if j.axis_params.is_some() || !spec.bodies[b].inertia_frame.is_empty() {
+        return None;
+    }
     let k = (0..3).find(|&k| axis[k] == 1.0)?;
     if spec.joints.iter().any(|jj| jj.parent == Some(b)) || spec.points.iter().any(|p| p.body == b)
     {
@@ -189,11 +243,17 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
         let c = joint.child;
         let body = &spec.bodies[c];
         let mass = scalar(g, body.mass);
-        let inertia = [
+        let mut inertia = [
             vec3(g, &body.inertia[0]),
             vec3(g, &body.inertia[1]),
             vec3(g, &body.inertia[2]),
         ];
+        if !body.inertia_frame.is_empty() {
+            // Given in rotated axes F: in body axes A T A^T, A = A_BF.
+            let a = rotations(g, &body.inertia_frame);
+            let at = g.mat_mul(&a, &inertia);
+            inertia = g.mat_mul(&at, &transpose(&a));
+        }
         let cog_b = vec3(g, &body.cog);
         let mut bk = match &joint.kind {
             JointKind::Floating { .. } => floating_root(g, oz, nz, zero3, mass, inertia),
@@ -221,13 +281,7 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                     }
                 };
                 // Fixed pre-rotation P (parent axes -> pre-rotated axes).
-                let mut pre = g.m_identity();
-                for (ax, ang) in &joint.pre_rotation {
-                    let a = scalar(g, *ang);
-                    let (ca, sa) = (g.cos(a), g.sin(a));
-                    let r = g.elementary_rotation(axis_index(*ax), ca, sa);
-                    pre = g.mat_mul(&pre, &r);
-                }
+                let pre = rotations(g, &joint.pre_rotation);
                 let origin = vec3(g, &joint.origin);
                 let o_r = g.mat_vec(&parent.a_rb, &origin);
                 let a_rw = g.mat_mul(&parent.a_rb, &pre);
@@ -247,11 +301,12 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                     mass,
                     inertia,
                 };
+                let axis = JointAxis::of(g, spec, joint);
                 match kind {
-                    JointKind::Revolute { axis } => {
-                        revolute_child(g, spec, c, *axis, link, &mut equalities)
+                    JointKind::Revolute { .. } => {
+                        revolute_child(g, spec, c, axis, link, &mut equalities)
                     }
-                    JointKind::Prismatic { axis } => prismatic_child(g, *axis, link),
+                    JointKind::Prismatic { .. } => prismatic_child(g, axis, link),
                     JointKind::Floating { .. } => unreachable!(),
                 }
             }
@@ -338,7 +393,7 @@ fn revolute_child(
     g: &mut Graph,
     spec: &Spec,
     c: usize,
-    axis: [f64; 3],
+    axis: JointAxis,
     link: Link,
     equalities: &mut Vec<(usize, usize, String)>,
 ) -> BodyKin {
@@ -359,11 +414,11 @@ fn revolute_child(
     let body = &spec.bodies[c];
 
     let (cq, sq) = (g.cos(q), g.sin(q));
-    let rot = g.axis_rotation(axis, cq, sq);
+    let rot = axis.rotation(g, cq, sq);
     let rot_t = transpose(&rot);
     let a_rb = g.mat_mul(&a_rw, &rot);
     let r = g.v_add(&parent.r, &o_r);
-    let av = g.v_const(axis);
+    let av = axis.nodes(g);
     let axis_r = g.mat_vec(&a_rw, &av);
     let mut jw_r = parent.jw_r.clone();
     jw_r[oz] = axis_r;
@@ -387,7 +442,10 @@ fn revolute_child(
                     ),
                 ));
             }
-            Spin { col: oz, axis: axis }
+            let JointAxis::Fixed(axis) = axis else {
+                unreachable!("spin_invariant needs a literal axis")
+            };
+            Spin { col: oz, axis }
         });
     let jw_w = if spin.is_some() { jw_w } else { jw_b.clone() };
     BodyKin {
@@ -406,7 +464,7 @@ fn revolute_child(
 }
 
 /// A body sliding along `axis` (in the pre-rotated parent frame).
-fn prismatic_child(g: &mut Graph, axis: [f64; 3], link: Link) -> BodyKin {
+fn prismatic_child(g: &mut Graph, axis: JointAxis, link: Link) -> BodyKin {
     let Link {
         parent,
         pre,
@@ -422,7 +480,7 @@ fn prismatic_child(g: &mut Graph, axis: [f64; 3], link: Link) -> BodyKin {
     } = link;
     let nz = parent.jv.len();
 
-    let av = g.v_const(axis);
+    let av = axis.nodes(g);
     let dir_p = g.mat_vec(&pre, &av);
     let s_dir = g.v_scale(q, &dir_p);
     let lever_p = g.v_add(&origin, &s_dir);

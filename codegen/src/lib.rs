@@ -50,6 +50,22 @@ pub struct ParamInfo {
     pub si_unit: String,
 }
 
+/// A derived parameter: a method of the generated `Params` that computes
+/// it from the base fields.
+#[derive(Clone, Debug)]
+pub struct DerivedInfo {
+    /// Method name.
+    pub name: String,
+    /// Value at the spec's base values (SI).
+    pub value: f64,
+    /// The definition as written in the spec.
+    pub written: String,
+    /// SI unit.
+    pub si_unit: String,
+    /// The definition, its parameters indexed as in the spec.
+    pub expr: model_spec::expr::ParamExpr,
+}
+
 /// `params[a] == params[b]` must hold for the generated code to be valid.
 #[derive(Clone, Debug)]
 pub struct Check {
@@ -100,8 +116,12 @@ pub struct Generated {
     pub programs: Vec<Program>,
     /// The precompute program of the parameter-only constants.
     pub derive: Program,
-    /// Parameters, in spec order.
+    /// Base parameters (the fields of `Params`), in spec order.
     pub params: Vec<ParamInfo>,
+    /// Derived parameters (methods of `Params`), in spec order.
+    pub derived: Vec<DerivedInfo>,
+    /// Every parameter's name, indexed as in the spec.
+    pub all_param_names: Vec<String>,
     /// Parameter equalities the derivation assumes.
     pub checks: Vec<Check>,
     /// Parameters that must be positive (masses), with messages.
@@ -127,7 +147,7 @@ pub struct Generated {
 /// Generates every function of the model described by `spec`; `source`
 /// names the spec in the generated header.
 pub fn generate(spec: &Spec, source: &str) -> Generated {
-    let mut graph = Graph::new(spec.params.iter().map(|p| p.name.clone()).collect());
+    let mut graph = Graph::for_params(&spec.params);
     let builder = model::ModelBuilder::new(&mut graph, spec);
     let defs = builder.definitions(&mut graph);
     let mut hoist = Hoist::default();
@@ -136,9 +156,21 @@ pub fn generate(spec: &Spec, source: &str) -> Generated {
         .map(|d| lower(&graph, d, Some(&mut hoist)))
         .collect();
     let derive = hoist.program(&graph);
-    let params = spec
+    let derived = spec
         .params
         .iter()
+        .filter_map(|p| {
+            Some(DerivedInfo {
+                name: p.name.clone(),
+                value: p.value,
+                written: p.written.clone(),
+                si_unit: p.dim.to_string(),
+                expr: p.expr.clone()?,
+            })
+        })
+        .collect();
+    let params = spec
+        .base_params()
         .map(|p| ParamInfo {
             name: p.name.clone(),
             value: p.value,
@@ -177,6 +209,8 @@ pub fn generate(spec: &Spec, source: &str) -> Generated {
         programs,
         derive,
         params,
+        derived,
+        all_param_names: spec.params.iter().map(|p| p.name.clone()).collect(),
         checks,
         positive,
         y_names: spec.coordinate_names(),

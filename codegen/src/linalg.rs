@@ -146,6 +146,38 @@ impl Graph {
         r
     }
 
+    /// Rotation by angle (cos c, sin s) about the unit axis `a` given as
+    /// nodes (an axis the parameters set): `c I + s [a]x + (1 - c) a a^T`.
+    pub fn axis_rotation_sym(&mut self, a: V3, c: Id, s: Id) -> M3 {
+        let one = self.one();
+        let omc = self.sub(one, c);
+        let zero = self.zero();
+        let skew = [
+            [zero, self.neg(a[2]), a[1]],
+            [a[2], zero, self.neg(a[0])],
+            [self.neg(a[1]), a[0], zero],
+        ];
+        let mut r = self.m_identity();
+        for i in 0..3 {
+            for j in 0..3 {
+                let aa = self.mul(a[i], a[j]);
+                let t1 = self.mul(omc, aa);
+                let diag = if i == j { c } else { zero };
+                let t2 = self.mul(s, skew[i][j]);
+                let d = self.add(diag, t1);
+                r[i][j] = self.add(d, t2);
+            }
+        }
+        r
+    }
+
+    /// `v / |v|`.
+    pub fn v_normalize(&mut self, v: &V3) -> V3 {
+        let vv = self.dot(v, v);
+        let n = self.sqrt(vv);
+        [self.div(v[0], n), self.div(v[1], n), self.div(v[2], n)]
+    }
+
     /// Rotation matrix `A_IC(p)` of a quaternion p = (e0, e1, e2, e3), thesis Eq. 4.3.
     pub fn quaternion_matrix(&mut self, p: [Id; 4]) -> M3 {
         let [e0, e1, e2, e3] = p;

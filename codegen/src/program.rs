@@ -125,6 +125,8 @@ pub enum Op {
     Cos,
     /// sqrt a
     Sqrt,
+    /// atan2(a, b)
+    Atan2,
 }
 
 /// `t{i} = op(args)`, where `i` is the instruction's own index in
@@ -317,6 +319,7 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
                     Node::Sin(a) => (Op::Sin, vec![a]),
                     Node::Cos(a) => (Op::Cos, vec![a]),
                     Node::Sqrt(a) => (Op::Sqrt, vec![a]),
+                    Node::Atan2(a, b) => (Op::Atan2, vec![a, b]),
                     _ => unreachable!(),
                 };
                 match op {
@@ -325,7 +328,7 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
                     Op::Mul => counts.mul += 1,
                     Op::Div => counts.div += 1,
                     Op::Neg => counts.neg += 1,
-                    Op::Sin | Op::Cos | Op::Sqrt => counts.calls += 1,
+                    Op::Sin | Op::Cos | Op::Sqrt | Op::Atan2 => counts.calls += 1,
                 }
                 let dst = instrs.len();
                 instrs.push(Instr {
@@ -407,6 +410,7 @@ impl Program {
                 Op::Sin => a.sin(),
                 Op::Cos => a.cos(),
                 Op::Sqrt => a.sqrt(),
+                Op::Atan2 => a.atan2(read(t, &ins.args[1])),
             };
         }
         for (o, out) in outputs.iter_mut().enumerate() {
@@ -470,6 +474,7 @@ impl Program {
                 Op::Sin => format!("sin({})", name(&i.args[0])),
                 Op::Cos => format!("cos({})", name(&i.args[0])),
                 Op::Sqrt => format!("sqrt({})", name(&i.args[0])),
+                Op::Atan2 => format!("atan2({}, {})", name(&i.args[0]), name(&i.args[1])),
             };
             writeln!(s, "  t{dst} = {rhs}").unwrap();
         }

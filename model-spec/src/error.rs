@@ -179,6 +179,35 @@ pub enum Problem {
         #[label("cannot read this quantity")]
         at: SourceSpan,
     },
+    /// A parameter expression that cannot be read, or whose units disagree.
+    #[error("parameter `{name}`: {message}")]
+    #[diagnostic(code(spec::expression), help("{help}"))]
+    BadExpression {
+        /// The parameter being defined.
+        name: String,
+        /// What is wrong.
+        message: String,
+        /// Where in the expression.
+        #[label("here")]
+        at: SourceSpan,
+        /// What the language offers.
+        help: String,
+    },
+    /// Parameters defined through each other.
+    #[error("parameter `{name}` is defined through itself: {cycle}")]
+    #[diagnostic(
+        code(spec::cycle),
+        help("a derived parameter may use base parameters and other derived ones, but not itself")
+    )]
+    ParamCycle {
+        /// The first parameter of the cycle.
+        name: String,
+        /// The cycle, `a -> b -> a`.
+        cycle: String,
+        /// Its definition.
+        #[label("defined through itself")]
+        at: SourceSpan,
+    },
     /// A parameter used where another dimension is needed.
     #[error("inconsistent unit: `{name}` is in {found} but {role} needs {expected}")]
     #[diagnostic(code(spec::unit))]
@@ -286,5 +315,52 @@ impl Problem {
             .and_then(|mut l| l.next())
             .map(|l| l.offset())
             .unwrap_or(0)
+    }
+}
+
+/// A spec warning with its source, for rendering like the errors.
+#[derive(Debug, Error, Diagnostic)]
+#[error("{message}")]
+#[diagnostic(code(spec::warning), severity(Warning), help("{help}"))]
+pub struct WarningReport {
+    /// What is suspicious.
+    pub message: String,
+    /// What to do.
+    pub help: String,
+    /// The spec text.
+    #[source_code]
+    pub src: NamedSource<String>,
+    /// Where.
+    #[label("here")]
+    pub at: SourceSpan,
+}
+
+impl WarningReport {
+    /// The report of `w` in the file `path` whose text is `src`.
+    pub fn new(w: &crate::spec::Warning, path: &str, src: &str) -> WarningReport {
+        WarningReport {
+            message: w.message.clone(),
+            help: w.help.clone(),
+            src: NamedSource::new(path, src.to_string()),
+            at: (w.span.start, w.span.len()).into(),
+        }
+    }
+
+    /// One line, `path:line:column: message`, for build scripts.
+    pub fn one_line(w: &crate::spec::Warning, path: &str, src: &str) -> String {
+        let before = &src[..w.span.start.min(src.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+        format!("{path}:{line}:{col}: {}", w.message)
+    }
+
+    /// Rendered as plain text with the source excerpt.
+    pub fn render_plain(&self) -> String {
+        let mut out = String::new();
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(100)
+            .render_report(&mut out, self)
+            .expect("writing to a String cannot fail");
+        out
     }
 }

@@ -19,6 +19,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod expr;
 pub mod paramfile;
 mod raw;
 pub mod spec;
@@ -26,8 +27,8 @@ pub mod tolerances;
 pub mod units;
 mod validate;
 
-pub use error::{LoadError, Problem, SpecError};
-pub use spec::{Axis, Body, Joint, JointKind, Param, Point, Scalar, Span, Spec, Tyre};
+pub use error::{LoadError, Problem, SpecError, WarningReport};
+pub use spec::{Axis, Body, Joint, JointKind, Param, Point, Scalar, Span, Spec, Tyre, Warning};
 
 /// Parses and validates spec text; `path` is only used in messages.
 pub fn parse(src: &str, path: &str) -> Result<Spec, Box<SpecError>> {

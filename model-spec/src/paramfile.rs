@@ -311,6 +311,24 @@ impl ParamFile {
         Ok((merged, apart))
     }
 
+    /// An error at entry `p` of this file.
+    pub fn error_at(
+        &self,
+        p: &FileParam,
+        message: impl Into<String>,
+        label: impl Into<String>,
+    ) -> Box<SpecError> {
+        SpecError::new(
+            &self.path,
+            &self.src,
+            vec![Problem::Invalid {
+                message: message.into(),
+                at: (p.span.start, p.span.len()).into(),
+                label: label.into(),
+            }],
+        )
+    }
+
     /// How messages name the file.
     pub fn path(&self) -> &str {
         &self.path

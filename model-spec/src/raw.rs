@@ -45,6 +45,9 @@ pub struct RawBody {
     pub mass: Spanned<RawScalar>,
     pub cog: RawVec,
     pub inertia: Spanned<Vec<RawVec>>,
+    /// Rotations from the body axes to the axes the inertia is given in.
+    #[serde(default)]
+    pub inertia_frame: Vec<Spanned<RawRotation>>,
 }
 
 /// One fixed elementary rotation.
@@ -68,8 +71,10 @@ pub struct RawJoint {
     pub origin: Option<Spanned<String>>,
     #[serde(default)]
     pub pre_rotation: Vec<Spanned<RawRotation>>,
+    /// Numbers, or parameter names (and zeros) for an axis that the
+    /// parameters set.
     #[serde(default)]
-    pub axis: Option<Spanned<Vec<f64>>>,
+    pub axis: Option<RawVec>,
     #[serde(default)]
     pub coordinate: Option<Spanned<String>>,
     #[serde(default)]

@@ -30,6 +30,28 @@ pub struct Param {
     pub dim: Dim,
     /// Where the parameter is defined.
     pub span: Span,
+    /// For a derived parameter, its definition in terms of the others
+    /// (`value` is its value at the spec's base values). Code generation
+    /// expands it, so the generated `Params` keeps only base parameters.
+    pub expr: Option<crate::expr::ParamExpr>,
+}
+
+impl Param {
+    /// True when the parameter is defined by an expression of others.
+    pub fn is_derived(&self) -> bool {
+        self.expr.is_some()
+    }
+}
+
+/// Something in a spec that is allowed but probably a mistake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    /// What is suspicious.
+    pub message: String,
+    /// What to do about it.
+    pub help: String,
+    /// Where.
+    pub span: Span,
 }
 
 /// A scalar entry of a body, point or joint.
@@ -56,8 +78,13 @@ pub struct Body {
     pub mass: Scalar,
     /// CoG position from the body frame origin, body axes, m.
     pub cog: [Scalar; 3],
-    /// Inertia tensor about the CoG, body axes, kg m^2 (symmetric).
+    /// Inertia tensor about the CoG, kg m^2 (symmetric), in the axes of
+    /// `inertia_frame` (the body axes when that is empty).
     pub inertia: [[Scalar; 3]; 3],
+    /// Fixed rotations from the body axes to the axes `inertia` is given
+    /// in, applied in order (as a joint's `pre_rotation`): the tensor in
+    /// body axes is `A T A^T` with `A` their product.
+    pub inertia_frame: Vec<(Axis, Scalar)>,
     /// Where the parameters come from (free text).
     pub source: String,
     /// Where the body is defined.
@@ -120,6 +147,10 @@ pub struct Joint {
     pub origin: [Scalar; 3],
     /// Fixed rotations applied before the joint motion.
     pub pre_rotation: Vec<(Axis, Scalar)>,
+    /// The axis as parameters (a direction, normalised where it is used),
+    /// when the spec gives it so; the kind's `axis` is then its unit value
+    /// at the spec's parameters ([`Spec::joint_axis`] recomputes it).
+    pub axis_params: Option<[Scalar; 3]>,
     /// Name of the generalized coordinate (revolute/prismatic).
     pub coordinate: String,
     /// Name of its rate.
@@ -186,6 +217,8 @@ pub struct Spec {
     pub tyres: Vec<Tyre>,
     /// Joint indices ordered so that every parent comes before its children.
     pub tree_order: Vec<usize>,
+    /// What the spec allows but a user should look at (unused parameters).
+    pub warnings: Vec<Warning>,
 }
 
 impl Spec {
@@ -200,6 +233,60 @@ impl Spec {
     /// SI values of a vector.
     pub fn vec3(&self, v: &[Scalar; 3]) -> [f64; 3] {
         [self.value(v[0]), self.value(v[1]), self.value(v[2])]
+    }
+
+    /// The base parameters (those not derived), in file order: the fields
+    /// of the generated `Params`.
+    pub fn base_params(&self) -> impl Iterator<Item = &Param> {
+        self.params.iter().filter(|p| !p.is_derived())
+    }
+
+    /// Recomputes every derived parameter from the base values now in
+    /// `params` (definitions are evaluated in dependency order).
+    pub fn rederive(&mut self) {
+        for i in self.derive_order() {
+            let e = self.params[i].expr.clone().expect("derived");
+            let v = e.eval(&|k| self.params[k].value);
+            self.params[i].value = v;
+        }
+    }
+
+    /// Derived parameters ordered so that each comes after those it uses.
+    pub fn derive_order(&self) -> Vec<usize> {
+        fn visit(spec: &Spec, i: usize, done: &mut Vec<bool>, out: &mut Vec<usize>) {
+            if done[i] {
+                return;
+            }
+            done[i] = true;
+            if let Some(e) = &spec.params[i].expr {
+                let mut deps = Vec::new();
+                e.params(&mut deps);
+                for d in deps {
+                    visit(spec, d, done, out);
+                }
+                out.push(i);
+            }
+        }
+        let mut done = vec![false; self.params.len()];
+        let mut out = Vec::new();
+        for i in 0..self.params.len() {
+            visit(self, i, &mut done, &mut out);
+        }
+        out
+    }
+
+    /// The unit axis of joint `j` (revolute or prismatic) at the current
+    /// parameter values.
+    pub fn joint_axis(&self, j: &Joint) -> [f64; 3] {
+        match (&j.kind, &j.axis_params) {
+            (_, Some(v)) => {
+                let a = self.vec3(v);
+                let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                [a[0] / n, a[1] / n, a[2] / n]
+            }
+            (JointKind::Revolute { axis } | JointKind::Prismatic { axis }, None) => *axis,
+            (JointKind::Floating { .. }, None) => panic!("a floating joint has no axis"),
+        }
     }
 
     /// Index of the parameter called `name`.

@@ -73,7 +73,8 @@ impl Dim {
         kelvin: 0,
     };
 
-    fn pow(self, n: i8) -> Dim {
+    /// The dimension raised to the power `n`.
+    pub fn pow(self, n: i8) -> Dim {
         Dim {
             kg: self.kg * n,
             m: self.m * n,
@@ -83,7 +84,8 @@ impl Dim {
         }
     }
 
-    fn mul(self, o: Dim) -> Dim {
+    /// The dimension of a product.
+    pub fn mul(self, o: Dim) -> Dim {
         Dim {
             kg: self.kg + o.kg,
             m: self.m + o.m,
@@ -91,6 +93,18 @@ impl Dim {
             rad: self.rad + o.rad,
             kelvin: self.kelvin + o.kelvin,
         }
+    }
+
+    /// The dimension of a square root, if every exponent is even.
+    pub fn sqrt(self) -> Option<Dim> {
+        let e = [self.kg, self.m, self.s, self.rad, self.kelvin];
+        e.iter().all(|x| x % 2 == 0).then_some(Dim {
+            kg: self.kg / 2,
+            m: self.m / 2,
+            s: self.s / 2,
+            rad: self.rad / 2,
+            kelvin: self.kelvin / 2,
+        })
     }
 
     /// A dimension from exponents of kg, m, s and rad.

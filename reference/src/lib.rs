@@ -55,6 +55,19 @@ pub fn quaternion_matrix<T: RealField + Copy>(p: [T; 4]) -> Matrix3<T> {
     )
 }
 
+/// The product of fixed elementary rotations, by nalgebra's axis-angle.
+fn rotations<T: RealField + Copy>(spec: &Spec, list: &[(Axis, model_spec::Scalar)]) -> Matrix3<T> {
+    let mut r = Matrix3::identity();
+    for (ax, ang) in list {
+        let e = Rotation3::from_axis_angle(
+            &Unit::new_unchecked(axis_vec::<T>(*ax)),
+            c(spec.value(*ang)),
+        );
+        r *= e.matrix();
+    }
+    r
+}
+
 /// Composes the joint chain: every body's frame at coordinates `y`.
 pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
     let mut out: Vec<Option<Frame<T>>> = vec![None; spec.bodies.len()];
@@ -68,21 +81,15 @@ pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
                 r: Vector3::zeros(),
             },
         };
-        let mut pre = Matrix3::identity();
-        for (ax, ang) in &j.pre_rotation {
-            let r = Rotation3::from_axis_angle(
-                &Unit::new_unchecked(axis_vec::<T>(*ax)),
-                c(spec.value(*ang)),
-            );
-            pre *= r.matrix();
-        }
+        let pre = rotations::<T>(spec, &j.pre_rotation);
         let origin = parent.r + parent.a * v3::<T>(spec, &j.origin);
         let f = match &j.kind {
             JointKind::Floating { .. } => Frame {
                 a: quaternion_matrix([y[oy + 3], y[oy + 4], y[oy + 5], y[oy + 6]]),
                 r: Vector3::new(y[oy], y[oy + 1], y[oy + 2]),
             },
-            JointKind::Revolute { axis } => {
+            JointKind::Revolute { .. } => {
+                let axis = spec.joint_axis(j);
                 let ax = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
                 let rot = Rotation3::from_axis_angle(&Unit::new_unchecked(ax), y[oy]);
                 Frame {
@@ -90,7 +97,8 @@ pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
                     r: origin,
                 }
             }
-            JointKind::Prismatic { axis } => {
+            JointKind::Prismatic { .. } => {
+                let axis = spec.joint_axis(j);
                 let ax: Vector3<T> = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
                 Frame {
                     a: parent.a * pre,
@@ -190,10 +198,13 @@ pub fn point_velocity(spec: &Spec, y: &[f64], z: &[f64], i: usize) -> Vector3<f6
     point_position(spec, &along_ydot(spec, y, z), i).map(|e| e.eps)
 }
 
-/// Inertia tensor of body b.
+/// Inertia tensor of body b about its CoG, in its body axes (a tensor
+/// given in an inertia frame F is turned by `A_BF`).
 pub fn inertia(spec: &Spec, b: usize) -> Matrix3<f64> {
-    let t = &spec.bodies[b].inertia;
-    Matrix3::from_fn(|i, j| spec.value(t[i][j]))
+    let body = &spec.bodies[b];
+    let t = Matrix3::from_fn(|i, j| spec.value(body.inertia[i][j]));
+    let a = rotations::<f64>(spec, &body.inertia_frame);
+    a * t * a.transpose()
 }
 
 /// Per body, the Jacobians `J_vz` (3 x n_z, inertial axes) and `J_wz`

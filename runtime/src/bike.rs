@@ -102,8 +102,8 @@ impl Bike {
     ) -> Result<Bike, Box<model_spec::SpecError>> {
         let p = model.params();
         Ok(Bike {
-            tyre_h: TyreParams::from_file(f, "H", p.r_cH + p.rho_H)?,
-            tyre_v: TyreParams::from_file(f, "V", p.r_cV + p.rho_V)?,
+            tyre_h: TyreParams::from_file(f, "H", p.r_H())?,
+            tyre_v: TyreParams::from_file(f, "V", p.r_V())?,
             internal: Internal::from_file(f)?,
             aero: AeroCoefficients::Default(DefaultAero::from_file(f)?),
             air: Air {

@@ -65,8 +65,7 @@ pub fn team_bike(over: Option<&ParamFile>) -> Result<TeamBike, TeamError> {
     let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
         .map_err(|e| TeamError::Shipped(e.to_string()))?;
     let dims: Vec<(&str, Dim)> = spec
-        .params
-        .iter()
+        .base_params()
         .map(|p| (p.name.as_str(), p.dim))
         .collect();
     let empty;
@@ -77,6 +76,24 @@ pub fn team_bike(over: Option<&ParamFile>) -> Result<TeamBike, TeamError> {
             &empty
         }
     };
+    // A derived parameter follows its definition; a value for it would be
+    // silently ignored, so it is refused at its place in the file.
+    for p in &over.params {
+        if let Some(d) = spec
+            .params
+            .iter()
+            .find(|d| d.name == p.name && d.is_derived())
+        {
+            return Err(TeamError::File(over.error_at(
+                p,
+                format!(
+                    "`{}` is derived in the spec (`{}`): set the parameters it is computed from",
+                    d.name, d.written
+                ),
+                "derived, cannot be set",
+            )));
+        }
+    }
     let (forces, model_overrides) = shipped.overlay(over, &dims).map_err(TeamError::File)?;
     let mut values = Model::default().params().to_array();
     let mut used = Vec::new();

@@ -6,6 +6,7 @@ mod budget;
 mod cli;
 mod common;
 mod curves;
+mod expressions;
 mod fallbacks;
 mod formats;
 mod gates;

@@ -78,6 +78,12 @@ fn bad_team_files_name_the_entry_and_what_is_wrong() {
         e.contains("m_X") && e.contains("did you mean `rear_shock_ratio`?"),
         "{e}"
     );
+    // A derived parameter follows its definition: a value for it is refused.
+    let e = err("[parameters]\nm_C = \"190 kg\"\nr_H = \"0.33 m\"\n");
+    assert!(
+        e.contains("`r_H` is derived in the spec (`r_cH + rho_H`)") && e.contains("team.toml:3:1"),
+        "{e}"
+    );
     // The generated code's assumption: the wheels are axisymmetric.
     let e = err("[parameters]\nTheta_Vxx = \"0.9 kg m^2\"\n");
     assert!(

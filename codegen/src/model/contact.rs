@@ -14,16 +14,18 @@ impl ModelBuilder<'_> {
         let spec = self.spec;
         let b = t.wheel;
         let bk = &self.kin.bodies[b];
-        let JointKind::Revolute { axis } = spec.joint_of(b).kind else {
+        let joint = spec.joint_of(b);
+        let JointKind::Revolute { .. } = joint.kind else {
             unreachable!("validated")
         };
+        let axis = crate::kinematics::JointAxis::of(g, spec, joint);
         let n: Vec<Id> = ["x", "y", "z"]
             .iter()
             .map(|c| g.new_var(format!("{}_n{c}", t.name)))
             .collect();
         let defl = g.new_var(format!("{}_s", t.name));
         let n3 = [n[0], n[1], n[2]];
-        let av = g.v_const(axis);
+        let av = axis.nodes(g);
         // Spin axis in inertial axes; the body axes' own axis is the joint axis.
         let a_r = g.mat_vec(&bk.a_rb, &av);
         let a_i = g.mat_vec(&self.kin.a_ir, &a_r);

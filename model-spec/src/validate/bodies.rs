@@ -78,12 +78,14 @@ pub(super) fn read<'a>(ctx: &mut Ctx, raw: &'a RawSpec) -> (Vec<Body>, HashMap<&
                 );
             }
         }
+        let inertia_frame = super::joints::rotations(ctx, &rb.inertia_frame);
         bodies.push(Body {
             id,
             name: rb.name.clone(),
             mass,
             cog,
             inertia,
+            inertia_frame,
             source: rb.source.clone(),
             span: b.span(),
         });

@@ -24,6 +24,8 @@ pub(super) struct Ctx {
     pub(super) unreadable: std::collections::HashSet<usize>,
     /// (parameter, role) pairs already reported as inconsistent.
     pub(super) reported_units: std::collections::HashSet<(usize, String)>,
+    /// Parameters a body, point, joint, tyre or the gravity refers to.
+    pub(super) used: std::collections::HashSet<usize>,
 }
 
 impl Ctx {
@@ -34,6 +36,7 @@ impl Ctx {
             param_ix: HashMap::new(),
             unreadable: Default::default(),
             reported_units: Default::default(),
+            used: Default::default(),
         }
     }
 
@@ -65,6 +68,7 @@ impl Ctx {
             }
             RawScalar::Name(name) => match self.param_ix.get(name) {
                 Some(&i) => {
+                    self.used.insert(i);
                     let p = &self.params[i];
                     let fresh = !self.unreadable.contains(&i)
                         && self.reported_units.insert((i, role.to_string()));

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use toml::Spanned;
 
 use crate::error::Problem;
-use crate::raw::{RawJoint, RawSpec};
+use crate::raw::{RawJoint, RawScalar, RawSpec, RawVec};
 use crate::spec::{Axis, Joint, JointKind, Point, Scalar, Span};
 use crate::units::Dim;
 
@@ -61,7 +61,8 @@ pub(super) fn read(
                     .iter()
                     .any(|n| duplicated.contains(n.as_str())),
         );
-        let (kind, coordinate, rate) = kind(ctx, rj, j.span(), parent, &mut coord_names);
+        let (kind, coordinate, rate, axis_params) =
+            kind(ctx, rj, j.span(), parent, &mut coord_names);
         let origin = origin(ctx, rj, parent, points);
         let pre_rotation = pre_rotations(ctx, rj);
         let static_dim = if matches!(kind, JointKind::Prismatic { .. }) {
@@ -80,6 +81,7 @@ pub(super) fn read(
             child,
             origin,
             pre_rotation,
+            axis_params,
             coordinate,
             rate,
             static_value,
@@ -103,23 +105,8 @@ fn kind(
     span: Span,
     parent: Option<usize>,
     coord_names: &mut Vec<(String, Span)>,
-) -> (JointKind, String, String) {
-    let axis = rj.axis.as_ref().map(|a| {
-        let v = a.get_ref();
-        if v.len() != 3 {
-            ctx.invalid("axis needs 3 components", &a.span(), "expected [x, y, z]");
-            return [0.0, 0.0, 1.0];
-        }
-        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        if !(n > 1e-12) {
-            ctx.problems.push(Problem::ZeroAxis {
-                joint: rj.name.get_ref().clone(),
-                at: sp(&a.span()),
-            });
-            return [0.0, 0.0, 1.0];
-        }
-        [v[0] / n, v[1] / n, v[2] / n]
-    });
+) -> (JointKind, String, String, Option<[Scalar; 3]>) {
+    let axis = rj.axis.as_ref().map(|a| joint_axis(ctx, rj, a));
     let kind_text = rj.kind.get_ref().as_str();
     let need = |ctx: &mut Ctx, what: &str| {
         ctx.invalid(
@@ -128,7 +115,7 @@ fn kind(
             format!("`{what}` missing"),
         );
     };
-    let (kind, coordinate, rate) = match kind_text {
+    let (kind, coordinate, rate, axis_params) = match kind_text {
         "floating" => {
             let names = |ctx: &mut Ctx,
                          v: &Option<Spanned<Vec<String>>>,
@@ -170,12 +157,13 @@ fn kind(
                 },
                 String::new(),
                 String::new(),
+                None,
             )
         }
         "revolute" | "prismatic" => {
-            let axis = axis.unwrap_or_else(|| {
+            let (axis, axis_params) = axis.unwrap_or_else(|| {
                 need(ctx, "axis");
-                [0.0, 0.0, 1.0]
+                ([0.0, 0.0, 1.0], None)
             });
             let c = rj
                 .coordinate
@@ -201,7 +189,7 @@ fn kind(
             } else {
                 JointKind::Prismatic { axis }
             };
-            (k, c, r)
+            (k, c, r, axis_params)
         }
         other => {
             ctx.invalid(
@@ -215,10 +203,68 @@ fn kind(
                 },
                 String::new(),
                 String::new(),
+                None,
             )
         }
     };
-    (kind, coordinate, rate)
+    (kind, coordinate, rate, axis_params)
+}
+
+/// A joint axis: literal numbers (normalised here), or parameter names and
+/// zeros, a direction the generated code normalises (so it follows the
+/// parameters). Returns the unit value at the spec's parameters and the
+/// parameters, if any.
+fn joint_axis(ctx: &mut Ctx, rj: &RawJoint, a: &RawVec) -> ([f64; 3], Option<[Scalar; 3]>) {
+    let v = a.get_ref();
+    if v.len() != 3 {
+        ctx.invalid("axis needs 3 components", &a.span(), "expected [x, y, z]");
+        return ([0.0, 0.0, 1.0], None);
+    }
+    let named = v.iter().any(|e| matches!(e.get_ref(), RawScalar::Name(_)));
+    let (value, params) = if named {
+        // The unit of the first named entry; all must agree (a direction in
+        // metres, between two points, is as good as a dimensionless one).
+        let dim = v
+            .iter()
+            .find_map(|e| match e.get_ref() {
+                RawScalar::Name(n) => ctx.param_ix.get(n).map(|&i| ctx.params[i].dim),
+                RawScalar::Number(_) => None,
+            })
+            .unwrap_or(Dim::ONE);
+        let mut s = [Scalar::Zero; 3];
+        for (k, e) in v.iter().enumerate() {
+            match e.get_ref() {
+                RawScalar::Number(x) if *x != 0.0 => ctx.invalid(
+                    format!(
+                        "axis entry {x} beside parameter names: name it in [parameters] too (only 0 may be written bare in an axis of parameters)"
+                    ),
+                    &e.span(),
+                    "number in an axis of parameters",
+                ),
+                _ => s[k] = ctx.scalar(e, dim, "a joint axis"),
+            }
+        }
+        (ctx_vec(ctx, &s), Some(s))
+    } else {
+        let x = |e: &Spanned<RawScalar>| match e.get_ref() {
+            RawScalar::Number(x) => *x,
+            RawScalar::Name(_) => unreachable!("no names"),
+        };
+        ([x(&v[0]), x(&v[1]), x(&v[2])], None)
+    };
+    let n = (value[0] * value[0] + value[1] * value[1] + value[2] * value[2]).sqrt();
+    if !(n > 1e-12) {
+        ctx.problems.push(Problem::ZeroAxis {
+            joint: rj.name.get_ref().clone(),
+            at: sp(&a.span()),
+        });
+        return ([0.0, 0.0, 1.0], None);
+    }
+    ([value[0] / n, value[1] / n, value[2] / n], params)
+}
+
+fn ctx_vec(ctx: &Ctx, s: &[Scalar; 3]) -> [f64; 3] {
+    [ctx.value(s[0]), ctx.value(s[1]), ctx.value(s[2])]
 }
 
 /// The joint's origin: a point of the parent body, or the parent's origin.
@@ -256,8 +302,17 @@ fn origin(ctx: &mut Ctx, rj: &RawJoint, parent: Option<usize>, points: &[Point])
 
 /// The fixed rotations applied before the joint motion.
 fn pre_rotations(ctx: &mut Ctx, rj: &RawJoint) -> Vec<(Axis, Scalar)> {
+    rotations(ctx, &rj.pre_rotation)
+}
+
+/// A list of fixed elementary rotations (a joint's pre-rotation, a body's
+/// inertia frame).
+pub(super) fn rotations(
+    ctx: &mut Ctx,
+    list: &[Spanned<crate::raw::RawRotation>],
+) -> Vec<(Axis, Scalar)> {
     let mut pre_rotation = Vec::new();
-    for r in &rj.pre_rotation {
+    for r in list {
         let rr = r.get_ref();
         let axis = match rr.axis.get_ref().as_str() {
             "x" => Axis::X,

@@ -16,7 +16,7 @@ mod tree;
 
 use crate::error::Problem;
 use crate::raw::RawSpec;
-use crate::spec::Spec;
+use crate::spec::{Spec, Warning};
 use crate::units::Dim;
 
 use ctx::{Ctx, is_ident};
@@ -40,6 +40,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     let tree_order = tree::check(&mut ctx, raw, &bodies, &joints, &unresolved);
     let tyres = points::tyres(&mut ctx, raw, &body_ix, &joints);
 
+    let warnings = unused_params(&ctx);
     if !ctx.problems.is_empty() {
         let mut p = ctx.problems;
         p.sort_by_key(|x| x.offset());
@@ -56,5 +57,37 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         points,
         tyres,
         tree_order,
+        warnings,
     })
+}
+
+/// A warning for each base parameter that nothing uses: no body, point,
+/// joint, tyre or gravity refers to it, directly or through a derived
+/// parameter, so editing it changes nothing. Derived parameters nothing
+/// uses are not warned about: they are results the spec reports (a trail,
+/// a tyre radius the force elements read through the generated `Params`).
+fn unused_params(ctx: &Ctx) -> Vec<Warning> {
+    let mut used = vec![false; ctx.params.len()];
+    let mut stack: Vec<usize> = ctx.used.iter().copied().collect();
+    stack.extend((0..ctx.params.len()).filter(|&i| ctx.params[i].expr.is_some()));
+    while let Some(i) = stack.pop() {
+        if std::mem::replace(&mut used[i], true) {
+            continue;
+        }
+        if let Some(e) = &ctx.params[i].expr {
+            let mut deps = Vec::new();
+            e.params(&mut deps);
+            stack.extend(deps);
+        }
+    }
+    ctx.params
+        .iter()
+        .zip(used)
+        .filter(|(_, u)| !u)
+        .map(|(p, _)| Warning {
+            message: format!("parameter `{}` is not used by the model", p.name),
+            help: "no body, point, joint, tyre, gravity or derived parameter refers to it, so editing it changes nothing; remove it or use it".to_string(),
+            span: p.span.clone(),
+        })
+        .collect()
 }
