@@ -82,6 +82,20 @@ impl Interpreted {
         Ok(out)
     }
 
+    /// Runs the program `name` in the number type `T` (dual numbers for
+    /// exact derivatives); the parameters stay `f64`.
+    pub fn run_in<T: codegen::program::Real>(&self, name: &str, inputs: &[&[T]]) -> Vec<Vec<T>> {
+        let p = &self.model.programs[self.by_name[name]];
+        let mut out = vec![Vec::new(); p.def.outputs.len()];
+        p.eval_in(inputs, &self.params, &self.k, &mut Vec::new(), &mut out);
+        out
+    }
+
+    /// Whether the model has a program called `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.by_name.contains_key(name)
+    }
+
     /// Runs the program `name` on the given inputs; returns its outputs.
     pub fn run(&self, name: &str, inputs: &[&[f64]]) -> Vec<Vec<f64>> {
         let p = &self.model.programs[self.by_name[name]];

@@ -13,3 +13,4 @@ pub mod cli;
 pub mod commands;
 pub mod eval;
 pub mod interpreted;
+pub mod linearise;

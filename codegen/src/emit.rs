@@ -697,6 +697,9 @@ fn tables(model: &Generated) -> TokenStream {
         Literal::usize_unsuffixed(t.m_diagonal.len()),
         Literal::usize_unsuffixed(t.m_rest.len()),
     );
+    let rows = &t.constraint_rows;
+    let nc = Literal::usize_unsuffixed(rows.len());
+    let nh = Literal::usize_unsuffixed(t.n_holonomic);
     quote! {
         /// Index in y of the root's unit quaternion (e0, e1, e2, e3), if the root floats.
         pub const QUATERNION_AT: Option<usize> = #quaternion;
@@ -707,6 +710,12 @@ fn tables(model: &Generated) -> TokenStream {
         pub const M_DIAGONAL: [usize; #nd] = [#(#diag),*];
         /// The other velocities, ascending.
         pub const M_REST: [usize; #nr] = [#(#rest),*];
+        /// Rows of the velocity constraints B z = 0 (`constraint_jacobian`),
+        /// holonomic first; empty for a model without constraints.
+        pub const CONSTRAINT_ROWS: [&str; #nc] = [#(#rows),*];
+        /// How many leading rows of `CONSTRAINT_ROWS` are holonomic
+        /// (`constraint_residual` has one entry per holonomic row).
+        pub const N_HOLONOMIC: usize = #nh;
 
         impl Model {
             /// The spec's static pose (each joint at its `static` value, the

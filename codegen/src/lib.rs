@@ -105,6 +105,10 @@ pub struct Tables {
     pub m_diagonal: Vec<usize>,
     /// The other velocities, ascending.
     pub m_rest: Vec<usize>,
+    /// Velocity-constraint rows (holonomic first), e.g. `rear.z`.
+    pub constraint_rows: Vec<String>,
+    /// How many of them are holonomic.
+    pub n_holonomic: usize,
 }
 
 /// A generated model.
@@ -257,7 +261,10 @@ fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
         }
     }
     let m_rest = (0..nz).filter(|i| !m_diagonal.contains(i)).collect();
+    let (constraint_rows, n_holonomic) = model::constraint_rows(spec);
     Tables {
+        constraint_rows,
+        n_holonomic,
         quaternion_at,
         tyre_names: spec.tyres.iter().map(|t| t.name.clone()).collect(),
         static_pose,

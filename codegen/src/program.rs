@@ -129,6 +129,46 @@ pub enum Op {
     Atan2,
 }
 
+/// A number type the interpreter runs in: `f64`, or a dual number
+/// (implemented by the caller) for exact derivatives.
+pub trait Real:
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+{
+    /// A constant.
+    fn from_f64(v: f64) -> Self;
+    /// sin
+    fn sin(self) -> Self;
+    /// cos
+    fn cos(self) -> Self;
+    /// sqrt
+    fn sqrt(self) -> Self;
+    /// atan2(self, x)
+    fn atan2(self, x: Self) -> Self;
+}
+
+impl Real for f64 {
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    fn sin(self) -> Self {
+        f64::sin(self)
+    }
+    fn cos(self) -> Self {
+        f64::cos(self)
+    }
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    fn atan2(self, x: Self) -> Self {
+        f64::atan2(self, x)
+    }
+}
+
 /// `t{i} = op(args)`, where `i` is the instruction's own index in
 /// [`Program::instrs`] (every instruction writes a fresh temporary).
 #[derive(Clone, Debug, PartialEq)]
@@ -389,14 +429,28 @@ impl Program {
         temps: &mut Vec<f64>,
         outputs: &mut [Vec<f64>],
     ) {
+        self.eval_in(inputs, params, k, temps, outputs)
+    }
+
+    /// [`Program::eval`] in any [`Real`] number type: dual numbers give
+    /// the exact derivatives of the generated functions (forward mode).
+    /// Parameters and the parameter-only table stay `f64`.
+    pub fn eval_in<T: Real>(
+        &self,
+        inputs: &[&[T]],
+        params: &[f64],
+        k: &[f64],
+        temps: &mut Vec<T>,
+        outputs: &mut [Vec<T>],
+    ) {
         // The caller's scratch: allocated once, reused on every call.
-        temps.resize(self.n_temps, 0.0);
+        temps.resize(self.n_temps, T::from_f64(0.0));
         let t = temps.as_mut_slice();
-        let read = |t: &[f64], o: &Operand| match *o {
-            Operand::Const(c) => c,
+        let read = |t: &[T], o: &Operand| match *o {
+            Operand::Const(c) => T::from_f64(c),
             Operand::Input(a, i) => inputs[a][i],
-            Operand::Param(p) => params[p as usize],
-            Operand::Hoisted(h) => k[h],
+            Operand::Param(p) => T::from_f64(params[p as usize]),
+            Operand::Hoisted(h) => T::from_f64(k[h]),
             Operand::Temp(x) => t[x],
         };
         for (dst, ins) in self.instrs.iter().enumerate() {
@@ -415,7 +469,7 @@ impl Program {
         }
         for (o, out) in outputs.iter_mut().enumerate() {
             out.clear();
-            out.resize(self.def.outputs[o].shape.len(), 0.0);
+            out.resize(self.def.outputs[o].shape.len(), T::from_f64(0.0));
         }
         for s in &self.stores {
             outputs[s.output][s.index] = read(t, &s.src);

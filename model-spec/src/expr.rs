@@ -468,8 +468,8 @@ impl Parsed {
                     // An angle plus a number (`pi/2 - lambda`) is an angle.
                     BinOp::Add | BinOp::Sub if da.rad == 0 => db,
                     BinOp::Add | BinOp::Sub => da,
-                    BinOp::Mul => da.mul(db),
-                    BinOp::Div => da.mul(db.pow(-1)),
+                    BinOp::Mul => da.times(db),
+                    BinOp::Div => da.times(db.pow(-1)),
                 };
                 (ParamExpr::Bin(*op, Box::new(a), Box::new(b)), d)
             }

@@ -28,7 +28,10 @@ pub mod units;
 mod validate;
 
 pub use error::{LoadError, Problem, SpecError, WarningReport};
-pub use spec::{Axis, Body, Joint, JointKind, Param, Point, Scalar, Span, Spec, Tyre, Warning};
+pub use spec::{
+    Axis, Body, Constraint, ConstraintKind, Joint, JointKind, Param, Point, Scalar, Span, Spec,
+    Tyre, Warning,
+};
 
 /// Parses and validates spec text; `path` is only used in messages.
 pub fn parse(src: &str, path: &str) -> Result<Spec, Box<SpecError>> {

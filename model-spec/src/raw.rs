@@ -112,6 +112,23 @@ pub struct RawTyre {
     pub doc: String,
 }
 
+/// `[[constraint]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConstraint {
+    pub name: Spanned<String>,
+    #[serde(rename = "type")]
+    pub kind: Spanned<String>,
+    /// The tyre of a `contact` or `rolling` constraint.
+    #[serde(default)]
+    pub tyre: Option<Spanned<String>>,
+    /// The two points of a `coincident` constraint.
+    #[serde(default)]
+    pub points: Option<Spanned<Vec<String>>>,
+    #[serde(default)]
+    pub doc: String,
+}
+
 /// The whole file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -127,4 +144,6 @@ pub struct RawSpec {
     pub points: Vec<Spanned<RawPoint>>,
     #[serde(default, rename = "tyre")]
     pub tyres: Vec<Spanned<RawTyre>>,
+    #[serde(default, rename = "constraint")]
+    pub constraints: Vec<Spanned<RawConstraint>>,
 }

@@ -196,6 +196,64 @@ pub struct Tyre {
     pub span: Span,
 }
 
+/// What a constraint holds. The ground is the plane z = 0 of the inertial
+/// frame (normal +z).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintKind {
+    /// The tyre (index into [`Spec::tyres`]) touches the ground: its lowest
+    /// point has height 0 (one holonomic constraint); it may slip.
+    Contact {
+        /// Tyre index.
+        tyre: usize,
+    },
+    /// The tyre touches the ground and rolls without slipping: the height
+    /// constraint and the two horizontal components of the velocity of the
+    /// wheel's material point at the contact (nonholonomic).
+    Rolling {
+        /// Tyre index.
+        tyre: usize,
+    },
+    /// Two named points coincide (a loop closure): three holonomic
+    /// constraints.
+    Coincident {
+        /// First point (index into [`Spec::points`]).
+        a: usize,
+        /// Second point.
+        b: usize,
+    },
+}
+
+/// A constraint on the tree's motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    /// Name.
+    pub name: String,
+    /// What it holds.
+    pub kind: ConstraintKind,
+    /// Free text.
+    pub doc: String,
+    /// Where it is defined.
+    pub span: Span,
+}
+
+impl Constraint {
+    /// Number of holonomic constraints (position level).
+    pub fn n_holonomic(&self) -> usize {
+        match self.kind {
+            ConstraintKind::Contact { .. } | ConstraintKind::Rolling { .. } => 1,
+            ConstraintKind::Coincident { .. } => 3,
+        }
+    }
+
+    /// Number of nonholonomic constraints (velocity level only).
+    pub fn n_nonholonomic(&self) -> usize {
+        match self.kind {
+            ConstraintKind::Rolling { .. } => 2,
+            _ => 0,
+        }
+    }
+}
+
 /// A validated model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spec {
@@ -215,6 +273,8 @@ pub struct Spec {
     pub points: Vec<Point>,
     /// Tyres.
     pub tyres: Vec<Tyre>,
+    /// Constraints, in file order.
+    pub constraints: Vec<Constraint>,
     /// Joint indices ordered so that every parent comes before its children.
     pub tree_order: Vec<usize>,
     /// What the spec allows but a user should look at (unused parameters).

@@ -85,7 +85,7 @@ impl Dim {
     }
 
     /// The dimension of a product.
-    pub fn mul(self, o: Dim) -> Dim {
+    pub fn times(self, o: Dim) -> Dim {
         Dim {
             kg: self.kg + o.kg,
             m: self.m + o.m,
@@ -255,7 +255,7 @@ pub fn parse_unit(text: &str) -> Result<(f64, Dim), UnitError> {
             let (s, d) = unit_symbol(sym).ok_or_else(|| UnitError::UnknownUnit(sym.to_string()))?;
             let e = exp * sign;
             scale *= s.powi(e as i32);
-            dim = dim.mul(d.pow(e));
+            dim = dim.times(d.pow(e));
         }
     }
     Ok((scale, dim))

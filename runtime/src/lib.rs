@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod bike;
+pub mod constrained;
 pub mod evaluator;
 pub mod forces;
 pub mod geometry;

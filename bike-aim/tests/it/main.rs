@@ -17,3 +17,4 @@ mod race;
 mod rates;
 mod reconstruct;
 mod report;
+mod whipple;

@@ -7,10 +7,35 @@ use model_spec::JointKind;
 use super::{ModelBuilder, matrix, vector};
 use crate::expr::{Graph, Id};
 use crate::kinematics::{scalar, vec3};
+use crate::linalg::V3;
 use crate::program::{FnDef, Input};
 
+/// The undeformed contact of a tyre and the kinematics around it.
+pub(super) struct ContactKin {
+    /// Wheel centre, inertial axes.
+    pub w: V3,
+    /// Wheel-centre velocity.
+    pub vw: V3,
+    /// Wheel angular velocity, inertial axes.
+    pub om: V3,
+    /// Spin axis, inertial axes.
+    pub a_i: V3,
+    /// Centre of the tread's cross-section circle below the wheel centre.
+    pub crown: V3,
+    /// Crown radius.
+    pub rho: Id,
+    /// Undeformed contact point.
+    pub contact0: V3,
+    /// Velocity of the wheel's material point at `contact0`.
+    pub v0: V3,
+}
+
 impl ModelBuilder<'_> {
-    pub(super) fn tyre(&self, g: &mut Graph, t: &model_spec::Tyre) -> Vec<FnDef> {
+    /// The undeformed contact of tyre `t` for the road normal `n3`
+    /// (inertial axes) on the toroidal tyre (MODEL.md): from the wheel
+    /// centre `r_c` in the wheel plane towards the road, then `rho` along
+    /// the normal.
+    pub(super) fn contact_kin(&self, g: &mut Graph, t: &model_spec::Tyre, n3: V3) -> ContactKin {
         let spec = self.spec;
         let b = t.wheel;
         let bk = &self.kin.bodies[b];
@@ -19,12 +44,6 @@ impl ModelBuilder<'_> {
             unreachable!("validated")
         };
         let axis = crate::kinematics::JointAxis::of(g, spec, joint);
-        let n: Vec<Id> = ["x", "y", "z"]
-            .iter()
-            .map(|c| g.new_var(format!("{}_n{c}", t.name)))
-            .collect();
-        let defl = g.new_var(format!("{}_s", t.name));
-        let n3 = [n[0], n[1], n[2]];
         let av = axis.nodes(g);
         // Spin axis in inertial axes; the body axes' own axis is the joint axis.
         let a_r = g.mat_vec(&bk.a_rb, &av);
@@ -42,15 +61,42 @@ impl ModelBuilder<'_> {
         let rho = scalar(g, t.crown_radius);
         let rcd = g.v_scale(rc, &d);
         let crown = g.v_sub(&w, &rcd);
-        let rr = g.sub(rho, defl);
-        let rn = g.v_scale(rr, &n3);
-        let contact = g.v_sub(&crown, &rn);
+        let rn0 = g.v_scale(rho, &n3);
+        let contact0 = g.v_sub(&crown, &rn0);
         // Velocity as a material point of the wheel: v_W + omega x (P - W).
         let vw = self.kin.point_velocity(g, b, &zero3);
         let om = self.kin.omega_inertial(g, b);
-        let lever = g.v_sub(&contact, &w);
-        let x = g.cross(&om, &lever);
-        let v = g.v_add(&vw, &x);
+        let lever0 = g.v_sub(&contact0, &w);
+        let x0 = g.cross(&om, &lever0);
+        let v0 = g.v_add(&vw, &x0);
+        ContactKin {
+            w,
+            vw,
+            om,
+            a_i,
+            crown,
+            rho,
+            contact0,
+            v0,
+        }
+    }
+
+    pub(super) fn tyre(&self, g: &mut Graph, t: &model_spec::Tyre) -> Vec<FnDef> {
+        let spec = self.spec;
+        let b = t.wheel;
+        let n: Vec<Id> = ["x", "y", "z"]
+            .iter()
+            .map(|c| g.new_var(format!("{}_n{c}", t.name)))
+            .collect();
+        let defl = g.new_var(format!("{}_s", t.name));
+        let n3 = [n[0], n[1], n[2]];
+        let k = self.contact_kin(g, t, n3);
+        let rr = g.sub(k.rho, defl);
+        let rn = g.v_scale(rr, &n3);
+        let contact = g.v_sub(&k.crown, &rn);
+        let lever = g.v_sub(&contact, &k.w);
+        let x = g.cross(&k.om, &lever);
+        let v = g.v_add(&k.vw, &x);
         let jac = g.jacobian(&v, &self.kin.z);
         let (y, z) = (&self.y_in, &self.z_in);
         let n_in = Input {
@@ -68,13 +114,8 @@ impl ModelBuilder<'_> {
         // velocity and Jacobian, the wheel's inertial angular velocity and
         // its Jacobian, the centre velocity and the axle. The deflected
         // contact is r0 + s n, its velocity v0 + omega x (s n).
-        let rn0 = g.v_scale(rho, &n3);
-        let contact0 = g.v_sub(&crown, &rn0);
-        let lever0 = g.v_sub(&contact0, &w);
-        let x0 = g.cross(&om, &lever0);
-        let v0 = g.v_add(&vw, &x0);
-        let jac0 = g.jacobian(&v0, &self.kin.z);
-        let jom = g.jacobian(&om, &self.kin.z);
+        let jac0 = g.jacobian(&k.v0, &self.kin.z);
+        let jom = g.jacobian(&k.om, &self.kin.z);
         let name = &t.name;
         let wid = &spec.bodies[b].id;
         let fused = self.def(
@@ -85,13 +126,13 @@ impl ModelBuilder<'_> {
             "Sec. 3.4.1, 4.4 (MODEL.md tyre contact geometry), Eqs. 3.11, 4.26",
             vec![y.clone(), z.clone(), n_in.clone()],
             vec![
-                vector("r0", "undeformed contact point, inertial axes, m", contact0.to_vec()),
-                vector("v0", "material velocity at r0, inertial axes, m/s", v0.to_vec()),
+                vector("r0", "undeformed contact point, inertial axes, m", k.contact0.to_vec()),
+                vector("v0", "material velocity at r0, inertial axes, m/s", k.v0.to_vec()),
                 matrix("J0", "dv0/dz, inertial axes", jac0),
-                vector("omega", "wheel angular velocity, inertial axes, rad/s", om.to_vec()),
+                vector("omega", "wheel angular velocity, inertial axes, rad/s", k.om.to_vec()),
                 matrix("J_w", "domega/dz, inertial axes", jom),
-                vector("v_c", "wheel-centre velocity, inertial axes, m/s", vw.to_vec()),
-                vector("axle", "spin axis of the wheel, inertial axes", a_i.to_vec()),
+                vector("v_c", "wheel-centre velocity, inertial axes, m/s", k.vw.to_vec()),
+                vector("axle", "spin axis of the wheel, inertial axes", k.a_i.to_vec()),
             ],
         );
         vec![

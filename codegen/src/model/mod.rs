@@ -21,7 +21,9 @@
 //!
 //! [`Spin`]: crate::kinematics::Spin
 
+mod constraints;
 mod contact;
+pub use constraints::constraint_rows;
 mod dynamics;
 
 use model_spec::{JointKind, Spec};
@@ -163,6 +165,7 @@ impl<'a> ModelBuilder<'a> {
         self.body_definitions(g, &mut defs);
         self.dynamics_definitions(g, &mut defs);
         self.point_definitions(g, &mut defs);
+        self.constraint_definitions(g, &mut defs);
         defs
     }
 

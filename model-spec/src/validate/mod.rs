@@ -7,6 +7,7 @@
 //! holds what they share.
 
 mod bodies;
+mod constraints;
 mod ctx;
 pub(crate) use ctx::closest;
 mod joints;
@@ -39,6 +40,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     let (joints, unresolved) = joints::read(&mut ctx, raw, &body_ix, &points);
     let tree_order = tree::check(&mut ctx, raw, &bodies, &joints, &unresolved);
     let tyres = points::tyres(&mut ctx, raw, &body_ix, &joints);
+    let constraints = constraints::read(&mut ctx, raw, &points, &tyres);
 
     let warnings = unused_params(&ctx);
     if !ctx.problems.is_empty() {
@@ -56,6 +58,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         joints,
         points,
         tyres,
+        constraints,
         tree_order,
         warnings,
     })

@@ -4,6 +4,7 @@
 
 mod aero;
 mod common;
+mod constrained;
 mod driveline;
 mod equations;
 mod free_flight;

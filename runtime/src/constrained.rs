@@ -1,0 +1,261 @@
+//! Constrained dynamics of a model whose spec declares constraints (tyres
+//! that touch the ground or roll on it, loop closures): the accelerations
+//! and constraint forces of
+//!
+//! ```text
+//! M(y) zdot = q(y, z) + B(y)^T lambda,    B(y) zdot + b(y, z) = 0,
+//! ```
+//!
+//! (`B` the generated `constraint_jacobian`, `b` its velocity term
+//! `constraint_bias`), by the Schur complement of the KKT system on the
+//! Cholesky factor of M; and a fixed-step RK4 whose drift is removed after
+//! each step by projection: the positions back onto `phi(y) = 0` (Gauss-
+//! Newton along the velocity directions), the velocities onto `B z = 0` in
+//! the metric of M (the kinetic energy's own), the quaternion onto the unit
+//! sphere. `lambda` are the constraint forces: for a rolling tyre the force
+//! of the ground on the wheel at its contact, inertial axes, N.
+//!
+//! Sizes are const generics, so the compiled models run without allocation
+//! (`ConstrainedModel`, implemented for the Whipple benchmark bicycle in
+//! [`whipple`]).
+
+use nalgebra::{SMatrix, SVector};
+
+/// A model with constraints: `NY` coordinates, `NZ` velocities, `NC`
+/// velocity-constraint rows of which the first `NH` are holonomic.
+pub trait ConstrainedModel<const NY: usize, const NZ: usize, const NC: usize, const NH: usize> {
+    /// Index in y of the root quaternion, if the root floats.
+    fn quaternion_at(&self) -> Option<usize>;
+    /// M(y), all of it, and q = q_app + q_gyro + q_grav.
+    fn dynamics(&self, y: &[f64; NY], z: &[f64; NZ], m: &mut [[f64; NZ]; NZ], q: &mut [f64; NZ]);
+    /// ydot(y, z), linear in z.
+    fn ydot(&self, y: &[f64; NY], z: &[f64; NZ], out: &mut [f64; NY]);
+    /// The holonomic residuals phi(y).
+    fn residual(&self, y: &[f64; NY], out: &mut [f64; NH]);
+    /// B(y).
+    fn jacobian(&self, y: &[f64; NY], out: &mut [[f64; NZ]; NC]);
+    /// b(y, z) = (dB/dt) z.
+    fn bias(&self, y: &[f64; NY], z: &[f64; NZ], out: &mut [f64; NC]);
+
+    /// The right-hand side at a state: ydot, zdot and the constraint forces;
+    /// `q_extra` is added to the active forces (a steer torque, a push).
+    fn derivatives(
+        &self,
+        s: &State<NY, NZ>,
+        q_extra: &[f64; NZ],
+    ) -> Result<([f64; NY], [f64; NZ], [f64; NC]), ConstraintError> {
+        let mut m = [[0.0; NZ]; NZ];
+        let mut q = [0.0; NZ];
+        self.dynamics(&s.y, &s.z, &mut m, &mut q);
+        for (qi, e) in q.iter_mut().zip(q_extra) {
+            *qi += e;
+        }
+        let mut b = [[0.0; NZ]; NC];
+        let mut bias = [0.0; NC];
+        self.jacobian(&s.y, &mut b);
+        self.bias(&s.y, &s.z, &mut bias);
+        let (zd, lambda) =
+            accelerations(&mat(&m), &SVector::from(q), &mat(&b), &SVector::from(bias))?;
+        let mut yd = [0.0; NY];
+        self.ydot(&s.y, &s.z, &mut yd);
+        Ok((yd, zd.into(), lambda.into()))
+    }
+
+    /// Moves `s` back onto the constraints: the positions onto `phi = 0` (two
+    /// Gauss-Newton steps along `ydot(y, du)`, `du` the least-norm velocity
+    /// correction of the holonomic rows), the quaternion onto |p| = 1, the
+    /// velocities onto `B z = 0` in the metric of M.
+    fn project(&self, s: &mut State<NY, NZ>) -> Result<(), ConstraintError> {
+        let mut b = [[0.0; NZ]; NC];
+        for _ in 0..2 {
+            let mut phi = [0.0; NH];
+            self.residual(&s.y, &mut phi);
+            if NH == 0 || phi.iter().all(|p| p.abs() < 1e-14) {
+                break;
+            }
+            self.jacobian(&s.y, &mut b);
+            let bh = SMatrix::<f64, NH, NZ>::from_fn(|i, j| b[i][j]);
+            let s_h = bh * bh.transpose();
+            let w = s_h
+                .cholesky()
+                .ok_or(ConstraintError::Dependent)?
+                .solve(&SVector::from(phi));
+            let du: [f64; NZ] = (-(bh.transpose() * w)).into();
+            let mut dy = [0.0; NY];
+            self.ydot(&s.y, &du, &mut dy);
+            for (y, d) in s.y.iter_mut().zip(dy) {
+                *y += d;
+            }
+            normalise_quaternion(self.quaternion_at(), &mut s.y);
+        }
+        normalise_quaternion(self.quaternion_at(), &mut s.y);
+        let mut m = [[0.0; NZ]; NZ];
+        let mut q = [0.0; NZ];
+        self.dynamics(&s.y, &s.z, &mut m, &mut q);
+        self.jacobian(&s.y, &mut b);
+        let b = mat(&b);
+        let schur = Schur::new(&mat(&m), &b)?;
+        let z = SVector::from(s.z);
+        let mu = schur.s.solve(&(b * z));
+        s.z = (z - schur.minv_bt * mu).into();
+        Ok(())
+    }
+
+    /// One classical RK4 step of length `h` with the extra force held, then
+    /// the projection; returns the constraint forces at the step's start.
+    fn step(
+        &self,
+        s: &mut State<NY, NZ>,
+        h: f64,
+        q_extra: &[f64; NZ],
+    ) -> Result<[f64; NC], ConstraintError> {
+        let at = |s0: &State<NY, NZ>, k: &([f64; NY], [f64; NZ]), f: f64| {
+            let mut out = *s0;
+            for i in 0..NY {
+                out.y[i] += f * k.0[i];
+            }
+            for i in 0..NZ {
+                out.z[i] += f * k.1[i];
+            }
+            out
+        };
+        let (y1, z1, lambda) = self.derivatives(s, q_extra)?;
+        let k1 = (y1, z1);
+        let (y2, z2, _) = self.derivatives(&at(s, &k1, h / 2.0), q_extra)?;
+        let k2 = (y2, z2);
+        let (y3, z3, _) = self.derivatives(&at(s, &k2, h / 2.0), q_extra)?;
+        let k3 = (y3, z3);
+        let (y4, z4, _) = self.derivatives(&at(s, &k3, h), q_extra)?;
+        for i in 0..NY {
+            s.y[i] += h / 6.0 * (k1.0[i] + 2.0 * k2.0[i] + 2.0 * k3.0[i] + y4[i]);
+        }
+        for i in 0..NZ {
+            s.z[i] += h / 6.0 * (k1.1[i] + 2.0 * k2.1[i] + 2.0 * k3.1[i] + z4[i]);
+        }
+        self.project(s)?;
+        if !s.y.iter().chain(&s.z).all(|v| v.is_finite()) {
+            return Err(ConstraintError::NonFinite);
+        }
+        Ok(lambda)
+    }
+}
+
+/// Why the constrained accelerations cannot be had.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ConstraintError {
+    /// M is not positive definite.
+    #[error("mass matrix not positive definite")]
+    MassMatrix,
+    /// The constraints are dependent here (B M^-1 B^T singular): e.g. a
+    /// wheel lying flat.
+    #[error("constraints are dependent at this state (B M^-1 B^T singular)")]
+    Dependent,
+    /// The state became NaN or infinite.
+    #[error("non-finite state")]
+    NonFinite,
+}
+
+fn mat<const R: usize, const C: usize>(a: &[[f64; C]; R]) -> SMatrix<f64, R, C> {
+    SMatrix::from_fn(|i, j| a[i][j])
+}
+
+/// The accelerations and constraint forces for M, q (all active forces),
+/// B and b: `zdot = M^-1 (q + B^T lambda)` with
+/// `(B M^-1 B^T) lambda = -b - B M^-1 q`.
+pub fn accelerations<const NZ: usize, const NC: usize>(
+    m: &SMatrix<f64, NZ, NZ>,
+    q: &SVector<f64, NZ>,
+    b: &SMatrix<f64, NC, NZ>,
+    bias: &SVector<f64, NC>,
+) -> Result<(SVector<f64, NZ>, SVector<f64, NC>), ConstraintError> {
+    let schur = Schur::new(m, b)?;
+    let minv_q = schur.m.solve(q);
+    let lambda = schur.s.solve(&(-bias - b * minv_q));
+    Ok((minv_q + schur.minv_bt * lambda, lambda))
+}
+
+/// The factors both the accelerations and the velocity projection need:
+/// M's Cholesky factor, `M^-1 B^T` and the Cholesky factor of the Schur
+/// complement `B M^-1 B^T`.
+struct Schur<const NZ: usize, const NC: usize> {
+    m: nalgebra::Cholesky<f64, nalgebra::Const<NZ>>,
+    minv_bt: SMatrix<f64, NZ, NC>,
+    s: nalgebra::Cholesky<f64, nalgebra::Const<NC>>,
+}
+
+impl<const NZ: usize, const NC: usize> Schur<NZ, NC> {
+    fn new(m: &SMatrix<f64, NZ, NZ>, b: &SMatrix<f64, NC, NZ>) -> Result<Self, ConstraintError> {
+        let m = m.cholesky().ok_or(ConstraintError::MassMatrix)?;
+        let minv_bt = m.solve(&b.transpose());
+        let s = (b * minv_bt).cholesky().ok_or(ConstraintError::Dependent)?;
+        Ok(Schur { m, minv_bt, s })
+    }
+}
+
+/// A state and its time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State<const NY: usize, const NZ: usize> {
+    /// Generalized coordinates.
+    pub y: [f64; NY],
+    /// Generalized velocities.
+    pub z: [f64; NZ],
+}
+
+fn normalise_quaternion<const NY: usize>(at: Option<usize>, y: &mut [f64; NY]) {
+    if let Some(a) = at {
+        let n = y[a..a + 4].iter().map(|e| e * e).sum::<f64>().sqrt();
+        y[a..a + 4].iter_mut().for_each(|e| *e /= n);
+    }
+}
+
+/// The Whipple benchmark bicycle's generated functions as a constrained
+/// model.
+pub mod whipple {
+    use generated::whipple::{self as w, Model, N_HOLONOMIC, N_Y, N_Z};
+
+    /// Number of velocity-constraint rows.
+    pub const N_C: usize = w::CONSTRAINT_ROWS.len();
+    /// Number of holonomic rows.
+    pub const N_H: usize = N_HOLONOMIC;
+
+    impl super::ConstrainedModel<N_Y, N_Z, N_C, N_H> for Model {
+        fn quaternion_at(&self) -> Option<usize> {
+            w::QUATERNION_AT
+        }
+
+        fn dynamics(
+            &self,
+            y: &[f64; N_Y],
+            z: &[f64; N_Z],
+            m: &mut [[f64; N_Z]; N_Z],
+            q: &mut [f64; N_Z],
+        ) {
+            let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
+            *m = [[0.0; N_Z]; N_Z];
+            w::dynamics(self, y, z, m, &mut qa, &mut qg, &mut qw);
+            // The generated code fills the upper triangle of M.
+            for i in 0..N_Z {
+                q[i] = qa[i] + qg[i] + qw[i];
+                for j in 0..i {
+                    m[i][j] = m[j][i];
+                }
+            }
+        }
+
+        fn ydot(&self, y: &[f64; N_Y], z: &[f64; N_Z], out: &mut [f64; N_Y]) {
+            w::ydot(self, y, z, out);
+        }
+
+        fn residual(&self, y: &[f64; N_Y], out: &mut [f64; N_H]) {
+            w::constraint_residual(self, y, out);
+        }
+
+        fn jacobian(&self, y: &[f64; N_Y], out: &mut [[f64; N_Z]; N_C]) {
+            w::constraint_jacobian(self, y, out);
+        }
+
+        fn bias(&self, y: &[f64; N_Y], z: &[f64; N_Z], out: &mut [f64; N_C]) {
+            w::constraint_bias(self, y, z, out);
+        }
+    }
+}
