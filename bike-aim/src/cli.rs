@@ -149,6 +149,24 @@ pub enum Command {
         #[arg(long, value_name = "N", default_value_t = 0)]
         monte_carlo: usize,
     },
+    /// Linearise a bicycle spec (floating rear frame, steer joint, two
+    /// rolling wheels) about upright straight running: the benchmark's M,
+    /// C1, K0, K2, the eigenvalues against speed and the weave and capsize
+    /// speeds (Meijaard et al. 2007).
+    Linearise {
+        /// The spec, e.g. tests/models/whipple.toml.
+        #[arg(long)]
+        spec: PathBuf,
+        /// Speeds LO:HI:STEP in m/s.
+        #[arg(long, default_value = "0:10:0.5", value_parser = crate::commands::linearise::parse_speeds)]
+        speeds: crate::commands::linearise::Speeds,
+        /// The steer joint, when the spec has more than one candidate.
+        #[arg(long)]
+        steer: Option<String>,
+        /// Also write everything as JSON to this (new) file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Evaluate the model at states read as JSON `[{"y": [...], "z": [...]}, ...]`.
     Eval {
         /// JSON file with the states; standard input when absent or `-`.
@@ -156,6 +174,15 @@ pub enum Command {
         /// Evaluate this spec (interpreted) instead of the compiled racebike.
         #[arg(long)]
         spec: Option<PathBuf>,
+        /// Also run every generated function (orientations, Jacobians, tyre
+        /// contacts, constraint functions, ...) on each state: `functions`
+        /// in the output, `skipped` for those whose inputs the state lacks.
+        #[arg(long)]
+        functions: bool,
+        /// Override the spec's base parameters from a parameter file
+        /// (`[parameters] m_C = "190 kg"`); derived ones follow.
+        #[arg(long)]
+        params: Option<PathBuf>,
     },
 }
 
@@ -213,7 +240,29 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Channels { file } => crate::commands::channels::run(&file),
         Command::Summary { spec } => summary(spec.as_deref()),
         Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
-        Command::Eval { file, spec } => eval(file.as_deref(), spec.as_deref()),
+        Command::Eval {
+            file,
+            spec,
+            functions,
+            params,
+        } => eval(
+            file.as_deref(),
+            spec.as_deref(),
+            functions,
+            params.as_deref(),
+        ),
+        Command::Linearise {
+            spec,
+            speeds,
+            steer,
+            json,
+        } => crate::commands::linearise::run(
+            &spec,
+            &load_spec(&spec)?,
+            speeds,
+            steer.as_deref(),
+            json.as_deref(),
+        ),
         Command::Identify {
             telemetry,
             map,
@@ -368,7 +417,12 @@ fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
     Ok(())
 }
 
-fn eval(file: Option<&Path>, spec_path: Option<&Path>) -> Result<()> {
+fn eval(
+    file: Option<&Path>,
+    spec_path: Option<&Path>,
+    functions: bool,
+    params: Option<&Path>,
+) -> Result<()> {
     let text = match file {
         Some(p) if p != Path::new("-") => std::fs::read_to_string(p)
             .into_diagnostic()
@@ -382,11 +436,80 @@ fn eval(file: Option<&Path>, spec_path: Option<&Path>) -> Result<()> {
             s
         }
     };
-    let ev: Box<dyn Evaluator> = match spec_path {
-        Some(p) => Box::new(Interpreted::new(&load_spec(p)?)),
-        None => Box::new(Compiled::default()),
+    let out = if functions || params.is_some() {
+        // The interpreter runs every generated function, with any parameters.
+        let spec = match spec_path {
+            Some(p) => load_spec(p)?,
+            None => model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml")
+                .map_err(|e| miette::Report::new(*e))?,
+        };
+        let mut ev = Interpreted::new(&spec);
+        if let Some(p) = params {
+            ev = with_params(ev, &spec, p)?;
+        }
+        if functions {
+            crate::eval::run_functions(&text, &ev).into_diagnostic()?
+        } else {
+            crate::eval::run(&text, &ev).into_diagnostic()?
+        }
+    } else {
+        let ev: Box<dyn Evaluator> = match spec_path {
+            Some(p) => Box::new(Interpreted::new(&load_spec(p)?)),
+            None => Box::new(Compiled::default()),
+        };
+        crate::eval::run(&text, ev.as_ref()).into_diagnostic()?
     };
-    let out = crate::eval::run(&text, ev.as_ref()).into_diagnostic()?;
     println!("{}", serde_json::to_string_pretty(&out).into_diagnostic()?);
     Ok(())
+}
+
+/// `ev` with the base parameters of the file at `path` (units as the
+/// spec's; a derived or unknown name is an error at its line).
+fn with_params(ev: Interpreted, spec: &model_spec::Spec, path: &Path) -> Result<Interpreted> {
+    use model_spec::paramfile::ParamFile;
+    let text = std::fs::read_to_string(path)
+        .into_diagnostic()
+        .wrap_err_with(|| format!("cannot read {}", path.display()))?;
+    let file = ParamFile::parse(&text, &path.display().to_string())
+        .map_err(|e| miette::Report::new(*e))?;
+    let mut values = Vec::new();
+    for p in &file.params {
+        let fail = |message: String, label: &str| {
+            Err(miette::Report::new(*file.error_at(p, message, label)))
+        };
+        match spec.params.iter().find(|s| s.name == p.name) {
+            None => {
+                let help = model_spec::closest(
+                    &p.name,
+                    spec.base_params().map(|s| s.name.as_str()),
+                    "parameter",
+                );
+                return fail(
+                    format!("unknown parameter `{}` of the spec: {help}", p.name),
+                    "not in the spec",
+                );
+            }
+            Some(s) if s.is_derived() => {
+                return fail(
+                    format!(
+                        "`{}` is derived in the spec (`{}`): set the parameters it is computed from",
+                        s.name, s.written
+                    ),
+                    "derived, cannot be set",
+                );
+            }
+            Some(s) if s.dim != p.dim => {
+                return fail(
+                    format!(
+                        "`{}` is in {} but the spec's is in {}",
+                        p.name, p.dim, s.dim
+                    ),
+                    "wrong unit",
+                );
+            }
+            Some(_) => values.push((p.name.as_str(), p.value)),
+        }
+    }
+    ev.with_base_values(&values)
+        .map_err(|e| miette::miette!("{e}"))
 }

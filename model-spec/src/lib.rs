@@ -27,6 +27,9 @@ pub mod tolerances;
 pub mod units;
 mod validate;
 
+/// A help line naming the closest of `candidates` to `name` ("did you mean"), or listing them.
+pub use validate::closest;
+
 pub use error::{LoadError, Problem, SpecError, WarningReport};
 pub use spec::{
     Axis, Body, Constraint, ConstraintKind, Joint, JointKind, Param, Point, Scalar, Span, Spec,

@@ -1,9 +1,10 @@
-//! The jobs behind `bike-aim simulate`, `identify` and `channels`, the
+//! The jobs behind `bike-aim simulate`, `identify`, `channels` and `linearise`, the
 //! output-directory naming they share, and their all-or-nothing results
 //! directories ([`staged`]).
 
 pub mod channels;
 pub mod identify;
+pub mod linearise;
 pub mod simulate;
 pub mod staged;
 

@@ -569,3 +569,118 @@ fn simulate_races_the_computed_line_on_request() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn eval_functions_runs_every_generated_function_on_its_inputs() {
+    let y0 = "[0.5, -1, 0.3, 1, 0, 0, 0, -0.2094, 0.01, 0.02, 0.3, 0.4]";
+    let z0 = "[20, 0, 0, 0, 0, 0.1, 0, 0, 0, 60, 60]";
+    let zdot = "[1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]";
+    let plain = format!(r#"[{{"y": {y0}, "z": {z0}}}]"#);
+    let (ok, out, err) = bike_aim(&["eval"], &plain);
+    assert!(ok, "{err}");
+    let compiled: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let input = format!(r#"[{{"y": {y0}, "z": {z0}, "zdot": {zdot}}}]"#);
+    let (ok, out, err) = bike_aim(&["eval", "--functions"], &input);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let f = &v[0]["functions"];
+    // The interpreter's mass matrix is the compiled one, bit for bit.
+    assert_eq!(f["mass_matrix"]["M"], compiled[0]["M"]);
+    // Orientations, point Jacobians, tyre contacts on the flat road (n and
+    // s by default), the inverse dynamics with the given zdot.
+    for name in [
+        "f_AIC",
+        "J_vz_C",
+        "f_rH4I",
+        "J_vz_V4",
+        "tyre_V4",
+        "inverse_dynamics",
+        "kinetic_energy",
+    ] {
+        assert!(f.get(name).is_some(), "{name} missing");
+    }
+    assert_eq!(f["f_AIC"]["A"][0][0], 1.0, "level chassis");
+    assert_eq!(
+        v[0]["skipped"]["aim_forces"],
+        serde_json::json!(["q_aim", "A_Ip"])
+    );
+    // The constraint functions of a spec that has them.
+    let (ok, out, err) = bike_aim(
+        &["eval", "--functions", "--spec", "tests/models/whipple.toml"],
+        r#"[{"y": [0,0,0.3, 1,0,0,0, 0,0,0], "z": [5,0,0, 0,0,0, 16.6,0,14.2]}]"#,
+    );
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let phi = v[0]["functions"]["constraint_residual"]["phi"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(
+        phi.iter().all(|h| h.as_f64().unwrap().abs() < 1e-15),
+        "{phi:?}"
+    );
+    assert_eq!(
+        v[0]["functions"]["constraint_jacobian"]["B"]
+            .as_array()
+            .unwrap()
+            .len(),
+        6
+    );
+    // An input no function takes, and one of the wrong length, are refused.
+    let (ok, _, err) = bike_aim(
+        &["eval", "--functions"],
+        &format!(r#"[{{"y": {y0}, "z": {z0}, "w": [1]}}]"#),
+    );
+    assert!(!ok && err.contains("state 0: unknown field `w`"), "{err}");
+    let (ok, _, err) = bike_aim(
+        &["eval", "--functions"],
+        &format!(r#"[{{"y": {y0}, "z": {z0}, "n": [0, 1]}}]"#),
+    );
+    assert!(
+        !ok && err.contains("`n` has 2 entries, the functions that take it need 3"),
+        "{err}"
+    );
+}
+
+#[test]
+fn eval_params_overrides_base_parameters_and_refuses_derived_ones() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-eval-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let state = r#"[{"y": [0,0,0, 1,0,0,0, -0.2094,0,0,0,0], "z": [0,0,0,0,0,0,0,0,0,0,0]}]"#;
+    let heavy = write("heavy.toml", "[parameters]\nm_C = \"200 kg\"\n");
+    let (ok, out, err) = bike_aim(&["eval", "--params", &heavy], state);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v[0]["M"][0][0], 244.0);
+    // A base parameter a derived one reads: the derived one follows.
+    let raked = write("raked.toml", "[parameters]\nkappa = \"-25 deg\"\n");
+    let (ok, out, err) = bike_aim(&["eval", "--params", &raked, "--functions"], state);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let a = v[0]["functions"]["f_AIG"]["A"][0][2].as_f64().unwrap();
+    assert!(
+        (a - (-25f64).to_radians().sin()).abs() < 1e-15,
+        "steering axis tilted by kappa: {a}"
+    );
+    let derived = write("derived.toml", "[parameters]\ntrail_F = \"90 mm\"\n");
+    let (ok, _, err) = bike_aim(&["eval", "--params", &derived], state);
+    assert!(
+        !ok && err.contains("`trail_F` is derived in the spec") && err.contains("derived.toml:2:1"),
+        "{err}"
+    );
+    let typo = write("typo.toml", "[parameters]\nm_CC = \"200 kg\"\n");
+    let (ok, _, err) = bike_aim(&["eval", "--params", &typo], state);
+    assert!(!ok && err.contains("did you mean `m_C`?"), "{err}");
+    let unit = write("unit.toml", "[parameters]\nm_C = \"200 m\"\n");
+    let (ok, _, err) = bike_aim(&["eval", "--params", &unit], state);
+    assert!(
+        !ok && err.contains("`m_C` is in m but the spec's is in kg"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -201,3 +201,56 @@ fn the_constrained_simulation_follows_the_linearisation_for_small_motions() {
         assert!(worst < 1e-4 * peak, "v = {v}: {worst:e} off, peak {peak:e}");
     }
 }
+
+#[test]
+fn linearise_as_a_command_prints_and_writes_the_benchmark_form() {
+    let dir = std::env::temp_dir().join(format!("bike-aim-linearise-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("whipple.json");
+    let _ = std::fs::remove_file(&json);
+    let args = [
+        "linearise",
+        "--spec",
+        "tests/models/whipple.toml",
+        "--speeds",
+        "0:10:0.5",
+        "--json",
+        json.to_str().unwrap(),
+    ];
+    let (ok, out, err) = crate::cli::bike_aim(&args, "");
+    assert!(ok, "{err}");
+    assert!(
+        out.contains("stable from 4.29238253634")
+            && out.contains("unstable again from 6.02426201538"),
+        "{out}"
+    );
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["speeds"].as_array().unwrap().len(), 21);
+    let b = linearised(&whipple());
+    assert_eq!(v["m"][1][1].as_f64().unwrap(), b.m[1][1]);
+    assert_eq!(
+        v["stable_from"][0].as_f64().unwrap(),
+        b.stability_bounds(0.0, 10.0, 0.05)[0].0
+    );
+    // Never overwrites; a spec without the bicycle's structure is refused.
+    let (ok, _, err) = crate::cli::bike_aim(&args, "");
+    assert!(!ok && err.contains("already exists"), "{err}");
+    let (ok, _, err) =
+        crate::cli::bike_aim(&["linearise", "--spec", "model-spec/racebike.toml"], "");
+    assert!(
+        !ok && err.contains("exactly two constraints, both `rolling`"),
+        "{err}"
+    );
+    let (ok, _, err) = crate::cli::bike_aim(
+        &[
+            "linearise",
+            "--spec",
+            "tests/models/whipple.toml",
+            "--speeds",
+            "0:10",
+        ],
+        "",
+    );
+    assert!(!ok && err.contains("expected LO:HI:STEP"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

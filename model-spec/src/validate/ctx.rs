@@ -128,11 +128,7 @@ impl Ctx {
 }
 
 /// A help line naming the closest existing name, or listing what exists.
-pub(crate) fn closest<'a>(
-    name: &str,
-    candidates: impl Iterator<Item = &'a str>,
-    kind: &str,
-) -> String {
+pub fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>, kind: &str) -> String {
     let plural = if kind.ends_with('y') {
         format!("{}ies", &kind[..kind.len() - 1])
     } else {

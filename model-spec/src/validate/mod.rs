@@ -9,7 +9,7 @@
 mod bodies;
 mod constraints;
 mod ctx;
-pub(crate) use ctx::closest;
+pub use ctx::closest;
 mod joints;
 mod params;
 mod points;
