@@ -124,9 +124,9 @@ pub struct Layout {
 
 impl Layout {
     /// Reads the bicycle's structure off `spec`: a floating root, two tyres
-    /// rolling on wheels that spin on revolute joints (the rear one's on
-    /// the root), one more revolute joint (the steer, or the one named
-    /// `steer`) and nothing else.
+    /// rolling on wheels that spin on revolute joints, one more revolute
+    /// joint (the steer, or the one named `steer`) that carries the front
+    /// wheel, fixed joints, and nothing else.
     pub fn of(spec: &Spec, steer: Option<&str>) -> Result<Layout, LineariseError> {
         let bad = |m: String| Err(LineariseError::Structure(m));
         let Some(root) = spec.floating_joint() else {
@@ -158,17 +158,12 @@ impl Layout {
             })
             .collect();
         let root_body = root.child;
-        let rear = match wheel_joints
-            .iter()
-            .position(|&j| spec.joints[j].parent == Some(root_body))
-        {
-            Some(k) => k,
-            None => return bad("linearise needs the rear wheel to spin on the root body".into()),
-        };
         let others: Vec<usize> = (0..spec.joints.len())
             .filter(|&j| {
-                !matches!(spec.joints[j].kind, JointKind::Floating { .. })
-                    && !wheel_joints.contains(&j)
+                !matches!(
+                    spec.joints[j].kind,
+                    JointKind::Floating { .. } | JointKind::Fixed
+                ) && !wheel_joints.contains(&j)
             })
             .collect();
         let steer_j = match (steer, others.as_slice()) {
@@ -209,6 +204,35 @@ impl Layout {
                 spec.joints[steer_j].name
             ));
         }
+        // The rear wheel is the one the steer joint does not carry.
+        let steered = |mut b: usize| loop {
+            let ji = spec
+                .joints
+                .iter()
+                .position(|x| x.child == b)
+                .expect("validated");
+            if ji == steer_j {
+                return true;
+            }
+            match spec.joints[ji].parent {
+                Some(p) if p != root_body => b = p,
+                _ => return false,
+            }
+        };
+        let carried: Vec<bool> = rolling
+            .iter()
+            .map(|&t| steered(spec.tyres[t].wheel))
+            .collect();
+        let rear = match carried.as_slice() {
+            [false, true] => 0,
+            [true, false] => 1,
+            _ => {
+                return bad(format!(
+                    "linearise needs one wheel on the steer joint `{}` and one not",
+                    spec.joints[steer_j].name
+                ));
+            }
+        };
         let root_j = spec
             .joints
             .iter()
@@ -277,7 +301,9 @@ pub fn accelerations(
         [r[0][0].0, r[0][1].0]
     };
     // Newton on the real parts, the exact Jacobian by seeding each unknown.
-    let (mut theta, mut h) = (0.0, l.rear_radius);
+    // Start level, with the lower contact on the ground.
+    let start = residual(re(0.0), re(0.0));
+    let (mut theta, mut h) = (0.0, -start[0].re.min(start[1].re));
     let mut jac = Matrix2::zeros();
     for it in 0.. {
         let d_theta = residual(Dual64::new(theta, 1.0), re(h));

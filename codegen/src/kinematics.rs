@@ -258,9 +258,12 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
         let mut bk = match &joint.kind {
             JointKind::Floating { .. } => floating_root(g, oz, nz, zero3, mass, inertia),
             kind => {
-                let q = y[oy];
-                let qd = z[oz];
-                joint_rates.push((q, qd));
+                // A fixed joint has no coordinate (nor a place in y and z).
+                let moving = !matches!(kind, JointKind::Fixed);
+                let q = if moving { y[oy] } else { g.zero() };
+                if moving {
+                    joint_rates.push((q, z[oz]));
+                }
                 let parent = match joint.parent {
                     Some(p) => bodies[p].clone().expect("tree order: parent first"),
                     None => {
@@ -301,12 +304,16 @@ pub fn build(g: &mut Graph, spec: &Spec) -> Kinematics {
                     mass,
                     inertia,
                 };
-                let axis = JointAxis::of(g, spec, joint);
                 match kind {
                     JointKind::Revolute { .. } => {
+                        let axis = JointAxis::of(g, spec, joint);
                         revolute_child(g, spec, c, axis, link, &mut equalities)
                     }
-                    JointKind::Prismatic { .. } => prismatic_child(g, axis, link),
+                    JointKind::Prismatic { .. } => {
+                        let axis = JointAxis::of(g, spec, joint);
+                        prismatic_child(g, axis, link)
+                    }
+                    JointKind::Fixed => fixed_child(g, link),
                     JointKind::Floating { .. } => unreachable!(),
                 }
             }
@@ -463,36 +470,47 @@ fn revolute_child(
     }
 }
 
+/// A body welded to its parent at the joint frame: the parent's angular
+/// velocity columns, its velocity columns carried to the joint origin.
+fn fixed_child(g: &mut Graph, link: Link) -> BodyKin {
+    let o_r = link.o_r;
+    carried(g, link, o_r)
+}
+
 /// A body sliding along `axis` (in the pre-rotated parent frame).
 fn prismatic_child(g: &mut Graph, axis: JointAxis, link: Link) -> BodyKin {
+    let av = axis.nodes(g);
+    let dir_p = g.mat_vec(&link.pre, &av);
+    let s_dir = g.v_scale(link.q, &dir_p);
+    let lever_p = g.v_add(&link.origin, &s_dir);
+    let lever = g.mat_vec(&link.parent.a_rb, &lever_p);
+    let oz = link.oz;
+    let dir_r = g.mat_vec(&link.parent.a_rb, &dir_p);
+    let mut bk = carried(g, link, lever);
+    bk.jv[oz] = dir_r;
+    bk
+}
+
+/// A body that turns with its parent, its origin at `lever` (root axes)
+/// from the parent's: the parent's angular velocity columns, its velocity
+/// columns carried along the lever.
+fn carried(g: &mut Graph, link: Link, lever: V3) -> BodyKin {
     let Link {
         parent,
-        pre,
-        origin,
         a_rw,
         jw_w_inherited,
-        q,
-        oz,
         zero3,
         mass,
         inertia,
         ..
     } = link;
-    let nz = parent.jv.len();
-
-    let av = axis.nodes(g);
-    let dir_p = g.mat_vec(&pre, &av);
-    let s_dir = g.v_scale(q, &dir_p);
-    let lever_p = g.v_add(&origin, &s_dir);
-    let lever = g.mat_vec(&parent.a_rb, &lever_p);
     let r = g.v_add(&parent.r, &lever);
-    let mut jv: Vec<V3> = (0..nz)
+    let jv: Vec<V3> = (0..parent.jv.len())
         .map(|j| {
             let x = g.cross(&parent.jw_r[j], &lever);
             g.v_add(&parent.jv[j], &x)
         })
         .collect();
-    jv[oz] = g.mat_vec(&parent.a_rb, &dir_p);
     BodyKin {
         a_rb: a_rw,
         r,

@@ -243,6 +243,7 @@ fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
                 let identity = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
                 static_pose.extend(identity.map(Value::Const));
             }
+            model_spec::JointKind::Fixed => {}
             _ => static_pose.push(scalar(j.static_value)),
         }
     }

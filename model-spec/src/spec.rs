@@ -125,6 +125,10 @@ pub enum JointKind {
         /// Unit axis.
         axis: [f64; 3],
     },
+    /// No motion: the child is welded to the parent at the joint frame (a
+    /// suspension locked at a chosen travel, a rider bolted on). No
+    /// coordinate, no rate.
+    Fixed,
 }
 
 /// A joint between a parent (or the world) and a child body.
@@ -345,7 +349,9 @@ impl Spec {
                 [a[0] / n, a[1] / n, a[2] / n]
             }
             (JointKind::Revolute { axis } | JointKind::Prismatic { axis }, None) => *axis,
-            (JointKind::Floating { .. }, None) => panic!("a floating joint has no axis"),
+            (JointKind::Floating { .. } | JointKind::Fixed, None) => {
+                panic!("a floating or fixed joint has no axis")
+            }
         }
     }
 
@@ -397,6 +403,7 @@ impl Spec {
                 JointKind::Floating { coordinates, rates } => {
                     out.extend(floating(coordinates, rates).iter().cloned())
                 }
+                JointKind::Fixed => {}
                 _ => out.push(single(j).clone()),
             }
         }
@@ -422,6 +429,7 @@ impl Spec {
                     oy += 7;
                     oz += 6;
                 }
+                JointKind::Fixed => {}
                 _ => {
                     oy += 1;
                     oz += 1;
@@ -438,6 +446,7 @@ impl Spec {
         for j in &self.joints {
             match j.kind {
                 JointKind::Floating { .. } => y.extend([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+                JointKind::Fixed => {}
                 _ => y.push(self.value(j.static_value)),
             }
         }

@@ -68,6 +68,16 @@ fn rotations<T: RealField + Copy>(spec: &Spec, list: &[(Axis, model_spec::Scalar
     r
 }
 
+/// The rotation by `angle` about the unit axis `a`, Rodrigues' formula
+/// written out: nalgebra's `from_axis_angle` returns the identity when the
+/// angle compares equal to zero, which a dual number 0 + eps does, and
+/// would drop the derivative there.
+fn axis_angle<T: RealField + Copy>(a: &Vector3<T>, angle: T) -> Matrix3<T> {
+    let (s, co) = (angle.sin(), angle.cos());
+    let k = a.cross_matrix();
+    Matrix3::identity() * co + k * s + a * a.transpose() * (T::one() - co)
+}
+
 /// Composes the joint chain: every body's frame at coordinates `y`.
 pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
     let mut out: Vec<Option<Frame<T>>> = vec![None; spec.bodies.len()];
@@ -91,12 +101,15 @@ pub fn frames<T: RealField + Copy>(spec: &Spec, y: &[T]) -> Vec<Frame<T>> {
             JointKind::Revolute { .. } => {
                 let axis = spec.joint_axis(j);
                 let ax = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
-                let rot = Rotation3::from_axis_angle(&Unit::new_unchecked(ax), y[oy]);
                 Frame {
-                    a: parent.a * pre * rot.matrix(),
+                    a: parent.a * pre * axis_angle(&ax, y[oy]),
                     r: origin,
                 }
             }
+            JointKind::Fixed => Frame {
+                a: parent.a * pre,
+                r: origin,
+            },
             JointKind::Prismatic { .. } => {
                 let axis = spec.joint_axis(j);
                 let ax: Vector3<T> = Vector3::new(c(axis[0]), c(axis[1]), c(axis[2]));
@@ -152,6 +165,7 @@ pub fn ydot<T: RealField + Copy>(spec: &Spec, y: &[T], z: &[T]) -> Vec<T> {
                 iz += 6;
                 iy += 7;
             }
+            JointKind::Fixed => {}
             _ => {
                 out.push(z[iz]);
                 iz += 1;

@@ -254,3 +254,127 @@ fn linearise_as_a_command_prints_and_writes_the_benchmark_form() {
     assert!(!ok && err.contains("expected LO:HI:STEP"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The racebike with its suspension locked (swingarm at theta_S0, fork
+/// fully extended: `type = "fixed"` joints) and both toroidal tyres rolling
+/// without slip: an edit of the shipped spec alone.
+pub fn rigid_racebike() -> model_spec::Spec {
+    let text = generated::RACEBIKE_SPEC
+        .replace(
+            "type = \"revolute\"\nparent = \"C\"\nchild = \"S\"\norigin = \"C1\"\naxis = [0, 1, 0]\ncoordinate = \"theta_S\"\nrate = \"thetadot_S\"\nstatic = \"theta_S0\"",
+            "type = \"fixed\"\nparent = \"C\"\nchild = \"S\"\norigin = \"C1\"\npre_rotation = [{ axis = \"y\", angle = \"theta_S0\" }]",
+        )
+        .replace(
+            "type = \"prismatic\"\nparent = \"G\"\nchild = \"L\"\norigin = \"G3\"\naxis = [0, 0, 1]\ncoordinate = \"s_G\"\nrate = \"sdot_G\"",
+            "type = \"fixed\"\nparent = \"G\"\nchild = \"L\"\norigin = \"G3\"",
+        );
+    let text = format!(
+        "{text}\n[[constraint]]\nname = \"rear\"\ntype = \"rolling\"\ntyre = \"H4\"\n\n[[constraint]]\nname = \"front\"\ntype = \"rolling\"\ntyre = \"V4\"\n"
+    );
+    let spec = model_spec::parse(&text, "racebike-rigid.toml").unwrap();
+    assert_eq!(
+        (spec.n_y(), spec.n_z()),
+        (10, 9),
+        "the suspension is locked"
+    );
+    spec
+}
+
+#[test]
+fn fixed_joints_match_the_reference() {
+    // The rigid racebike's tree dynamics against the reference route at
+    // a few states (the fixed joints compose as the pre-rotation alone).
+    let spec = rigid_racebike();
+    let ev = Interpreted::new(&spec);
+    for k in 0..8 {
+        let t = k as f64;
+        let q = [1.0, 0.1 * t.sin(), 0.2 * t.cos(), -0.1];
+        let n = q.iter().map(|e| e * e).sum::<f64>().sqrt();
+        let y = [
+            0.3 * t,
+            -0.2,
+            0.5,
+            q[0] / n,
+            q[1] / n,
+            q[2] / n,
+            q[3] / n,
+            0.4 * t.sin(),
+            t,
+            -t,
+        ];
+        let z = [20.0, 1.0, -0.5, 0.3, -0.2, 0.5 * t.cos(), 1.5, 60.0, 61.0];
+        let e = runtime::evaluator::Evaluator::evaluate(&ev, &y, &z);
+        let d = reference::dynamics(&spec, &y, &z);
+        let m_ref: Vec<f64> = (0..81).map(|i| d.m[(i / 9, i % 9)]).collect();
+        crate::common::close(&e.m.concat(), &m_ref, 1e-13, "M");
+        crate::common::close(&e.q_gyro, d.q_gyro.as_slice(), 1e-12, "q_gyro");
+        crate::common::close(&e.q_app, d.q_app.as_slice(), 1e-12, "q_app");
+    }
+}
+
+/// The weave of the full racebike on its compliant tyres (all force
+/// elements, `sim::stability`, central differences about the settled
+/// straight run): (growth, frequency), 1/s and rad/s.
+fn compliant_weave(v: f64) -> (f64, f64) {
+    use runtime::bike::{Bike, FlatRoad};
+    use sim::stability::{linearise, modes, straight_running};
+    let bike = Bike::default_racebike();
+    let (a, _) = linearise(
+        &bike,
+        &FlatRoad,
+        &straight_running(&bike, &FlatRoad, v).unwrap(),
+    );
+    modes(&a)
+        .into_iter()
+        .filter(|m| m.1 > 1.0 && m.1 < 60.0)
+        .fold(
+            (f64::NEG_INFINITY, 0.0),
+            |acc, m| if m.0 > acc.0 { m } else { acc },
+        )
+}
+
+#[test]
+fn the_racebike_on_rigid_rolling_wheels_against_its_compliant_tyres() {
+    // The racebike with its suspension locked and its toroidal tyres
+    // rolling without slip has the benchmark's form; its weave is damped
+    // at every speed, where the full model on its compliant tyres (with the
+    // thesis's inertias) weaves unstably above ~30 m/s: the instability
+    // lives in the tyres' slip, not in the rigid-body geometry.
+    let spec = rigid_racebike();
+    let layout = Layout::of(&spec, None).unwrap();
+    assert_eq!(layout.steer, "steering_head");
+    let b = benchmark(&Interpreted::new(&spec), &layout).unwrap();
+    assert!(b.form_check < 1e-12, "{:e}", b.form_check);
+    let weave = |v: f64| {
+        b.eigenvalues(v).into_iter().filter(|e| e.1 > 0.0).fold(
+            (f64::NEG_INFINITY, 0.0),
+            |acc, e| if e.0 > acc.0 { e } else { acc },
+        )
+    };
+    let capsize = |v: f64| {
+        b.eigenvalues(v)
+            .into_iter()
+            .filter(|e| e.1 == 0.0)
+            .map(|e| e.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let mut last_freq = 0.0;
+    for v in [10.0, 20.0, 40.0, 60.0, 80.0] {
+        let (re, im) = weave(v);
+        // Measured: -2.6 1/s at 1.0 Hz (10 m/s) to -17.2 1/s at 8.3 Hz (80 m/s).
+        assert!(re < -2.0, "rigid weave at {v} m/s: {re} 1/s");
+        assert!(im > last_freq, "its frequency rises with speed");
+        last_freq = im;
+        // The capsize mode: slowly unstable, slower with speed (1.6 to 0.2 1/s).
+        let c = capsize(v);
+        assert!((0.0..2.0).contains(&c), "capsize at {v} m/s: {c}");
+    }
+    let (rigid, _) = weave(60.0);
+    let (compliant, freq) = compliant_weave(60.0);
+    // Measured: -12.95 1/s rigid against about +4 1/s at 4.5 Hz compliant.
+    assert!(
+        compliant > 1.0 && rigid < -10.0,
+        "60 m/s: compliant {compliant} 1/s at {} Hz, rigid {rigid} 1/s",
+        freq / std::f64::consts::TAU
+    );
+}

@@ -41,6 +41,7 @@ fn y_units(spec: &Spec) -> Vec<&'static str> {
             JointKind::Floating { .. } => u.extend(["m", "m", "m", "-", "-", "-", "-"]),
             JointKind::Revolute { .. } => u.push("rad"),
             JointKind::Prismatic { .. } => u.push("m"),
+            JointKind::Fixed => {}
         }
     }
     u
@@ -55,6 +56,7 @@ fn z_units(spec: &Spec) -> Vec<&'static str> {
             }
             JointKind::Revolute { .. } => u.push("rad/s"),
             JointKind::Prismatic { .. } => u.push("m/s"),
+            JointKind::Fixed => {}
         }
     }
     u

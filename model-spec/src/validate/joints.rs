@@ -160,6 +160,23 @@ fn kind(
                 None,
             )
         }
+        "fixed" => {
+            for (given, what) in [
+                (rj.axis.as_ref().map(|a| a.span()), "axis"),
+                (rj.coordinate.as_ref().map(|a| a.span()), "coordinate"),
+                (rj.rate.as_ref().map(|a| a.span()), "rate"),
+                (rj.static_value.as_ref().map(|a| a.span()), "static"),
+            ] {
+                if let Some(at) = given {
+                    ctx.invalid(
+                        format!("a fixed joint has no `{what}` (it does not move)"),
+                        &at,
+                        "remove it",
+                    );
+                }
+            }
+            (JointKind::Fixed, String::new(), String::new(), None)
+        }
         "revolute" | "prismatic" => {
             let (axis, axis_params) = axis.unwrap_or_else(|| {
                 need(ctx, "axis");
@@ -195,7 +212,7 @@ fn kind(
             ctx.invalid(
                 format!("unknown joint type `{other}`"),
                 &rj.kind.span(),
-                "expected floating, revolute or prismatic",
+                "expected floating, revolute, prismatic or fixed",
             );
             (
                 JointKind::Revolute {
