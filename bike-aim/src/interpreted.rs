@@ -161,3 +161,41 @@ impl Evaluator for Interpreted {
         }
     }
 }
+
+/// Any spec with constraints through the interpreter, for
+/// `runtime::constrained` (the sizes are the model's: `n_y`, `n_z`,
+/// `CONSTRAINT_ROWS` and the holonomic ones; others panic).
+impl<const NY: usize, const NZ: usize, const NC: usize, const NH: usize>
+    runtime::constrained::ConstrainedModel<NY, NZ, NC, NH> for Interpreted
+{
+    fn quaternion_at(&self) -> Option<usize> {
+        self.quaternion
+    }
+
+    fn dynamics(&self, y: &[f64; NY], z: &[f64; NZ], m: &mut [[f64; NZ]; NZ], q: &mut [f64; NZ]) {
+        let d = self.run("dynamics", &[y, z]);
+        for i in 0..NZ {
+            m[i].copy_from_slice(&d[0][i * NZ..(i + 1) * NZ]);
+            q[i] = d[1][i] + d[2][i] + d[3][i];
+        }
+    }
+
+    fn ydot(&self, y: &[f64; NY], z: &[f64; NZ], out: &mut [f64; NY]) {
+        out.copy_from_slice(&self.run("ydot", &[y, z])[0]);
+    }
+
+    fn residual(&self, y: &[f64; NY], out: &mut [f64; NH]) {
+        out.copy_from_slice(&self.run("constraint_residual", &[y])[0]);
+    }
+
+    fn jacobian(&self, y: &[f64; NY], out: &mut [[f64; NZ]; NC]) {
+        let b = self.run("constraint_jacobian", &[y]);
+        for (i, row) in out.iter_mut().enumerate() {
+            row.copy_from_slice(&b[0][i * NZ..(i + 1) * NZ]);
+        }
+    }
+
+    fn bias(&self, y: &[f64; NY], z: &[f64; NZ], out: &mut [f64; NC]) {
+        out.copy_from_slice(&self.run("constraint_bias", &[y, z])[0]);
+    }
+}

@@ -125,6 +125,10 @@ pub struct RawConstraint {
     /// The two points of a `coincident` constraint.
     #[serde(default)]
     pub points: Option<Spanned<Vec<String>>>,
+    /// The inertial axes along which they coincide (default all three;
+    /// two for a planar loop, whose third row would be identically zero).
+    #[serde(default)]
+    pub axes: Option<Spanned<Vec<String>>>,
     #[serde(default)]
     pub doc: String,
 }

@@ -217,13 +217,15 @@ pub enum ConstraintKind {
         /// Tyre index.
         tyre: usize,
     },
-    /// Two named points coincide (a loop closure): three holonomic
-    /// constraints.
+    /// Two named points coincide (a loop closure) along the given inertial
+    /// axes: one holonomic constraint per axis.
     Coincident {
         /// First point (index into [`Spec::points`]).
         a: usize,
         /// Second point.
         b: usize,
+        /// Inertial axes (0 = x, 1 = y, 2 = z), ascending.
+        axes: Vec<usize>,
     },
 }
 
@@ -245,7 +247,7 @@ impl Constraint {
     pub fn n_holonomic(&self) -> usize {
         match self.kind {
             ConstraintKind::Contact { .. } | ConstraintKind::Rolling { .. } => 1,
-            ConstraintKind::Coincident { .. } => 3,
+            ConstraintKind::Coincident { ref axes, .. } => axes.len(),
         }
     }
 

@@ -12,6 +12,7 @@ mod formats;
 mod gates;
 mod generality;
 mod interpreted;
+mod loop_closure;
 mod params;
 mod race;
 mod rates;

@@ -52,14 +52,14 @@ impl ModelBuilder<'_> {
                         rows.nonholonomic.extend([k.v0[0], k.v0[1]]);
                     }
                 }
-                ConstraintKind::Coincident { a, b } => {
+                ConstraintKind::Coincident { a, b, ref axes } => {
                     let (pa, pb) = (&spec.points[a], &spec.points[b]);
                     let (at_a, at_b) = (vec3(g, &pa.at), vec3(g, &pb.at));
                     let ra = self.kin.point_position(g, pa.body, &at_a);
                     let rb = self.kin.point_position(g, pb.body, &at_b);
                     let va = self.kin.point_velocity(g, pa.body, &at_a);
                     let vb = self.kin.point_velocity(g, pb.body, &at_b);
-                    for k in 0..3 {
+                    for &k in axes {
                         rows.phi.push(g.sub(ra[k], rb[k]));
                         rows.holonomic.push(g.sub(va[k], vb[k]));
                     }
@@ -128,9 +128,10 @@ pub fn constraint_rows(spec: &model_spec::Spec) -> (Vec<String>, usize) {
                 h.push(format!("{}.z", c.name));
                 n.extend([format!("{}.x", c.name), format!("{}.y", c.name)]);
             }
-            ConstraintKind::Coincident { .. } => {
-                h.extend(["x", "y", "z"].iter().map(|a| format!("{}.{a}", c.name)))
-            }
+            ConstraintKind::Coincident { ref axes, .. } => h.extend(
+                axes.iter()
+                    .map(|&k| format!("{}.{}", c.name, ["x", "y", "z"][k])),
+            ),
         }
     }
     let nh = h.len();

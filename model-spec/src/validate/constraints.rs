@@ -123,5 +123,41 @@ fn coincident(
         );
         return None;
     }
-    Some(ConstraintKind::Coincident { a: ix[0], b: ix[1] })
+    let axes = match &rc.axes {
+        None => vec![0, 1, 2],
+        Some(list) => {
+            let mut axes = Vec::new();
+            for a in list.get_ref() {
+                match a.as_str() {
+                    "x" => axes.push(0),
+                    "y" => axes.push(1),
+                    "z" => axes.push(2),
+                    _ => {
+                        ctx.invalid(
+                            format!("axis `{a}` of a coincident constraint: expected \"x\", \"y\" or \"z\""),
+                            &list.span(),
+                            "unknown axis",
+                        );
+                        return None;
+                    }
+                }
+            }
+            axes.sort_unstable();
+            axes.dedup();
+            if axes.len() != list.get_ref().len() || axes.is_empty() {
+                ctx.invalid(
+                    "the axes of a coincident constraint must be distinct, at least one",
+                    &list.span(),
+                    "repeated or empty",
+                );
+                return None;
+            }
+            axes
+        }
+    };
+    Some(ConstraintKind::Coincident {
+        a: ix[0],
+        b: ix[1],
+        axes,
+    })
 }
