@@ -231,14 +231,11 @@ pub mod whipple {
             q: &mut [f64; N_Z],
         ) {
             let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
-            *m = [[0.0; N_Z]; N_Z];
+            // The generated code writes all of M (zeros and the mirrored
+            // lower triangle included).
             w::dynamics(self, y, z, m, &mut qa, &mut qg, &mut qw);
-            // The generated code fills the upper triangle of M.
             for i in 0..N_Z {
                 q[i] = qa[i] + qg[i] + qw[i];
-                for j in 0..i {
-                    m[i][j] = m[j][i];
-                }
             }
         }
 
