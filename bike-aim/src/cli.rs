@@ -43,11 +43,15 @@ pub enum Command {
         #[arg(long)]
         spec: Option<PathBuf>,
     },
-    /// Write the generated equations as one standalone, dependency-free Rust file.
+    /// Write the generated equations as one standalone, dependency-free Rust
+    /// file, or as a C99 header and source (`--lang c`).
     Codegen {
         /// The model spec (TOML).
         #[arg(long)]
         spec: PathBuf,
+        /// The language: `rust` (`<model>.rs`) or `c` (`<model>.h` and `<model>.c`).
+        #[arg(long, value_enum, default_value = "rust")]
+        lang: Lang,
         /// Output directory; the file is `<model name>.rs` inside it.
         #[arg(long)]
         out: PathBuf,
@@ -186,6 +190,15 @@ pub enum Command {
     },
 }
 
+/// The language `codegen` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Lang {
+    /// One standalone Rust file.
+    Rust,
+    /// A C99 header and source.
+    C,
+}
+
 /// How `identify` closes the lateral balance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
@@ -239,7 +252,12 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command.unwrap_or(default_job) {
         Command::Channels { file } => crate::commands::channels::run(&file),
         Command::Summary { spec } => summary(spec.as_deref()),
-        Command::Codegen { spec, out, listing } => codegen(&spec, &out, listing),
+        Command::Codegen {
+            spec,
+            lang,
+            out,
+            listing,
+        } => codegen(&spec, lang, &out, listing),
         Command::Eval {
             file,
             spec,
@@ -384,13 +402,22 @@ fn summary(spec_path: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-fn codegen(spec_path: &Path, out: &Path, listing: bool) -> Result<()> {
+fn codegen(spec_path: &Path, lang: Lang, out: &Path, listing: bool) -> Result<()> {
     let spec = load_spec(spec_path)?;
     let model = codegen::generate(&spec, &spec_path.display().to_string());
     std::fs::create_dir_all(out)
         .into_diagnostic()
         .wrap_err_with(|| format!("cannot create {}", out.display()))?;
-    let mut files = vec![(format!("{}.rs", model.model_name), model.rust())];
+    let mut files = match lang {
+        Lang::Rust => vec![(format!("{}.rs", model.model_name), model.rust())],
+        Lang::C => {
+            let c = model.c();
+            vec![
+                (format!("{}.h", model.model_name), c.header),
+                (format!("{}.c", model.model_name), c.source),
+            ]
+        }
+    };
     if listing {
         files.push((format!("{}.listing.txt", model.model_name), model.listing()));
     }

@@ -94,7 +94,7 @@ impl FnEmitter<'_> {
     }
 }
 
-fn inline_plan(p: &Program) -> Vec<bool> {
+pub(crate) fn inline_plan(p: &Program) -> Vec<bool> {
     let uses = p.use_counts();
     let mut size = vec![1usize; p.n_temps];
     let mut inline = vec![false; p.n_temps];
@@ -204,7 +204,7 @@ fn body(g: &Graph, p: &Program) -> TokenStream {
     quote!(#(#stmts)*)
 }
 
-fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
+pub(crate) fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
     p.instrs
         .iter()
         .flat_map(|i| i.args.iter())

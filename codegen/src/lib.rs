@@ -24,6 +24,7 @@
 
 pub mod diff;
 pub mod emit;
+pub mod emit_c;
 pub mod expr;
 pub mod kinematics;
 pub mod linalg;
@@ -316,6 +317,11 @@ impl Generated {
     /// The Rust source of the whole model.
     pub fn rust(&self) -> String {
         emit::rust_source(self)
+    }
+
+    /// The C99 header and source of the whole model (`emit_c`).
+    pub fn c(&self) -> emit_c::CFiles {
+        emit_c::c_files(self)
     }
 
     /// Instruction listing of every program (the snapshot-friendly form).

@@ -67,3 +67,32 @@ pub fn close(a: &[f64], b: &[f64], tol: f64, what: &str) {
         );
     }
 }
+
+/// Seeded pseudo-random racebike states (an LCG: same states every run, in
+/// every benchmark that compares against them): coordinates and rates in
+/// [-1, 1], a unit quaternion, wheel spins in [-100, 100] rad/s.
+pub fn seeded_states(n: usize) -> Vec<([f64; 12], [f64; 11])> {
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let mut y = [0.0; 12];
+            let mut z = [0.0; 11];
+            for v in y.iter_mut().chain(z.iter_mut()) {
+                *v = next();
+            }
+            let q = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]).sqrt();
+            for e in &mut y[3..7] {
+                *e /= q;
+            }
+            z[9] *= 100.0;
+            z[10] *= 100.0;
+            (y, z)
+        })
+        .collect()
+}

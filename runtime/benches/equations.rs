@@ -9,37 +9,10 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use generated::racebike::{self, Model};
 
-/// Seeded pseudo-random states (an LCG: no dependency, same states every run).
-fn states(n: usize) -> Vec<([f64; 12], [f64; 11])> {
-    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
-    (0..n)
-        .map(|_| {
-            let mut y = [0.0; 12];
-            let mut z = [0.0; 11];
-            for v in y.iter_mut().chain(z.iter_mut()) {
-                *v = next();
-            }
-            let q = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5] + y[6] * y[6]).sqrt();
-            for e in &mut y[3..7] {
-                *e /= q;
-            }
-            z[9] *= 100.0;
-            z[10] *= 100.0;
-            (y, z)
-        })
-        .collect()
-}
-
 fn bench_equations(c: &mut Criterion) {
     let m = Model::default();
     let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").unwrap();
-    let xs = states(64);
+    let xs = reference::testing::seeded_states(64);
     let mut g = c.benchmark_group("mass_matrix");
     g.bench_function("generated", |b| {
         let mut i = 0;

@@ -3,6 +3,7 @@
 
 mod architecture;
 mod budget;
+mod c_export;
 mod cli;
 mod common;
 mod curves;
