@@ -319,3 +319,60 @@ fn codegen_lang_c_writes_a_header_and_a_source() {
     assert!(!ok && err.contains("already exists"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_readme_c_example_compiles_and_prints_what_it_says() {
+    let readme = std::fs::read_to_string(root("README.md")).unwrap();
+    let block = readme
+        .split("<!-- c-example -->")
+        .nth(1)
+        .and_then(|b| b.split("<!-- /c-example -->").next())
+        .expect("README has the C example");
+    let code = block
+        .trim()
+        .trim_start_matches("```c")
+        .trim_end_matches("```");
+    let dir = std::env::temp_dir().join(format!("bike-aim-readme-c-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let (ok, _, err) = crate::cli::bike_aim(
+        &[
+            "codegen",
+            "--lang",
+            "c",
+            "--spec",
+            "model-spec/racebike.toml",
+            "--out",
+            out,
+        ],
+        "",
+    );
+    assert!(ok, "{err}");
+    std::fs::write(dir.join("main.c"), code).unwrap();
+    let cc = Command::new("cc")
+        .current_dir(&dir)
+        .args([
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Werror",
+            "-o",
+            "main",
+            "main.c",
+            "racebike.c",
+            "-lm",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let run = Command::new(dir.join("main")).output().unwrap();
+    assert!(run.status.success());
+    let printed = String::from_utf8(run.stdout).unwrap();
+    assert_eq!(printed.trim(), "M[0][0] = 234 kg, trail 0.0660691 m");
+    assert!(readme.contains(&format!("It prints `{}`", printed.trim())));
+    let _ = std::fs::remove_dir_all(&dir);
+}
