@@ -97,15 +97,9 @@ impl Inputs {
     }
 }
 
-/// Compiles the model's C files with its harness in `dir`; returns the binary.
-fn compile(g: &Generated, dir: &Path) -> std::path::PathBuf {
-    let m = &g.model_name;
-    std::fs::create_dir_all(dir).unwrap();
-    let files = g.c();
-    std::fs::write(dir.join(format!("{m}.h")), files.header).unwrap();
-    std::fs::write(dir.join(format!("{m}.c")), files.source).unwrap();
-    std::fs::write(dir.join("harness.c"), harness(g)).unwrap();
-    let exe = dir.join("harness");
+/// Compiles `sources` in `dir` into the program `exe` with the system C
+/// compiler, strictly (`-std=c99 -O2 -Wall -Wextra -pedantic -Werror`).
+fn cc(dir: &Path, exe: &str, sources: &[&str]) -> std::path::PathBuf {
     let out = Command::new("cc")
         .current_dir(dir)
         .args([
@@ -116,9 +110,10 @@ fn compile(g: &Generated, dir: &Path) -> std::path::PathBuf {
             "-pedantic",
             "-Werror",
             "-o",
+            exe,
         ])
-        .arg(&exe)
-        .args(["harness.c", &format!("{m}.c"), "-lm"])
+        .args(sources)
+        .arg("-lm")
         .output()
         .expect("a C compiler (cc) is installed");
     assert!(
@@ -126,7 +121,18 @@ fn compile(g: &Generated, dir: &Path) -> std::path::PathBuf {
         "cc failed:\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    exe
+    dir.join(exe)
+}
+
+/// Compiles the model's C files with its harness in `dir`; returns the binary.
+fn compile(g: &Generated, dir: &Path) -> std::path::PathBuf {
+    let m = &g.model_name;
+    std::fs::create_dir_all(dir).unwrap();
+    let files = g.c();
+    std::fs::write(dir.join(format!("{m}.h")), files.header).unwrap();
+    std::fs::write(dir.join(format!("{m}.c")), files.source).unwrap();
+    std::fs::write(dir.join("harness.c"), harness(g)).unwrap();
+    cc(dir, "harness", &["harness.c", &format!("{m}.c")])
 }
 
 fn check_model(spec_path: &str, states: usize) {
@@ -251,26 +257,8 @@ int main(void) {
 }
 "#;
     std::fs::write(dir.join("main.c"), main).unwrap();
-    let out = Command::new("cc")
-        .current_dir(&dir)
-        .args([
-            "-std=c99",
-            "-Wall",
-            "-Werror",
-            "-o",
-            "init",
-            "main.c",
-            "racebike.c",
-            "-lm",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let run = Command::new(dir.join("init")).output().unwrap();
+    let init = cc(&dir, "init", &["main.c", "racebike.c"]);
+    let run = Command::new(init).output().unwrap();
     let text = String::from_utf8(run.stdout).unwrap();
     let rust = |f: &dyn Fn(&mut generated::racebike::Params)| {
         let mut p = generated::racebike::Params::default();
@@ -349,27 +337,8 @@ fn the_readme_c_example_compiles_and_prints_what_it_says() {
     );
     assert!(ok, "{err}");
     std::fs::write(dir.join("main.c"), code).unwrap();
-    let cc = Command::new("cc")
-        .current_dir(&dir)
-        .args([
-            "-std=c99",
-            "-O2",
-            "-Wall",
-            "-Werror",
-            "-o",
-            "main",
-            "main.c",
-            "racebike.c",
-            "-lm",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        cc.status.success(),
-        "{}",
-        String::from_utf8_lossy(&cc.stderr)
-    );
-    let run = Command::new(dir.join("main")).output().unwrap();
+    let main = cc(&dir, "main", &["main.c", "racebike.c"]);
+    let run = Command::new(main).output().unwrap();
     assert!(run.status.success());
     let printed = String::from_utf8(run.stdout).unwrap();
     assert_eq!(printed.trim(), "M[0][0] = 234 kg, trail 0.0660691 m");
