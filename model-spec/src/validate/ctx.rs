@@ -191,6 +191,14 @@ pub(super) const RUST_KEYWORDS: [&str; 52] = [
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
 ];
 
+/// C99's keywords that are not Rust's: a parameter is also a field of the
+/// C export's `<model>_params` struct.
+pub(super) const C_KEYWORDS: [&str; 23] = [
+    "auto", "case", "char", "default", "double", "float", "goto", "inline", "int", "long",
+    "register", "restrict", "short", "signed", "sizeof", "switch", "typedef", "union", "unsigned",
+    "void", "volatile", "_Bool", "_Complex",
+];
+
 pub(super) fn is_ident(s: &str) -> bool {
     let mut c = s.chars();
     matches!(c.next(), Some(ch) if ch.is_ascii_alphabetic() || ch == '_')

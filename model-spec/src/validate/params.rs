@@ -17,7 +17,7 @@ use crate::raw::RawSpec;
 use crate::spec::{Param, Span};
 use crate::units::{Dim, UnitError, parse_quantity};
 
-use super::ctx::{Ctx, RUST_KEYWORDS, closest, is_ident, sp};
+use super::ctx::{C_KEYWORDS, Ctx, RUST_KEYWORDS, closest, is_ident, sp};
 
 const EXPRESSION_HELP: &str = "a value is a quantity (\"0.102 m\") or an expression of parameters: numbers without units, + - * / ^n, ( ), pi, sin cos tan asin acos atan atan2 sqrt";
 
@@ -91,10 +91,14 @@ pub(super) fn read(ctx: &mut Ctx, raw: &RawSpec) {
                 &k.span(),
                 "used as a field name in generated code",
             );
-        } else if name == "_" || name == "pi" || RUST_KEYWORDS.contains(&name.as_str()) {
+        } else if name == "_"
+            || name == "pi"
+            || RUST_KEYWORDS.contains(&name.as_str())
+            || C_KEYWORDS.contains(&name.as_str())
+        {
             ctx.invalid(
                 format!(
-                    "parameter name `{name}` is reserved (a Rust keyword, or `pi` of the expressions) and cannot name a field of the generated `Params`"
+                    "parameter name `{name}` is reserved (a Rust or C keyword, or `pi` of the expressions) and cannot name a field of the generated `Params`"
                 ),
                 &k.span(),
                 "reserved word",
