@@ -9,6 +9,8 @@
 
 use std::collections::HashMap;
 
+use rustc_hash::FxHashMap;
+
 use crate::expr::{Graph, Id, Node};
 
 impl Graph {
@@ -29,13 +31,13 @@ impl Graph {
             }
         }
         let zero = self.zero();
-        let mut t: HashMap<Id, Id> = HashMap::new();
+        let mut t: FxHashMap<Id, Id> = FxHashMap::default();
         for i in 0..=max {
             if !need[i] {
                 continue;
             }
             let id = self.id_at(i);
-            let d = |t: &HashMap<Id, Id>, c: Id| t.get(&c).copied().unwrap_or(zero);
+            let d = |t: &FxHashMap<Id, Id>, c: Id| t.get(&c).copied().unwrap_or(zero);
             let tan = match self.node(id) {
                 Node::Const(_) | Node::Param(_) => zero,
                 Node::Var(v) => seeds.get(&v).copied().unwrap_or(zero),

@@ -7,6 +7,8 @@
 //! Temporaries read exactly once are inlined into their reader inside
 //! explicit parentheses; every literal is a typed `f64`.
 
+use std::fmt::Write as _;
+
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
@@ -14,6 +16,9 @@ use crate::Generated;
 use crate::expr::Graph;
 use crate::program::{Op, Operand, Program, Shape};
 use model_spec::expr::ParamExpr;
+
+/// prettyplease's line width: a statement longer than this is broken.
+const MARGIN: usize = 89;
 
 /// Largest number of operations folded into one inlined expression.
 const INLINE_LIMIT: usize = 4;
@@ -24,73 +29,6 @@ fn lit(v: f64) -> TokenStream {
         quote!((-#l))
     } else {
         quote!(#l)
-    }
-}
-
-struct FnEmitter<'a> {
-    g: &'a Graph,
-    p: &'a Program,
-    inline: Vec<bool>,
-}
-
-impl FnEmitter<'_> {
-    fn operand(&self, o: &Operand) -> TokenStream {
-        match *o {
-            Operand::Const(c) => lit(c),
-            Operand::Input(a, i) => {
-                let n = format_ident!("{}", self.p.def.inputs[a].name);
-                let i = Literal::usize_unsuffixed(i);
-                quote!(#n[#i])
-            }
-            Operand::Param(p) => {
-                let n = format_ident!("{}", self.g.param_name(p));
-                quote!(p.#n)
-            }
-            Operand::Hoisted(h) => {
-                let i = Literal::usize_unsuffixed(h);
-                quote!(k[#i])
-            }
-            Operand::Temp(t) if self.inline[t] => {
-                let e = self.expr(t);
-                quote!((#e))
-            }
-            Operand::Temp(t) => {
-                let n = format_ident!("t{}", t);
-                quote!(#n)
-            }
-        }
-    }
-
-    fn expr(&self, t: usize) -> TokenStream {
-        let ins = &self.p.instrs[t];
-        let a = self.operand(&ins.args[0]);
-        let b = || self.operand(&ins.args[1]);
-        match ins.op {
-            Op::Add => {
-                let b = b();
-                quote!(#a + #b)
-            }
-            Op::Sub => {
-                let b = b();
-                quote!(#a - #b)
-            }
-            Op::Mul => {
-                let b = b();
-                quote!(#a * #b)
-            }
-            Op::Div => {
-                let b = b();
-                quote!(#a / #b)
-            }
-            Op::Neg => quote!(-#a),
-            Op::Sin => quote!(#a.sin()),
-            Op::Cos => quote!(#a.cos()),
-            Op::Sqrt => quote!(#a.sqrt()),
-            Op::Atan2 => {
-                let b = b();
-                quote!(#a.atan2(#b))
-            }
-        }
     }
 }
 
@@ -126,82 +64,185 @@ fn array_type(shape: Shape) -> TokenStream {
     }
 }
 
-fn index(shape: Shape, i: usize) -> TokenStream {
-    match shape {
-        Shape::Vector(_) => {
-            let i = Literal::usize_unsuffixed(i);
-            quote!([#i])
+/// A function body as text, statement for statement what [`body`] builds
+/// and prettyplease prints: formatting thousands of straight-line
+/// statements through tokens, a parse and the pretty printer is most of
+/// the emission's time, and these need no layout beyond one per line.
+struct TextFn<'a> {
+    g: &'a Graph,
+    p: &'a Program,
+    inline: Vec<bool>,
+}
+
+impl TextFn<'_> {
+    fn lit(v: f64) -> String {
+        if v.is_sign_negative() && v != 0.0 {
+            format!("(-{}f64)", v.abs())
+        } else {
+            format!("{}f64", v.abs())
         }
-        Shape::Matrix(_, c) => {
-            let (r, c) = (
-                Literal::usize_unsuffixed(i / c),
-                Literal::usize_unsuffixed(i % c),
-            );
-            quote!([#r][#c])
+    }
+
+    fn operand(&self, o: &Operand, out: &mut String) {
+        match *o {
+            Operand::Const(c) => out.push_str(&Self::lit(c)),
+            Operand::Input(a, i) => {
+                let _ = write!(out, "{}[{i}]", self.p.def.inputs[a].name);
+            }
+            Operand::Param(p) => {
+                let _ = write!(out, "p.{}", self.g.param_name(p));
+            }
+            Operand::Hoisted(h) => {
+                let _ = write!(out, "k[{h}]");
+            }
+            Operand::Temp(t) if self.inline[t] => {
+                out.push('(');
+                self.expr(t, out);
+                out.push(')');
+            }
+            Operand::Temp(t) => {
+                let _ = write!(out, "t{t}");
+            }
+        }
+    }
+
+    fn expr(&self, t: usize, out: &mut String) {
+        let ins = &self.p.instrs[t];
+        let binary = |op: &str, out: &mut String| {
+            self.operand(&ins.args[0], out);
+            out.push_str(op);
+            self.operand(&ins.args[1], out);
+        };
+        match ins.op {
+            Op::Add => binary(" + ", out),
+            Op::Sub => binary(" - ", out),
+            Op::Mul => binary(" * ", out),
+            Op::Div => binary(" / ", out),
+            Op::Neg => {
+                out.push('-');
+                self.operand(&ins.args[0], out);
+            }
+            Op::Sin | Op::Cos | Op::Sqrt => {
+                self.operand(&ins.args[0], out);
+                out.push_str(match ins.op {
+                    Op::Sin => ".sin()",
+                    Op::Cos => ".cos()",
+                    _ => ".sqrt()",
+                });
+            }
+            Op::Atan2 => {
+                self.operand(&ins.args[0], out);
+                out.push_str(".atan2(");
+                self.operand(&ins.args[1], out);
+                out.push(')');
+            }
         }
     }
 }
 
-/// The statements computing a program's outputs (shared by functions and `derive`).
-fn body(g: &Graph, p: &Program) -> TokenStream {
-    let em = FnEmitter {
+impl TextFn<'_> {
+    /// `head` then temporary `t`'s expression and `;`, broken before its
+    /// outermost operator when the line would pass prettyplease's margin of
+    /// [`MARGIN`] columns, as prettyplease breaks it.
+    fn statement(&self, head: &str, t: usize, indent: &str, out: &mut String) {
+        let mut e = String::new();
+        self.expr(t, &mut e);
+        let ins = &self.p.instrs[t];
+        let op = match ins.op {
+            Op::Add => Some("+"),
+            Op::Sub => Some("-"),
+            Op::Mul => Some("*"),
+            Op::Div => Some("/"),
+            _ => None,
+        };
+        match op {
+            Some(op) if head.len() + e.len() + 1 > MARGIN => {
+                let (mut a, mut b) = (String::new(), String::new());
+                self.operand(&ins.args[0], &mut a);
+                self.operand(&ins.args[1], &mut b);
+                let _ = write!(out, "{head}{a}\n{indent}    {op} {b};\n");
+            }
+            _ => {
+                let _ = writeln!(out, "{head}{e};");
+            }
+        }
+    }
+}
+
+fn index_text(shape: Shape, i: usize) -> String {
+    match shape {
+        Shape::Vector(_) => format!("[{i}]"),
+        Shape::Matrix(_, c) => format!("[{}][{}]", i / c, i % c),
+    }
+}
+
+/// [`body`] as text, each statement on its own line indented by `indent`.
+fn body_text(g: &Graph, p: &Program, indent: &str) -> String {
+    let em = TextFn {
         g,
         p,
         inline: inline_plan(p),
     };
-    let mut stmts = Vec::new();
+    let mut out = String::new();
     for dst in 0..p.instrs.len() {
         if em.inline[dst] {
             continue;
         }
-        let n = format_ident!("t{}", dst);
-        let e = em.expr(dst);
-        stmts.push(quote!(let #n: f64 = #e;));
+        em.statement(
+            &format!("{indent}let t{dst}: f64 = "),
+            dst,
+            indent,
+            &mut out,
+        );
     }
-    for (o, out) in p.def.outputs.iter().enumerate() {
-        let name = format_ident!("{}", out.name);
+    for (o, def) in p.def.outputs.iter().enumerate() {
+        let name = &def.name;
         let stored: Vec<_> = p.stores.iter().filter(|s| s.output == o).collect();
-        let mirrored = match (out.symmetric, out.shape) {
+        let mirrored = match (def.symmetric, def.shape) {
             (true, Shape::Matrix(_, c)) => {
                 stored.iter().filter(|s| s.index / c != s.index % c).count()
             }
             _ => 0,
         };
-        // Structural zeros are written once, by clearing the whole array.
-        if stored.len() + mirrored < out.shape.len() {
-            let zero = match out.shape {
-                Shape::Vector(n) => {
-                    let n = Literal::usize_unsuffixed(n);
-                    quote!([0.0f64; #n])
-                }
-                Shape::Matrix(r, c) => {
-                    let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
-                    quote!([[0.0f64; #c]; #r])
-                }
+        if stored.len() + mirrored < def.shape.len() {
+            let zero = match def.shape {
+                Shape::Vector(n) => format!("[0.0f64; {n}]"),
+                Shape::Matrix(r, c) => format!("[[0.0f64; {c}]; {r}]"),
             };
-            stmts.push(quote!(*#name = #zero;));
+            let _ = writeln!(out, "{indent}*{name} = {zero};");
         }
         for s in &stored {
-            let ix = index(out.shape, s.index);
-            // The stored value itself needs no parentheses.
-            let v = match s.src {
-                Operand::Temp(t) if em.inline[t] => em.expr(t),
-                ref o => em.operand(o),
-            };
-            stmts.push(quote!(#name #ix = #v;));
+            let head = format!("{indent}{name}{} = ", index_text(def.shape, s.index));
+            match s.src {
+                Operand::Temp(t) if em.inline[t] => em.statement(&head, t, indent, &mut out),
+                ref x => {
+                    out.push_str(&head);
+                    em.operand(x, &mut out);
+                    out.push_str(";\n");
+                }
+            }
         }
-        if let (true, Shape::Matrix(_, c)) = (out.symmetric, out.shape) {
+        if let (true, Shape::Matrix(_, c)) = (def.symmetric, def.shape) {
             for s in &stored {
                 let (i, j) = (s.index / c, s.index % c);
                 if i != j {
-                    let to = index(out.shape, j * c + i);
-                    let from = index(out.shape, s.index);
-                    stmts.push(quote!(#name #to = #name #from;));
+                    let _ = writeln!(
+                        out,
+                        "{indent}{name}{} = {name}{};",
+                        index_text(def.shape, j * c + i),
+                        index_text(def.shape, s.index)
+                    );
                 }
             }
         }
     }
-    quote!(#(#stmts)*)
+    out
+}
+
+/// The placeholder statement a function's body stands in for while the
+/// rest of the file goes through prettyplease.
+fn placeholder(name: &str) -> String {
+    format!("__body_of_{name}__!();")
 }
 
 pub(crate) fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
@@ -212,7 +253,7 @@ pub(crate) fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
         .any(f)
 }
 
-fn function(g: &Graph, p: &Program) -> TokenStream {
+fn function(p: &Program) -> TokenStream {
     let name = format_ident!("{}", p.def.name);
     let mut doc = vec![
         format!(" {}", p.def.summary),
@@ -259,15 +300,36 @@ fn function(g: &Graph, p: &Program) -> TokenStream {
     if pre.is_empty() {
         pre.push(quote!(let _ = m;));
     }
-    let b = body(g, p);
+    let hole = format_ident!("__body_of_{}__", p.def.name);
     quote! {
         #(#[doc = #doc])*
         #[allow(non_snake_case, unused_variables, clippy::all)]
         pub fn #name(m: &Model, #(#args,)* #(#outs,)*) {
             #(#pre)*
-            #b
+            #hole!();
         }
     }
+}
+
+/// Puts each function's text body where prettyplease printed its
+/// placeholder.
+fn fill_bodies(g: &Graph, programs: &[&Program], formatted: String) -> String {
+    let mut by_hole: std::collections::HashMap<String, &Program> = programs
+        .iter()
+        .map(|p| (placeholder(&p.def.name), *p))
+        .collect();
+    let mut out = String::with_capacity(formatted.len() * 4);
+    for line in formatted.split_inclusive('\n') {
+        let t = line.trim();
+        match by_hole.remove(t) {
+            Some(p) => {
+                let indent = &line[..line.len() - line.trim_start().len()];
+                out.push_str(&body_text(g, p, indent));
+            }
+            None => out.push_str(line),
+        }
+    }
+    out
 }
 
 /// Tables of function pointers, one per group (e.g. all CoG positions in body order).
@@ -367,17 +429,21 @@ pub fn rust_source(model: &Generated) -> String {
         })
         .map_or(programs.len(), |i| i + 1);
     let (first, second) = programs.split_at(split);
-    let head = format_items(vec![file]);
+    let head = fill_bodies(g, &[&model.derive], format_items(vec![file]));
     let (part1, part2) = rayon::join(
-        || format_items(first.iter().map(|p| function(g, p)).collect()),
         || {
-            format_items(
+            let f = format_items(first.iter().map(|p| function(p)).collect());
+            fill_bodies(g, first, f)
+        },
+        || {
+            let f = format_items(
                 second
                     .iter()
-                    .map(|p| function(g, p))
+                    .map(|p| function(p))
                     .chain([groups(model)])
                     .collect(),
-            )
+            );
+            fill_bodies(g, second, f)
         },
     );
     let mut out = model.header();
@@ -564,9 +630,8 @@ fn params_items(model: &Generated) -> TokenStream {
 /// `ParamError`, `Model` (parameters plus their precomputed terms, with the
 /// checks of the derivation's assumptions) and its `derive` function.
 fn model_items(model: &Generated) -> TokenStream {
-    let g = &model.graph;
     let nk = Literal::usize_unsuffixed(model.derive.def.outputs[0].shape.len());
-    let derive_body = body(g, &model.derive);
+    let derive_hole = format_ident!("__body_of_{}__", model.derive.def.name);
     let derive_p = if uses(&model.derive, |o| matches!(o, Operand::Param(_))) {
         quote!(p)
     } else {
@@ -650,7 +715,7 @@ fn model_items(model: &Generated) -> TokenStream {
         #[allow(non_snake_case, clippy::all)]
         fn derive(#derive_p: &Params) -> [f64; #nk] {
             let k = &mut [0.0f64; #nk];
-            #derive_body
+            #derive_hole!();
             *k
         }
     }

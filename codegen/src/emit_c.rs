@@ -402,7 +402,7 @@ pub fn c_files(model: &Generated) -> CFiles {
     if !uses(&model.derive, |o| matches!(o, Operand::Param(_))) {
         writeln!(c, "    (void)p;").unwrap();
     }
-    if model.derive.def.outputs[0].shape.len() == 0 {
+    if model.derive.def.outputs[0].shape.is_empty() {
         writeln!(c, "    k[0] = 0.0;").unwrap();
     }
     body(&model.graph, &model.derive, &mut c);

@@ -22,6 +22,8 @@
 
 use std::collections::HashMap;
 
+use rustc_hash::FxHashMap;
+
 use model_spec::expr::{BinOp, Func, ParamExpr};
 
 /// Index of a node in a [`Graph`].
@@ -89,7 +91,7 @@ impl Node {
 #[derive(Clone, Debug, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    lookup: HashMap<Node, Id>,
+    lookup: FxHashMap<Node, Id>,
     /// Per node: depends on parameters and constants only.
     param_only: Vec<bool>,
     var_names: Vec<String>,
