@@ -1,0 +1,282 @@
+//! The Python module `bike_aim._bike_aim`: the compiled racebike model
+//! (`generated::racebike`) behind a `Model` class whose functions take
+//! NumPy arrays of one state, shape (12,), or of many, shape (n, 12), and
+//! return arrays shaped alike ((11, 11) or (n, 11, 11) for M); the loop
+//! over states runs here, in Rust, with the GIL released.
+
+use std::collections::HashMap;
+
+use generated::racebike::{self as rb, N_Y, N_Z, Params};
+use numpy::ndarray::ArrayView2;
+use numpy::{IntoPyArray, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The racebike model with its parameters.
+#[pyclass(module = "bike_aim")]
+struct Model {
+    m: rb::Model,
+}
+
+/// A (n, len) view of `a` (shape (len,) or (n, len)), whether it was one
+/// state, or a ValueError naming `what`.
+fn states<'a>(
+    a: &'a PyReadonlyArrayDyn<'_, f64>,
+    len: usize,
+    what: &str,
+) -> PyResult<(ArrayView2<'a, f64>, bool)> {
+    let v = a.as_array();
+    let shape = a.shape().to_vec();
+    let bad = || {
+        PyValueError::new_err(format!(
+            "`{what}` has shape {shape:?}: expected ({len},) for one state or (n, {len}) for n states"
+        ))
+    };
+    match shape.as_slice() {
+        [l] if *l == len => Ok((v.into_shape_with_order((1, len)).map_err(|_| bad())?, true)),
+        [_, l] if *l == len => Ok((v.into_dimensionality().map_err(|_| bad())?, false)),
+        _ => Err(bad()),
+    }
+}
+
+fn row<const N: usize>(v: &ArrayView2<'_, f64>, i: usize) -> [f64; N] {
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(v.row(i).iter()) {
+        *o = *x;
+    }
+    out
+}
+
+/// Arrays of per-state results: (n, a...) or, for one state, (a...).
+fn shaped<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    n: usize,
+    dims: &[usize],
+    single: bool,
+) -> Bound<'py, PyArrayDyn<f64>> {
+    let mut shape = if single { vec![] } else { vec![n] };
+    shape.extend_from_slice(dims);
+    numpy::ndarray::ArrayD::from_shape_vec(shape, data)
+        .expect("sizes agree")
+        .into_pyarray(py)
+}
+
+#[pymethods]
+impl Model {
+    /// The racebike with the spec's parameters, or with `params` (a dict of
+    /// base parameters in SI units) in their place.
+    #[new]
+    #[pyo3(signature = (params=None))]
+    fn new(params: Option<HashMap<String, f64>>) -> PyResult<Self> {
+        let mut values = Params::default().to_array();
+        for (name, v) in params.unwrap_or_default() {
+            match Params::NAMES.iter().position(|n| *n == name) {
+                Some(k) => values[k] = v,
+                None if Params::DERIVED_NAMES.contains(&name.as_str()) => {
+                    return Err(PyValueError::new_err(format!(
+                        "`{name}` is derived in the spec: set the parameters it is computed from"
+                    )));
+                }
+                None => {
+                    return Err(PyValueError::new_err(format!(
+                        "unknown parameter `{name}` (the base parameters: {})",
+                        Params::NAMES.join(", ")
+                    )));
+                }
+            }
+        }
+        let m = rb::Model::new(Params::from_array(&values))
+            .map_err(|e| PyValueError::new_err(e.message))?;
+        Ok(Model { m })
+    }
+
+    /// Names of the generalized coordinates y (12).
+    #[getter]
+    fn y_names(&self) -> Vec<&'static str> {
+        rb::Y_NAMES.to_vec()
+    }
+
+    /// Names of the generalized velocities z (11).
+    #[getter]
+    fn z_names(&self) -> Vec<&'static str> {
+        rb::Z_NAMES.to_vec()
+    }
+
+    /// The base parameters, SI, by name.
+    #[getter]
+    fn params(&self) -> HashMap<&'static str, f64> {
+        Params::NAMES
+            .iter()
+            .copied()
+            .zip(self.m.params().to_array())
+            .collect()
+    }
+
+    /// The derived parameters (computed from the base ones), SI, by name.
+    #[getter]
+    fn derived(&self) -> HashMap<&'static str, f64> {
+        Params::DERIVED_NAMES
+            .iter()
+            .copied()
+            .zip(self.m.params().derived())
+            .collect()
+    }
+
+    /// The spec's static pose, shape (12,).
+    fn static_pose<'py>(&self, py: Python<'py>) -> Bound<'py, PyArrayDyn<f64>> {
+        shaped(py, self.m.static_pose().to_vec(), 1, &[N_Y], true)
+    }
+
+    /// The mass matrix M(y): (11, 11) for y of shape (12,), (n, 11, 11)
+    /// for (n, 12). With `out` (a C-contiguous float64 array of that
+    /// shape) the result is written there, as NumPy's ufuncs do: for a
+    /// million states that saves mapping a fresh gigabyte.
+    #[pyo3(signature = (y, out=None))]
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        y: PyReadonlyArrayDyn<'py, f64>,
+        out: Option<Bound<'py, PyArrayDyn<f64>>>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (ys, single) = states(&y, N_Y, "y")?;
+        let n = ys.nrows();
+        let mut shape = if single { vec![] } else { vec![n] };
+        shape.extend([N_Z, N_Z]);
+        let out = match out {
+            Some(o) if o.shape() == shape.as_slice() && o.is_c_contiguous() => o,
+            Some(o) => {
+                return Err(PyValueError::new_err(format!(
+                    "`out` has shape {:?}{}: expected a C-contiguous array of shape {shape:?}",
+                    o.shape(),
+                    if o.is_c_contiguous() {
+                        ""
+                    } else {
+                        " (not C-contiguous)"
+                    }
+                )));
+            }
+            // Uninitialised is fine: every entry is written below.
+            None => unsafe { PyArrayDyn::<f64>::new(py, shape, false) },
+        };
+        {
+            let mut rw = out.readwrite();
+            let dst = rw.as_slice_mut().expect("C-contiguous");
+            let m = &self.m;
+            py.detach(|| {
+                let mut mm = [[0.0; N_Z]; N_Z];
+                for (i, chunk) in dst.chunks_exact_mut(N_Z * N_Z).enumerate() {
+                    rb::mass_matrix(m, &row::<N_Y>(&ys, i), &mut mm);
+                    chunk.copy_from_slice(mm.as_flattened());
+                }
+            });
+        }
+        Ok(out)
+    }
+
+    /// M, q_app, q_gyro and q_grav in one pass: a dict of arrays.
+    fn dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        y: PyReadonlyArrayDyn<'py, f64>,
+        z: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (ys, single) = states(&y, N_Y, "y")?;
+        let (zs, _) = states(&z, N_Z, "z")?;
+        let n = ys.nrows();
+        if zs.nrows() != n {
+            return Err(PyValueError::new_err(format!(
+                "`y` holds {n} states and `z` {}",
+                zs.nrows()
+            )));
+        }
+        let m = &self.m;
+        let (mm_all, q) = py.detach(|| {
+            let mut mm_all = Vec::with_capacity(n * N_Z * N_Z);
+            let mut q = [
+                Vec::with_capacity(n * N_Z),
+                Vec::with_capacity(n * N_Z),
+                Vec::with_capacity(n * N_Z),
+            ];
+            let mut mm = [[0.0; N_Z]; N_Z];
+            let (mut qa, mut qg, mut qw) = ([0.0; N_Z], [0.0; N_Z], [0.0; N_Z]);
+            for i in 0..n {
+                rb::dynamics(
+                    m,
+                    &row::<N_Y>(&ys, i),
+                    &row::<N_Z>(&zs, i),
+                    &mut mm,
+                    &mut qa,
+                    &mut qg,
+                    &mut qw,
+                );
+                mm_all.extend(mm.iter().flatten());
+                q[0].extend(qa);
+                q[1].extend(qg);
+                q[2].extend(qw);
+            }
+            (mm_all, q)
+        });
+        let d = PyDict::new(py);
+        d.set_item("M", shaped(py, mm_all, n, &[N_Z, N_Z], single))?;
+        let [qa, qg, qw] = q;
+        d.set_item("q_app", shaped(py, qa, n, &[N_Z], single))?;
+        d.set_item("q_gyro", shaped(py, qg, n, &[N_Z], single))?;
+        d.set_item("q_grav", shaped(py, qw, n, &[N_Z], single))?;
+        Ok(d)
+    }
+
+    /// ydot(y, z): (12,) or (n, 12).
+    fn ydot<'py>(
+        &self,
+        py: Python<'py>,
+        y: PyReadonlyArrayDyn<'py, f64>,
+        z: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (ys, single) = states(&y, N_Y, "y")?;
+        let (zs, _) = states(&z, N_Z, "z")?;
+        let n = ys.nrows();
+        if zs.nrows() != n {
+            return Err(PyValueError::new_err(format!(
+                "`y` holds {n} states and `z` {}",
+                zs.nrows()
+            )));
+        }
+        let mut out = Vec::with_capacity(n * N_Y);
+        let mut yd = [0.0; N_Y];
+        for i in 0..n {
+            rb::ydot(&self.m, &row::<N_Y>(&ys, i), &row::<N_Z>(&zs, i), &mut yd);
+            out.extend(yd);
+        }
+        Ok(shaped(py, out, n, &[N_Y], single))
+    }
+
+    /// Positions of the named points (C1, C2, IMU, H1, G3, V1) in inertial
+    /// axes: a dict of (3,) or (n, 3) arrays.
+    fn point_positions<'py>(
+        &self,
+        py: Python<'py>,
+        y: PyReadonlyArrayDyn<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (ys, single) = states(&y, N_Y, "y")?;
+        let n = ys.nrows();
+        let d = PyDict::new(py);
+        for (name, f) in rb::POINT_NAMES.iter().zip(rb::POINT_POSITIONS) {
+            let mut out = Vec::with_capacity(n * 3);
+            let mut r = [0.0; 3];
+            for i in 0..n {
+                f(&self.m, &row::<N_Y>(&ys, i), &mut r);
+                out.extend(r);
+            }
+            d.set_item(*name, shaped(py, out, n, &[3], single))?;
+        }
+        Ok(d)
+    }
+}
+
+#[pymodule]
+fn _bike_aim(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    Ok(())
+}

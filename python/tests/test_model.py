@@ -1,0 +1,110 @@
+"""The Python package against `bike-aim eval` (the compiled Rust model as a
+command) at seeded states, to 1e-14; batched against one state at a time;
+errors as Python exceptions with the Rust messages; the README's example.
+
+Needs the binary: `cargo build --release -p bike-aim` (the path can be set
+with BIKE_AIM)."""
+
+import json
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+
+import bike_aim
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BINARY = os.environ.get("BIKE_AIM", str(ROOT / "target" / "release" / "bike-aim"))
+
+
+def seeded_states(n, seed=7):
+    rng = np.random.default_rng(seed)
+    y = rng.uniform(-1.0, 1.0, (n, 12))
+    y[:, 3:7] /= np.linalg.norm(y[:, 3:7], axis=1, keepdims=True)
+    z = rng.uniform(-1.0, 1.0, (n, 11))
+    z[:, 9:11] *= 100.0
+    return y, z
+
+
+def close(a, b, tol=1e-14):
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    assert np.all(np.abs(a - b) <= tol * np.maximum(1.0, np.abs(b))), np.max(np.abs(a - b))
+
+
+def test_batched_functions_equal_bike_aim_eval():
+    y, z = seeded_states(16)
+    states = [{"y": list(a), "z": list(b)} for a, b in zip(y, z)]
+    out = subprocess.run([BINARY, "eval"], input=json.dumps(states), capture_output=True, text=True, check=True)
+    ref = json.loads(out.stdout)
+    m = bike_aim.Model()
+    d = m.dynamics(y, z)
+    close(d["M"], [r["M"] for r in ref])
+    close(m.mass_matrix(y), [r["M"] for r in ref])
+    for key in ["q_app", "q_gyro", "q_grav"]:
+        close(d[key], [r[key] for r in ref])
+    close(m.ydot(y, z), [r["ydot"] for r in ref])
+    points = m.point_positions(y)
+    for name in ["H1", "V1"]:
+        close(points[name], [r["r_" + name] for r in ref])
+
+
+def test_one_state_and_many_agree():
+    y, z = seeded_states(5)
+    m = bike_aim.Model()
+    many = m.mass_matrix(y)
+    assert many.shape == (5, 11, 11)
+    for i in range(5):
+        one = m.mass_matrix(y[i])
+        assert one.shape == (11, 11)
+        assert np.array_equal(one, many[i])
+    assert m.dynamics(y[0], z[0])["q_app"].shape == (11,)
+
+
+def test_parameters_and_derived_ones():
+    base = bike_aim.Model()
+    heavy = bike_aim.Model(params={"m_C": 190.0})
+    y = base.static_pose()
+    assert base.mass_matrix(y)[0, 0] == 224.0
+    assert heavy.mass_matrix(y)[0, 0] == 234.0
+    assert heavy.params["m_C"] == 190.0
+    assert base.derived["r_H"] == base.params["r_cH"] + base.params["rho_H"]
+    raked = bike_aim.Model(params={"kappa": np.deg2rad(-25.0)})
+    assert raked.derived["epsilon_F"] == pytest.approx(np.deg2rad(25.0), abs=1e-15)
+    assert len(base.y_names) == 12 and base.z_names[0] == "u_C"
+
+
+def test_errors_are_value_errors_with_the_rust_messages():
+    with pytest.raises(ValueError, match="`r_H` is derived"):
+        bike_aim.Model(params={"r_H": 0.3})
+    with pytest.raises(ValueError, match="unknown parameter `m_CC`"):
+        bike_aim.Model(params={"m_CC": 1.0})
+    with pytest.raises(ValueError, match="Theta_Vxx and Theta_Vzz must be equal"):
+        bike_aim.Model(params={"Theta_Vxx": 0.9})
+    m = bike_aim.Model()
+    with pytest.raises(ValueError, match=r"`y` has shape \[5\]"):
+        m.mass_matrix(np.zeros(5))
+    with pytest.raises(ValueError, match="`y` holds 2 states and `z` 3"):
+        m.dynamics(np.zeros((2, 12)), np.zeros((3, 11)))
+
+
+def test_the_readme_example_runs():
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("<!-- python-example -->")[1].split("<!-- /python-example -->")[0]
+    code = block.strip().removeprefix("```python").removesuffix("```")
+    namespace = {}
+    exec(code, namespace)
+    assert namespace["M"].shape == (1000, 11, 11)
+
+
+def test_mass_matrix_into_an_output_array():
+    y, _ = seeded_states(7)
+    m = bike_aim.Model()
+    out = np.full((7, 11, 11), np.nan)
+    got = m.mass_matrix(y, out=out)
+    assert got is out or np.shares_memory(got, out)
+    assert np.array_equal(out, m.mass_matrix(y))
+    with pytest.raises(ValueError, match=r"`out` has shape \[7, 11\]"):
+        m.mass_matrix(y, out=np.zeros((7, 11)))
