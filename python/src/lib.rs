@@ -40,6 +40,24 @@ fn states<'a>(
     }
 }
 
+/// States y and z given together, as (n, 12) and (n, 11) views, with the
+/// same count.
+fn paired<'a>(
+    y: &'a PyReadonlyArrayDyn<'_, f64>,
+    z: &'a PyReadonlyArrayDyn<'_, f64>,
+) -> PyResult<(ArrayView2<'a, f64>, ArrayView2<'a, f64>, bool)> {
+    let (ys, single) = states(y, N_Y, "y")?;
+    let (zs, _) = states(z, N_Z, "z")?;
+    if zs.nrows() != ys.nrows() {
+        return Err(PyValueError::new_err(format!(
+            "`y` holds {} states and `z` {}",
+            ys.nrows(),
+            zs.nrows()
+        )));
+    }
+    Ok((ys, zs, single))
+}
+
 fn row<const N: usize>(v: &ArrayView2<'_, f64>, i: usize) -> [f64; N] {
     let mut out = [0.0; N];
     for (o, x) in out.iter_mut().zip(v.row(i).iter()) {
@@ -182,15 +200,8 @@ impl Model {
         y: PyReadonlyArrayDyn<'py, f64>,
         z: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let (ys, single) = states(&y, N_Y, "y")?;
-        let (zs, _) = states(&z, N_Z, "z")?;
+        let (ys, zs, single) = paired(&y, &z)?;
         let n = ys.nrows();
-        if zs.nrows() != n {
-            return Err(PyValueError::new_err(format!(
-                "`y` holds {n} states and `z` {}",
-                zs.nrows()
-            )));
-        }
         let m = &self.m;
         let (mm_all, q) = py.detach(|| {
             let mut mm_all = Vec::with_capacity(n * N_Z * N_Z);
@@ -234,15 +245,8 @@ impl Model {
         y: PyReadonlyArrayDyn<'py, f64>,
         z: PyReadonlyArrayDyn<'py, f64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (ys, single) = states(&y, N_Y, "y")?;
-        let (zs, _) = states(&z, N_Z, "z")?;
+        let (ys, zs, single) = paired(&y, &z)?;
         let n = ys.nrows();
-        if zs.nrows() != n {
-            return Err(PyValueError::new_err(format!(
-                "`y` holds {n} states and `z` {}",
-                zs.nrows()
-            )));
-        }
         let mut out = Vec::with_capacity(n * N_Y);
         let mut yd = [0.0; N_Y];
         for i in 0..n {
