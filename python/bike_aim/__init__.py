@@ -7,9 +7,11 @@ straight-line code the Rust crate ``generated`` compiles.
     y = np.tile(m.static_pose(), (1000, 1))        # (n, 12)
     M = m.mass_matrix(y)                           # (n, 11, 11)
 
-Errors are Python exceptions (ValueError) with the Rust messages.
+``simulate(track, laps, seed)`` races the built-in bike and returns a dict
+of arrays. Errors are Python exceptions (ValueError, RuntimeError for a
+race that stops) with the Rust messages.
 """
 
-from ._bike_aim import Model
+from ._bike_aim import Model, simulate
 
-__all__ = ["Model"]
+__all__ = ["Model", "simulate"]

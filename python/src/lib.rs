@@ -279,8 +279,66 @@ impl Model {
     }
 }
 
+/// Races the built-in bike (the nominal one) `laps` laps of circuit
+/// `track` (a built-in name or a TUMFTM centre-line CSV) with the rider's
+/// variation of `seed`: a dict of arrays at 100 Hz (`t`, `lap`,
+/// `lap_time`, every y and z by name, `track_s`, `track_n`, `distance`)
+/// plus `lap_times`, `race_time` and `planned_lap_time`, for
+/// `pandas.DataFrame({k: v for k, v in r.items() if k not in
+/// ("lap_times", "race_time", "planned_lap_time")})`. A race that stops
+/// (capsize, off track) raises RuntimeError with the stop's cause.
+#[pyfunction]
+#[pyo3(signature = (track="Catalunya", laps=1, seed=1))]
+fn simulate<'py>(
+    py: Python<'py>,
+    track: &str,
+    laps: u32,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if laps == 0 {
+        return Err(PyValueError::new_err("laps must be at least 1"));
+    }
+    let mut race = sim::race::setup::Race::new(track, seed)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let planned = race.rider.plan.time;
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 3 + N_Y + N_Z + 3];
+    let result = py.detach(|| {
+        race.run(
+            laps,
+            &sim::race::Settings::default(),
+            &mut |s| {
+                let row = [s.time, s.lap as f64, s.lap_time]
+                    .into_iter()
+                    .chain(s.state.y)
+                    .chain(s.state.z)
+                    .chain([s.track_s, s.track_n, s.distance]);
+                for (c, v) in cols.iter_mut().zip(row) {
+                    c.push(v);
+                }
+            },
+            &mut |_| {},
+        )
+    });
+    let finished =
+        result.map_err(|stop| pyo3::exceptions::PyRuntimeError::new_err(stop.to_string()))?;
+    let names = ["t", "lap", "lap_time"]
+        .into_iter()
+        .chain(rb::Y_NAMES)
+        .chain(rb::Z_NAMES)
+        .chain(["track_s", "track_n", "distance"]);
+    let d = PyDict::new(py);
+    for (name, col) in names.zip(cols) {
+        d.set_item(name, col.into_pyarray(py))?;
+    }
+    d.set_item("lap_times", finished.lap_times)?;
+    d.set_item("race_time", finished.time)?;
+    d.set_item("planned_lap_time", planned)?;
+    Ok(d)
+}
+
 #[pymodule]
 fn _bike_aim(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     Ok(())
 }

@@ -108,3 +108,24 @@ def test_mass_matrix_into_an_output_array():
     assert np.array_equal(out, m.mass_matrix(y))
     with pytest.raises(ValueError, match=r"`out` has shape \[7, 11\]"):
         m.mass_matrix(y, out=np.zeros((7, 11)))
+
+
+def test_simulate_rides_the_race_the_command_rides(tmp_path):
+    # The same race through the Python function and through `bike-aim
+    # simulate`: the same lap time to the microsecond, the log at 100 Hz.
+    r = bike_aim.simulate("Catalunya", laps=1, seed=3)
+    out = tmp_path / "race"
+    subprocess.run(
+        [BINARY, "simulate", "--track", "Catalunya", "--laps", "1", "--seed", "3",
+         "--truth", "nominal", "--out", str(out)],
+        capture_output=True, text=True, check=True,
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    assert r["lap_times"] == summary["lap_times"]
+    assert np.allclose(np.diff(r["t"]), 0.01)
+    assert set(bike_aim.Model().y_names) <= set(r)
+    # Upright-ish at the start, racing speed on the straight.
+    assert abs(r["t"][-1] - r["race_time"]) < 0.011
+    assert 70.0 < np.max(np.hypot(r["u_C"], r["v_C"])) < 85.0
+    with pytest.raises(ValueError, match="unknown track `Nowhere`"):
+        bike_aim.simulate("Nowhere")
