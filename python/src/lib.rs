@@ -281,12 +281,11 @@ impl Model {
 
 /// Races the built-in bike (the nominal one) `laps` laps of circuit
 /// `track` (a built-in name or a TUMFTM centre-line CSV) with the rider's
-/// variation of `seed`: a dict of arrays at 100 Hz (`t`, `lap`,
-/// `lap_time`, every y and z by name, `track_s`, `track_n`, `distance`)
-/// plus `lap_times`, `race_time` and `planned_lap_time`, for
-/// `pandas.DataFrame({k: v for k, v in r.items() if k not in
-/// ("lap_times", "race_time", "planned_lap_time")})`. A race that stops
-/// (capsize, off track) raises RuntimeError with the stop's cause.
+/// variation of `seed`: `log`, a dict of arrays at 100 Hz (`t`, `lap`,
+/// `lap_time`, every y and z by name, `track_s`, `track_n`, `distance`;
+/// `pandas.DataFrame(r["log"])`), and `lap_times`, `race_time` and
+/// `planned_lap_time`. A race that stops (capsize, off track) raises
+/// RuntimeError with the stop's cause.
 #[pyfunction]
 #[pyo3(signature = (track="Catalunya", laps=1, seed=1))]
 fn simulate<'py>(
@@ -326,10 +325,12 @@ fn simulate<'py>(
         .chain(rb::Y_NAMES)
         .chain(rb::Z_NAMES)
         .chain(["track_s", "track_n", "distance"]);
-    let d = PyDict::new(py);
+    let log = PyDict::new(py);
     for (name, col) in names.zip(cols) {
-        d.set_item(name, col.into_pyarray(py))?;
+        log.set_item(name, col.into_pyarray(py))?;
     }
+    let d = PyDict::new(py);
+    d.set_item("log", log)?;
     d.set_item("lap_times", finished.lap_times)?;
     d.set_item("race_time", finished.time)?;
     d.set_item("planned_lap_time", planned)?;

@@ -114,6 +114,7 @@ def test_simulate_rides_the_race_the_command_rides(tmp_path):
     # The same race through the Python function and through `bike-aim
     # simulate`: the same lap time to the microsecond, the log at 100 Hz.
     r = bike_aim.simulate("Catalunya", laps=1, seed=3)
+    log = r["log"]
     out = tmp_path / "race"
     subprocess.run(
         [BINARY, "simulate", "--track", "Catalunya", "--laps", "1", "--seed", "3",
@@ -122,10 +123,11 @@ def test_simulate_rides_the_race_the_command_rides(tmp_path):
     )
     summary = json.loads((out / "summary.json").read_text())
     assert r["lap_times"] == summary["lap_times"]
-    assert np.allclose(np.diff(r["t"]), 0.01)
-    assert set(bike_aim.Model().y_names) <= set(r)
-    # Upright-ish at the start, racing speed on the straight.
-    assert abs(r["t"][-1] - r["race_time"]) < 0.011
-    assert 70.0 < np.max(np.hypot(r["u_C"], r["v_C"])) < 85.0
+    assert np.allclose(np.diff(log["t"]), 0.01)
+    assert set(bike_aim.Model().y_names) <= set(log)
+    assert len({len(v) for v in log.values()}) == 1, "columns of one length: a DataFrame"
+    assert abs(log["t"][-1] - r["race_time"]) < 0.011
+    # Racing speed on the straight.
+    assert 70.0 < np.max(np.hypot(log["u_C"], log["v_C"])) < 85.0
     with pytest.raises(ValueError, match="unknown track `Nowhere`"):
         bike_aim.simulate("Nowhere")
