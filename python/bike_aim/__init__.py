@@ -8,10 +8,21 @@ straight-line code the Rust crate ``generated`` compiles.
     M = m.mass_matrix(y)                           # (n, 11, 11)
 
 ``simulate(track, laps, seed)`` races the built-in bike and returns a dict
-of arrays. Errors are Python exceptions (ValueError, RuntimeError for a
+of arrays; ``identify(path)`` identifies a logger file into a dict. Errors are Python exceptions (ValueError, RuntimeError for a
 race that stops) with the Rust messages.
 """
 
-from ._bike_aim import Model, simulate
+import json as _json
 
-__all__ = ["Model", "simulate"]
+from ._bike_aim import Model, identify_json as _identify_json, simulate
+
+__all__ = ["Model", "identify", "simulate"]
+
+
+def identify(path, method="reconstruction"):
+    """The AIM identification of a logger file (any format `bike-aim
+    identify` reads) with the built-in bike, without the error budget: a
+    dict of what coefficients.json holds (``fits`` with c_D, c_L, ...,
+    ``sensor_zeros``, ``representative_lap``, ``warnings``, ...). Raises
+    ValueError where the command fails without --force."""
+    return _json.loads(_identify_json(str(path), method))

@@ -337,8 +337,33 @@ fn simulate<'py>(
     Ok(d)
 }
 
+/// Identifies the AIM loads of a logger file (any format `bike-aim
+/// identify` reads) with the built-in bike and no error budget: the
+/// report's content as a JSON string (fits, sensor zeros, representative
+/// lap, reconstruction, warnings, parameters); `bike_aim.identify` turns it
+/// into a dict. `method` is "reconstruction" or "closure". Fails (ValueError)
+/// where the command fails without `--force`, with its message.
+#[pyfunction]
+#[pyo3(signature = (path, method="reconstruction"))]
+fn identify_json(py: Python<'_>, path: std::path::PathBuf, method: &str) -> PyResult<String> {
+    let method = match method {
+        "reconstruction" => identify::pipeline::Method::Reconstruction,
+        "closure" => identify::pipeline::Method::Closure,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "method `{other}`: expected \"reconstruction\" or \"closure\""
+            )));
+        }
+    };
+    let v = py
+        .detach(|| bike_aim::commands::identify::identify_json(&path, method))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(v.to_string())
+}
+
 #[pymodule]
 fn _bike_aim(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(identify_json, m)?)?;
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     Ok(())

@@ -131,3 +131,28 @@ def test_simulate_rides_the_race_the_command_rides(tmp_path):
     assert 70.0 < np.max(np.hypot(log["u_C"], log["v_C"])) < 85.0
     with pytest.raises(ValueError, match="unknown track `Nowhere`"):
         bike_aim.simulate("Nowhere")
+
+
+def test_identify_gives_what_the_command_writes(tmp_path):
+    race = tmp_path / "race"
+    subprocess.run(
+        [BINARY, "simulate", "--track", "Sepang", "--laps", "3", "--seed", "2",
+         "--truth", "nominal", "--out", str(race)],
+        capture_output=True, text=True, check=True,
+    )
+    aim = tmp_path / "aim"
+    subprocess.run(
+        [BINARY, "identify", str(race / "telemetry.csv"), "--no-budget", "--out", str(aim)],
+        capture_output=True, text=True, check=True,
+    )
+    written = json.loads((aim / "coefficients.json").read_text())
+    d = bike_aim.identify(race / "telemetry.csv")
+    assert d["fits"] == written["fits"]
+    assert d["sensor_zeros"] == written["sensor_zeros"]
+    assert d["representative_lap"] == written["representative_lap"]
+    closure = bike_aim.identify(race / "telemetry.csv", method="closure")
+    assert closure["reconstruction"] is None
+    with pytest.raises(ValueError, match="cannot read"):
+        bike_aim.identify(tmp_path / "missing.csv")
+    with pytest.raises(ValueError, match="method `other`"):
+        bike_aim.identify(race / "telemetry.csv", method="other")

@@ -66,19 +66,20 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
     };
     let stage = Staged::new(&out)?;
     let started = Instant::now();
-    // `-` is standard input; any format and encoding a logger writes is read.
-    let bytes = super::read_bytes(&file)?;
-    let ldx = super::ldx_beside(&file)?;
-    let channel_map = channel_map(map)?;
     let name = file.display().to_string();
-    let (imported, stand_ins) =
-        read_telemetry(bytes, &name, &channel_map, ldx.as_deref(), &team.bike)?;
-    println!("{name}: {}", imported.format.label());
-    for note in &imported.notes {
-        println!("  {note}");
-    }
-    let tel = imported.telemetry;
-    let (mut warnings, mut forced) = gate(&tel, &name, stand_ins, force)?;
+    let Identified {
+        id,
+        averaging,
+        warnings,
+        mut forced,
+    } = identified(
+        &file,
+        &channel_map(map)?,
+        &team,
+        tolerances.as_ref(),
+        options,
+        true,
+    )?;
     if let Some(p) = params {
         let from = p.display().to_string();
         let changed = team
@@ -87,23 +88,6 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
             .filter(|u| u.source.starts_with(&from))
             .count();
         println!("  {changed} parameters from {from}");
-    }
-    let (tel, resampled) = identify::rate::at_analysis_rate(&tel);
-    if let Some(note) = resampled {
-        println!("  {note}");
-    }
-    let (id, averaging) = identify::pipeline::identify_log(
-        &tel,
-        &team,
-        tolerances.as_ref(),
-        options.method,
-        options.monte_carlo,
-    )
-    .map_err(|e| miette!("{name}: {e}"))?;
-    if let Some(why) = &id.reconstruction_refused {
-        warnings.push(format!(
-            "the trajectory reconstruction was refused ({why}); the closure route was taken (c_Y not identified)"
-        ));
     }
     let problems = id.problems();
     forced.extend(problems.iter().cloned());
@@ -135,6 +119,103 @@ pub fn run(telemetry: Option<&Path>, options: &Options) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// An identification and what it found doubtful.
+pub struct Identified {
+    /// The identification.
+    pub id: identify::pipeline::Identification,
+    /// Its representative lap.
+    pub averaging: identify::representative::Averaging,
+    /// What makes it doubtful (stand-in channels, gate warnings, a refused
+    /// reconstruction).
+    pub warnings: Vec<String>,
+    /// The gates' errors, when `force` let them through.
+    pub forced: Vec<String>,
+}
+
+/// Reads a logger file (any format, `-` for standard input) and identifies
+/// it as the command does, writing nothing: import with the channel map and
+/// stand-ins, the whole-file gates (an implausible file fails unless
+/// `force`), the analysis rate, the identification. `print` says what was
+/// read on standard output, as the command does.
+pub fn identified(
+    file: &Path,
+    map: &ChannelMap,
+    team: &TeamBike,
+    tolerances: Option<&Tolerances>,
+    options: &Options,
+    print: bool,
+) -> Result<Identified> {
+    // `-` is standard input; any format and encoding a logger writes is read.
+    let bytes = super::read_bytes(file)?;
+    let ldx = super::ldx_beside(file)?;
+    let name = file.display().to_string();
+    let (imported, stand_ins) = read_telemetry(bytes, &name, map, ldx.as_deref(), &team.bike)?;
+    if print {
+        println!("{name}: {}", imported.format.label());
+        for note in &imported.notes {
+            println!("  {note}");
+        }
+    }
+    let tel = imported.telemetry;
+    let (mut warnings, forced) = gate(&tel, &name, stand_ins, options.force)?;
+    let (tel, resampled) = identify::rate::at_analysis_rate(&tel);
+    if let (true, Some(note)) = (print, resampled) {
+        println!("  {note}");
+    }
+    let (id, averaging) = identify::pipeline::identify_log(
+        &tel,
+        team,
+        tolerances,
+        options.method,
+        options.monte_carlo,
+    )
+    .map_err(|e| miette!("{name}: {e}"))?;
+    if let Some(why) = &id.reconstruction_refused {
+        warnings.push(format!(
+            "the trajectory reconstruction was refused ({why}); the closure route was taken (c_Y not identified)"
+        ));
+    }
+    Ok(Identified {
+        id,
+        averaging,
+        warnings,
+        forced,
+    })
+}
+
+/// The identification of a logger file with the built-in bike, without an
+/// error budget, as JSON: what coefficients.json holds (fits, sensor zeros,
+/// representative lap, reconstruction, warnings, the parameters used), for
+/// callers that want the numbers and no files (the Python package). Fails
+/// where the command fails without `--force`.
+pub fn identify_json(file: &Path, method: identify::pipeline::Method) -> Result<serde_json::Value> {
+    let team = team(None)?;
+    let options = Options {
+        method,
+        ..Default::default()
+    };
+    let Identified {
+        id,
+        averaging,
+        warnings,
+        ..
+    } = identified(file, &channel_map(None)?, &team, None, &options, false)?;
+    let problems = id.problems();
+    if !problems.is_empty() {
+        return Err(miette!("{}: {}", file.display(), problems.join("; ")));
+    }
+    Ok(serde_json::json!({
+        "warnings": warnings,
+        "parameters": parameters_json(&team.used),
+        "representative_lap": averaging,
+        "sensor_zeros": id.sensor_zeros,
+        "load_failures": { "count": id.load_failures.len(), "times_s": id.load_failures },
+        "fits": id.fits,
+        "reconstruction": id.reconstruction,
+        "reconstruction_refused": id.reconstruction_refused,
+    }))
 }
 
 /// The telemetry file and the output directory: the given ones, or (no
