@@ -64,33 +64,73 @@ fn array_type(shape: Shape) -> TokenStream {
     }
 }
 
-/// A function body as text, statement for statement what [`body`] builds
-/// and prettyplease prints: formatting thousands of straight-line
-/// statements through tokens, a parse and the pretty printer is most of
-/// the emission's time, and these need no layout beyond one per line.
-struct TextFn<'a> {
-    g: &'a Graph,
-    p: &'a Program,
-    inline: Vec<bool>,
+/// The language a [`TextFn`] writes expressions in: the emitted operations
+/// are the same, only literals, parameter access and calls are spelt apart.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Dialect {
+    /// `2f64`, `p.m_C`, `x.sin()`.
+    Rust,
+    /// `2.0`, `p->m_C`, `sin(x)`.
+    C,
 }
 
-impl TextFn<'_> {
-    fn lit(v: f64) -> String {
+impl Dialect {
+    /// A literal that reads back to `v` exactly (negative ones in parentheses).
+    pub(crate) fn lit(self, v: f64) -> String {
+        let s = match self {
+            Dialect::Rust => format!("{}f64", v.abs()),
+            Dialect::C => {
+                let s = format!("{:?}", v.abs());
+                if s.contains(['.', 'e', 'E']) {
+                    s
+                } else {
+                    format!("{s}.0")
+                }
+            }
+        };
         if v.is_sign_negative() && v != 0.0 {
-            format!("(-{}f64)", v.abs())
+            format!("(-{s})")
         } else {
-            format!("{}f64", v.abs())
+            s
+        }
+    }
+}
+
+/// A program's expressions as text, following the inlining plan. For Rust,
+/// statement for statement what prettyplease would print of the tokens:
+/// formatting thousands of straight-line statements through tokens, a parse
+/// and the pretty printer was most of the emission's time, and these need
+/// no layout beyond one per line.
+pub(crate) struct TextFn<'a> {
+    g: &'a Graph,
+    p: &'a Program,
+    pub(crate) inline: Vec<bool>,
+    dialect: Dialect,
+}
+
+impl<'a> TextFn<'a> {
+    pub(crate) fn new(g: &'a Graph, p: &'a Program, dialect: Dialect) -> Self {
+        TextFn {
+            g,
+            p,
+            inline: inline_plan(p),
+            dialect,
         }
     }
 
-    fn operand(&self, o: &Operand, out: &mut String) {
+    pub(crate) fn operand(&self, o: &Operand, out: &mut String) {
         match *o {
-            Operand::Const(c) => out.push_str(&Self::lit(c)),
+            Operand::Const(c) => out.push_str(&self.dialect.lit(c)),
             Operand::Input(a, i) => {
                 let _ = write!(out, "{}[{i}]", self.p.def.inputs[a].name);
             }
             Operand::Param(p) => {
-                let _ = write!(out, "p.{}", self.g.param_name(p));
+                let sep = if self.dialect == Dialect::C {
+                    "->"
+                } else {
+                    "."
+                };
+                let _ = write!(out, "p{sep}{}", self.g.param_name(p));
             }
             Operand::Hoisted(h) => {
                 let _ = write!(out, "k[{h}]");
@@ -106,34 +146,47 @@ impl TextFn<'_> {
         }
     }
 
-    fn expr(&self, t: usize, out: &mut String) {
+    pub(crate) fn expr(&self, t: usize, out: &mut String) {
         let ins = &self.p.instrs[t];
         let binary = |op: &str, out: &mut String| {
             self.operand(&ins.args[0], out);
             out.push_str(op);
             self.operand(&ins.args[1], out);
         };
-        match ins.op {
-            Op::Add => binary(" + ", out),
-            Op::Sub => binary(" - ", out),
-            Op::Mul => binary(" * ", out),
-            Op::Div => binary(" / ", out),
-            Op::Neg => {
+        let name = match ins.op {
+            Op::Sin => "sin",
+            Op::Cos => "cos",
+            Op::Sqrt => "sqrt",
+            Op::Atan2 => "atan2",
+            _ => "",
+        };
+        match (ins.op, self.dialect) {
+            (Op::Add, _) => binary(" + ", out),
+            (Op::Sub, _) => binary(" - ", out),
+            (Op::Mul, _) => binary(" * ", out),
+            (Op::Div, _) => binary(" / ", out),
+            (Op::Neg, _) => {
                 out.push('-');
                 self.operand(&ins.args[0], out);
             }
-            Op::Sin | Op::Cos | Op::Sqrt => {
-                self.operand(&ins.args[0], out);
-                out.push_str(match ins.op {
-                    Op::Sin => ".sin()",
-                    Op::Cos => ".cos()",
-                    _ => ".sqrt()",
-                });
-            }
-            Op::Atan2 => {
+            (Op::Atan2, Dialect::Rust) => {
                 self.operand(&ins.args[0], out);
                 out.push_str(".atan2(");
                 self.operand(&ins.args[1], out);
+                out.push(')');
+            }
+            (_, Dialect::Rust) => {
+                self.operand(&ins.args[0], out);
+                let _ = write!(out, ".{name}()");
+            }
+            (_, Dialect::C) => {
+                let _ = write!(out, "{name}(");
+                for (k, a) in ins.args.iter().enumerate() {
+                    if k > 0 {
+                        out.push_str(", ");
+                    }
+                    self.operand(a, out);
+                }
                 out.push(')');
             }
         }
@@ -169,7 +222,7 @@ impl TextFn<'_> {
     }
 }
 
-fn index_text(shape: Shape, i: usize) -> String {
+pub(crate) fn index_text(shape: Shape, i: usize) -> String {
     match shape {
         Shape::Vector(_) => format!("[{i}]"),
         Shape::Matrix(_, c) => format!("[{}][{}]", i / c, i % c),
@@ -178,11 +231,7 @@ fn index_text(shape: Shape, i: usize) -> String {
 
 /// [`body`] as text, each statement on its own line indented by `indent`.
 fn body_text(g: &Graph, p: &Program, indent: &str) -> String {
-    let em = TextFn {
-        g,
-        p,
-        inline: inline_plan(p),
-    };
+    let em = TextFn::new(g, p, Dialect::Rust);
     let mut out = String::new();
     for dst in 0..p.instrs.len() {
         if em.inline[dst] {

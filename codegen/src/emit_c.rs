@@ -23,9 +23,9 @@ use std::fmt::Write as _;
 
 use model_spec::expr::{BinOp, Func, ParamExpr};
 
-use crate::emit::{inline_plan, uses};
+use crate::emit::{Dialect, TextFn, index_text, uses};
 use crate::expr::Graph;
-use crate::program::{Op, Operand, Program, Shape};
+use crate::program::{Operand, Program, Shape};
 use crate::{Generated, Value};
 
 /// The two files of the C export.
@@ -37,84 +37,38 @@ pub struct CFiles {
     pub source: String,
 }
 
-/// A C double literal that reads back to `v` exactly.
-fn lit(v: f64) -> String {
-    let s = format!("{:?}", v.abs());
-    let s = if s.contains(['.', 'e', 'E']) {
-        s
-    } else {
-        format!("{s}.0")
-    };
-    if v.is_sign_negative() && v != 0.0 {
-        format!("(-{s})")
-    } else {
-        s
-    }
-}
-
-struct CFn<'a> {
-    g: &'a Graph,
-    p: &'a Program,
-    inline: Vec<bool>,
-}
-
-impl CFn<'_> {
-    fn operand(&self, o: &Operand) -> String {
-        match *o {
-            Operand::Const(c) => lit(c),
-            Operand::Input(a, i) => format!("{}[{i}]", self.p.def.inputs[a].name),
-            Operand::Param(p) => format!("p->{}", self.g.param_name(p)),
-            Operand::Hoisted(h) => format!("k[{h}]"),
-            Operand::Temp(t) if self.inline[t] => format!("({})", self.expr(t)),
-            Operand::Temp(t) => format!("t{t}"),
-        }
-    }
-
-    fn expr(&self, t: usize) -> String {
-        let ins = &self.p.instrs[t];
-        let a = self.operand(&ins.args[0]);
-        let b = || self.operand(&ins.args[1]);
-        match ins.op {
-            Op::Add => format!("{a} + {}", b()),
-            Op::Sub => format!("{a} - {}", b()),
-            Op::Mul => format!("{a} * {}", b()),
-            Op::Div => format!("{a} / {}", b()),
-            Op::Neg => format!("-{a}"),
-            Op::Sin => format!("sin({a})"),
-            Op::Cos => format!("cos({a})"),
-            Op::Sqrt => format!("sqrt({a})"),
-            Op::Atan2 => format!("atan2({a}, {})", b()),
-        }
-    }
-}
-
-fn index(shape: Shape, i: usize) -> String {
-    match shape {
-        Shape::Vector(_) => format!("[{i}]"),
-        Shape::Matrix(_, c) => format!("[{}][{}]", i / c, i % c),
-    }
-}
-
 /// The statements of a program: temporaries, then every output entry.
 fn body(g: &Graph, p: &Program, out: &mut String) {
-    let em = CFn {
-        g,
-        p,
-        inline: inline_plan(p),
+    let em = TextFn::new(g, p, Dialect::C);
+    let expr = |t: usize| {
+        let mut e = String::new();
+        em.expr(t, &mut e);
+        e
+    };
+    let operand = |o: &Operand| {
+        let mut e = String::new();
+        em.operand(o, &mut e);
+        e
     };
     for dst in 0..p.instrs.len() {
         if !em.inline[dst] {
-            writeln!(out, "    const double t{dst} = {};", em.expr(dst)).unwrap();
+            writeln!(out, "    const double t{dst} = {};", expr(dst)).unwrap();
         }
     }
     for (o, def) in p.def.outputs.iter().enumerate() {
         let mut written = vec![false; def.shape.len()];
         for s in p.stores.iter().filter(|s| s.output == o) {
             let v = match s.src {
-                Operand::Temp(t) if em.inline[t] => em.expr(t),
-                ref x => em.operand(x),
+                Operand::Temp(t) if em.inline[t] => expr(t),
+                ref x => operand(x),
             };
-            writeln!(out, "    {}{} = {v};", def.name, index(def.shape, s.index)).unwrap();
+            writeln!(
+                out,
+                "    {}{} = {v};",
+                def.name,
+                index_text(def.shape, s.index)
+            )
+            .unwrap();
             written[s.index] = true;
         }
         if let (true, Shape::Matrix(_, c)) = (def.symmetric, def.shape) {
@@ -125,8 +79,8 @@ fn body(g: &Graph, p: &Program, out: &mut String) {
                     writeln!(
                         out,
                         "    {n}{} = {n}{};",
-                        index(def.shape, to),
-                        index(def.shape, s.index),
+                        index_text(def.shape, to),
+                        index_text(def.shape, s.index),
                         n = def.name
                     )
                     .unwrap();
@@ -137,7 +91,7 @@ fn body(g: &Graph, p: &Program, out: &mut String) {
         // Structural zeros are written too: the caller's array may hold anything.
         for (i, w) in written.iter().enumerate() {
             if !w {
-                writeln!(out, "    {}{} = 0.0;", def.name, index(def.shape, i)).unwrap();
+                writeln!(out, "    {}{} = 0.0;", def.name, index_text(def.shape, i)).unwrap();
             }
         }
     }
@@ -187,7 +141,7 @@ fn doc(p: &Program) -> String {
 fn derived_c(model: &Generated, e: &ParamExpr) -> String {
     let m = &model.model_name;
     match e {
-        ParamExpr::Num(v) => lit(*v),
+        ParamExpr::Num(v) => Dialect::C.lit(*v),
         ParamExpr::Param(i) => {
             let n = &model.all_param_names[*i];
             if model.derived.iter().any(|d| &d.name == n) {
@@ -373,7 +327,7 @@ pub fn c_files(model: &Generated) -> CFiles {
     .unwrap();
     writeln!(c, "void {m}_params_default({m}_params *p) {{").unwrap();
     for p in &model.params {
-        writeln!(c, "    p->{} = {};", p.name, lit(p.value)).unwrap();
+        writeln!(c, "    p->{} = {};", p.name, Dialect::C.lit(p.value)).unwrap();
     }
     writeln!(c, "}}\n").unwrap();
     for d in &model.derived {
@@ -494,7 +448,7 @@ pub fn c_files(model: &Generated) -> CFiles {
     }
     // The static pose, as the Rust Model's.
     let value = |v: &Value| match v {
-        Value::Const(x) => lit(*x),
+        Value::Const(x) => Dialect::C.lit(*x),
         Value::Param(n) => access(n),
     };
     writeln!(c, "void {m}_static_pose(const {m}_model *m, double y[{up}_N_Y]) {{\n    const {m}_params *p = &m->params;\n    (void)p;").unwrap();

@@ -242,24 +242,6 @@ pub struct Constraint {
     pub span: Span,
 }
 
-impl Constraint {
-    /// Number of holonomic constraints (position level).
-    pub fn n_holonomic(&self) -> usize {
-        match self.kind {
-            ConstraintKind::Contact { .. } | ConstraintKind::Rolling { .. } => 1,
-            ConstraintKind::Coincident { ref axes, .. } => axes.len(),
-        }
-    }
-
-    /// Number of nonholonomic constraints (velocity level only).
-    pub fn n_nonholonomic(&self) -> usize {
-        match self.kind {
-            ConstraintKind::Rolling { .. } => 2,
-            _ => 0,
-        }
-    }
-}
-
 /// A validated model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Spec {
