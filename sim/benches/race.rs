@@ -30,22 +30,42 @@ fn bench_simulation(c: &mut Criterion) {
     g.finish();
 }
 
-/// A whole flying lap of Sepang with the racing rider (the issue's
-/// 1,000x-real-time target: a 160 s lap in 0.16 s), against the same lap
-/// at the 1 ms step of the accuracy reference in the same run.
+/// A whole flying lap of Sepang with the racing rider at the race's
+/// default step (5 ms, rider at 200 Hz; the 1,500x-real-time
+/// target: a 148.6 s lap in 99 ms), against the same lap at the 1 ms of
+/// the accuracy reference, and at a 10 ms step split where the wheel spins
+/// ask with the rider at 100 Hz on regulators designed for that period
+/// (faster, but not the default: README, "Race simulation").
 fn bench_race(c: &mut Criterion) {
     use sim::race::Settings;
-    use sim::race::setup::Race;
+    use sim::race::setup::{Race, SCHEDULE_SPEEDS};
     let race = Race::new("Sepang", 1).expect("race setup");
+    let mut slow_rider = race.clone();
+    let (points, reach) = (
+        slow_rider.rider.style.schedule_points,
+        slow_rider.rider.style.schedule_reach,
+    );
+    slow_rider.rider.schedule =
+        sim::schedule::Schedule::build(&slow_rider.bike, &SCHEDULE_SPEEDS, points, reach, 10e-3)
+            .expect("the schedule at 10 ms");
     let mut g = c.benchmark_group("race");
     g.sample_size(10);
-    for (name, settings) in [
-        ("sepang_lap_h5ms", Settings::default()),
+    for (name, race, settings) in [
+        ("sepang_lap_default", &race, Settings::default()),
         (
             "sepang_lap_h1ms",
+            &race,
             Settings {
                 step: 1e-3,
                 control_every: 5,
+                ..Settings::default()
+            },
+        ),
+        (
+            "sepang_lap_h10ms_split_rider_100hz",
+            &slow_rider,
+            Settings {
+                step: 10e-3,
                 ..Settings::default()
             },
         ),

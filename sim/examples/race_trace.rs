@@ -6,7 +6,7 @@
 //!
 //! Run: `cargo run --release -p sim --example race_trace -- [TRACK] [LAPS]`
 //! (env: `SEED` the rider's seed, `STEP` integration step in s, `CONTROL`
-//! steps per rider command, `EVERY` print spacing in m, `DRAWN=1` the
+//! steps per rider command, `SPIN` the wheel-spin mode's |lambda h| per substep, `EVERY` print spacing in m, `DRAWN=1` the
 //! seed's drawn true bike, `QUIET=1` only the result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
 use nalgebra::Vector3;
@@ -45,6 +45,7 @@ fn main() {
     let settings = Settings {
         step: env("STEP", Settings::default().step),
         control_every: env("CONTROL", Settings::default().control_every as f64) as usize,
+        spin_limit: env("SPIN", Settings::default().spin_limit),
         ..Settings::default()
     };
     let every = env("EVERY", 100.0);

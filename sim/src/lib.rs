@@ -5,11 +5,12 @@
 //! ([`stability`]), the circle-holding rider ([`rider`]), the racing
 //! rider's gain schedule ([`schedule`]), the race loop with its racing
 //! rider, set-up and recorder ([`race`]), what the logger's sensors read
-//! ([`sensors`]) and their noise model ([`sensor_model`]), the race's
-//! ground-truth file ([`truth_table`]). Built on the engine (`runtime`);
+//! ([`sensors`]) and their noise model ([`sensor_model`]), the readings'
+//! text ([`decimal`]), the race's ground-truth file ([`truth_table`]). Built on the engine (`runtime`);
 //! writes `telemetry`.
 #![warn(missing_docs)]
 
+pub mod decimal;
 pub mod lapsim;
 pub mod race;
 pub mod rider;

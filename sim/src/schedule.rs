@@ -31,8 +31,11 @@ pub const N_E: usize = 19;
 /// fork travel, forward and vertical speed, their rates and the wheel spins.
 pub const LONGITUDINAL: [usize; 10] = [1, 3, 5, 7, 8, 10, 14, 16, 17, 18];
 
-/// Integration step inside the control period when linearising, s.
-const H_LIN: f64 = 1e-3;
+/// Largest integration step inside the control period when linearising, s
+/// (RK4 at 2.5 ms resolves every mode of the trims, the wheel spins' 424
+/// 1/s at 10 m/s included, to |lambda h| <= 1.1; the map's Jacobian agrees
+/// with that at 1 ms to ~1e-4, the finite differences' own level).
+const H_LIN: f64 = 2.5e-3;
 
 /// The state in path coordinates relative to the path point `origin` with
 /// tangent heading `heading` (rad from the inertial x axis):
@@ -164,7 +167,8 @@ pub struct Schedule {
 /// The steady-turn trim of `t` as an operating point with its regulator.
 fn design(bike: &Bike, t: &Trim, kappa: f64, period: f64) -> Option<(Point, f64)> {
     let x0 = coords(&t.state, &Vector3::zeros(), 0.0);
-    let steps = (period / H_LIN).round() as usize;
+    let steps = (period / H_LIN).ceil().max(1.0) as usize;
+    let h = period / steps as f64;
     let map = |x: &[f64; N_E], du: f64| -> DVector<f64> {
         let mut s = state_at(x);
         let u = Inputs {
@@ -173,7 +177,7 @@ fn design(bike: &Bike, t: &Trim, kappa: f64, period: f64) -> Option<(Point, f64)
             ..Default::default()
         };
         for k in 0..steps {
-            s = rk4_step_with(&bike.model, &s, H_LIN, k as f64 * H_LIN, &mut |_, st| {
+            s = rk4_step_with(&bike.model, &s, h, k as f64 * h, &mut |_, st| {
                 bike.loads(st, &u, &FlatRoad).q
             })
             .expect("one control period from a trim stays finite");

@@ -31,13 +31,27 @@ impl Sensor {
     /// integer (`raw / 10^dec`, as in a MoTeC `.ld`) decodes to, bit for bit.
     pub fn quantise(&self, x: f64) -> f64 {
         let k = (x / self.step).round();
-        let per_unit = (1.0 / self.step).round();
         // `+ 0.0`: a reading of zero is 0, never -0.
-        if per_unit >= 1.0 && ((per_unit * self.step) - 1.0).abs() < 1e-12 {
-            k / per_unit + 0.0
-        } else {
-            k * self.step + 0.0
+        match self.per_unit() {
+            Some(n) => k / n + 0.0,
+            None => k * self.step + 0.0,
         }
+    }
+
+    /// The number of decimals `d` when the step is `10^-d` (0.01: 2), as
+    /// [`crate::decimal`] writes a reading from its step count.
+    pub fn decimals(&self) -> Option<u32> {
+        let n = self.per_unit()?;
+        (0..16)
+            .find(|&d| n == 10f64.powi(d as i32))
+            .map(|d| d as u32)
+    }
+
+    /// Steps per unit when the step is 1/N for a whole N (the reading is
+    /// then k / N, divided once), else None.
+    fn per_unit(&self) -> Option<f64> {
+        let per_unit = (1.0 / self.step).round();
+        (per_unit >= 1.0 && ((per_unit * self.step) - 1.0).abs() < 1e-12).then_some(per_unit)
     }
 }
 

@@ -107,7 +107,8 @@ fn residual(bike: &Bike, u: &[f64], v: f64, curvature: f64, mode: Mode) -> Optio
     Some(r)
 }
 
-/// Newton's method with a damped step from the guess `u`.
+/// Newton's method with a damped step from the guess `u`, a fresh
+/// Jacobian at every step.
 fn solve(
     bike: &Bike,
     mut u: Vec<f64>,
@@ -115,27 +116,12 @@ fn solve(
     curvature: f64,
     mode: Mode,
 ) -> Option<(Vec<f64>, f64)> {
-    let scale = [
-        1e-4, 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-4, 1e-3, 1e-3, 1e-3, 1e-2,
-    ];
     let mut r = residual(bike, &u, v, curvature, mode)?;
     for _ in 0..40 {
         if r.amax() < 1e-9 {
             break;
         }
-        let mut j = DMatrix::zeros(N_Z, N_Z);
-        for k in 0..N_Z {
-            let (mut up, mut um) = (u.clone(), u.clone());
-            up[k] += scale[k];
-            um[k] -= scale[k];
-            j.set_column(
-                k,
-                &((residual(bike, &up, v, curvature, mode)?
-                    - residual(bike, &um, v, curvature, mode)?)
-                    / (2.0 * scale[k])),
-            );
-        }
-        let step = j.lu().solve(&(-&r))?;
+        let step = jacobian(bike, &u, v, curvature, mode)?.lu().solve(&(-&r))?;
         let mut t = 1.0;
         loop {
             let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(a, d)| a + t * d).collect();
@@ -154,6 +140,94 @@ fn solve(
         }
     }
     Some((u, r.amax()))
+}
+
+/// The factorised Jacobian of the residual, kept between the solves of a
+/// continuation.
+type Factored = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+
+/// [`solve`] that starts from the factorised Jacobian `jac` when it holds
+/// one (a neighbouring trim's) and leaves the last one it used there. A
+/// kept Jacobian is replaced by a fresh one as soon as a step with it fails
+/// or contracts the residual by less than half, so the solve fails only
+/// where Newton with a fresh Jacobian at every step fails: a continuation
+/// costs a few residuals per point instead of 23 per iteration.
+fn solve_reusing(
+    bike: &Bike,
+    mut u: Vec<f64>,
+    v: f64,
+    curvature: f64,
+    mode: Mode,
+    jac: &mut Option<Factored>,
+) -> Option<(Vec<f64>, f64)> {
+    let mut r = residual(bike, &u, v, curvature, mode)?;
+    // Whether the Jacobian in `jac` was made at this solve's iterate.
+    let mut fresh = false;
+    for _ in 0..40 {
+        if r.amax() < 1e-9 {
+            break;
+        }
+        if jac.is_none() {
+            *jac = Some(jacobian(bike, &u, v, curvature, mode)?.lu());
+            fresh = true;
+        }
+        let Some(step) = jac.as_ref().and_then(|lu| lu.solve(&(-&r))) else {
+            if fresh {
+                return None;
+            }
+            *jac = None;
+            continue;
+        };
+        let mut t = 1.0;
+        loop {
+            let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(a, d)| a + t * d).collect();
+            if let Some(rt) =
+                residual(bike, &trial, v, curvature, mode).filter(|rt| rt.norm() < r.norm())
+            {
+                if !fresh && rt.norm() > 0.5 * r.norm() {
+                    // A kept Jacobian that barely helps: a fresh one next.
+                    *jac = None;
+                }
+                u = trial;
+                r = rt;
+                break;
+            }
+            t *= 0.5;
+            if t < 1e-6 {
+                if !fresh {
+                    // The kept Jacobian is too far off here: start again
+                    // from this iterate with a fresh one.
+                    *jac = None;
+                    break;
+                }
+                // No further progress: converged to the differencing noise, or stuck.
+                return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
+            }
+        }
+        // Made after the iterate moved on, it is no longer this iterate's.
+        fresh = false;
+    }
+    Some((u, r.amax()))
+}
+
+/// The residual's Jacobian in the unknowns by central differences.
+fn jacobian(bike: &Bike, u: &[f64], v: f64, curvature: f64, mode: Mode) -> Option<DMatrix<f64>> {
+    let scale = [
+        1e-4, 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-4, 1e-3, 1e-3, 1e-3, 1e-2,
+    ];
+    let mut j = DMatrix::zeros(N_Z, N_Z);
+    for k in 0..N_Z {
+        let (mut up, mut um) = (u.to_vec(), u.to_vec());
+        up[k] += scale[k];
+        um[k] -= scale[k];
+        j.set_column(
+            k,
+            &((residual(bike, &up, v, curvature, mode)?
+                - residual(bike, &um, v, curvature, mode)?)
+                / (2.0 * scale[k])),
+        );
+    }
+    Some(j)
 }
 
 /// The unknowns of straight running at speed `v`: the settled upright
@@ -243,12 +317,34 @@ pub fn straight_from(bike: &Bike, from: &Trim, v: f64) -> Option<Trim> {
 /// Steady turns at the speed of the straight-running trim `straight` for
 /// the C1 path curvatures `curvatures` (1/m, positive: left), which must
 /// run outwards from 0 in one direction. Each is continued from the
-/// previous one in steps of at most 0.25 m/s^2 of lateral acceleration;
-/// the list ends early at the first curvature without a trim (beyond the
-/// grip limit).
+/// previous one in steps of at most 0.25 m/s^2 of lateral acceleration,
+/// from a secant predictor with the last Jacobian kept (Newton afresh from
+/// the previous trim where that fails); the list ends early at the first
+/// curvature without a trim: the fold of the steady turns, the grip limit.
 pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
+    steady_turns(bike, straight, curvatures, Solver::Kept)
+}
+
+/// [`turns_from`] with every step by Newton afresh from the previous trim,
+/// the route the trims were found by before the kept Jacobian (3x the
+/// time): the independent path the continuation is tested against. Both
+/// end at the same grid step at every speed of the gain schedule, on the
+/// shipped bike and five drawn ones.
+pub fn newton_turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
+    steady_turns(bike, straight, curvatures, Solver::Afresh)
+}
+
+/// Steady turns continued from straight running by `solver`.
+fn steady_turns(bike: &Bike, straight: &Trim, curvatures: &[f64], solver: Solver) -> Vec<Trim> {
     let v = straight.state.z[0];
-    continued(bike, unknowns_of(straight), v, curvatures, Mode::Steady)
+    continued(
+        bike,
+        unknowns_of(straight),
+        v,
+        curvatures,
+        Mode::Steady,
+        solver,
+    )
 }
 
 /// Coasting turns (the drive off, the bike slowing by drag and rolling
@@ -266,23 +362,61 @@ pub fn coasting_turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> 
     let Some((u, _)) = solve(bike, u, v, 0.0, Mode::Coasting) else {
         return Vec::new();
     };
-    continued(bike, u, v, curvatures, Mode::Coasting)
+    continued(bike, u, v, curvatures, Mode::Coasting, Solver::Kept)
+}
+
+/// How a continuation solves each step.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Solver {
+    /// Secant predictor and the kept Jacobian, Newton afresh where they fail.
+    Kept,
+    /// Newton afresh from the previous trim at every step.
+    Afresh,
 }
 
 /// Trims at the curvatures, each continued from the previous one in steps
 /// of at most 0.25 m/s^2 of lateral acceleration, until the first that
 /// fails.
-fn continued(bike: &Bike, mut u: Vec<f64>, v: f64, curvatures: &[f64], mode: Mode) -> Vec<Trim> {
+fn continued(
+    bike: &Bike,
+    mut u: Vec<f64>,
+    v: f64,
+    curvatures: &[f64],
+    mode: Mode,
+    solver: Solver,
+) -> Vec<Trim> {
     let mut out = Vec::new();
     let mut kappa = 0.0;
+    let mut jac = None;
+    // The previous solution and its curvature, for a secant predictor.
+    let mut before: Option<(Vec<f64>, f64)> = None;
+    let mut at = 0.0;
     for &target in curvatures {
         let steps = ((target - kappa).abs() * v * v / 0.25).ceil().max(1.0) as usize;
         let mut res = 0.0;
         for k in 1..=steps {
             let kk = kappa + (target - kappa) * k as f64 / steps as f64;
-            match solve(bike, u.clone(), v, kk, mode) {
+            let guess = match &before {
+                Some((prev, k_prev)) if (at - k_prev).abs() > 0.0 => {
+                    let f = (kk - at) / (at - k_prev);
+                    u.iter().zip(prev).map(|(a, b)| a + f * (a - b)).collect()
+                }
+                _ => u.clone(),
+            };
+            // From the predictor with the kept Jacobian; where that does
+            // not converge, Newton afresh from the last trim, as without them.
+            let kept = match solver {
+                Solver::Kept => solve_reusing(bike, guess, v, kk, mode, &mut jac),
+                Solver::Afresh => None,
+            };
+            let solved = kept.filter(|(_, r)| *r < 1e-9).or_else(|| {
+                jac = None;
+                solve(bike, u.clone(), v, kk, mode)
+            });
+            match solved {
                 Some((sol, r)) => {
-                    u = sol;
+                    before = Some((std::mem::replace(&mut u, sol), at));
+                    at = kk;
                     res = r;
                 }
                 None => return out,

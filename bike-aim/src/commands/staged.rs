@@ -30,6 +30,10 @@ impl Staged {
                 ));
             }
         }
+        // An existing (empty) directory by its real path, so that `.` or
+        // `dir/..` stage beside it, not inside it.
+        let real = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
+        let target = real.as_path();
         let name = target
             .file_name()
             .map_or("results".into(), |n| n.to_string_lossy().into_owned());
@@ -51,22 +55,39 @@ impl Staged {
         &self.partial
     }
 
-    /// Moves the complete results into place.
+    /// Moves the complete results into place: the stage renamed to the
+    /// target, or, where the target is an existing empty directory (rename
+    /// cannot replace one that is in use, such as the current directory),
+    /// each file moved into it.
     pub fn finish(mut self) -> Result<PathBuf> {
         if self.target.exists() {
-            // An empty directory (checked in `new`); rename cannot replace it.
-            std::fs::remove_dir(&self.target)
+            let empty = std::fs::read_dir(&self.target)
+                .map(|mut d| d.next().is_none())
+                .unwrap_or(false);
+            if !empty {
+                return Err(miette!(
+                    "{} was written to while the job ran (results are never overwritten)",
+                    self.target.display()
+                ));
+            }
+            let entries = std::fs::read_dir(&self.partial)
+                .into_diagnostic()
+                .wrap_err_with(|| format!("cannot read {}", self.partial.display()))?;
+            for entry in entries {
+                let entry = entry.into_diagnostic()?;
+                let to = self.target.join(entry.file_name());
+                std::fs::rename(entry.path(), &to)
+                    .into_diagnostic()
+                    .wrap_err_with(|| format!("cannot move the results to {}", to.display()))?;
+            }
+            std::fs::remove_dir(&self.partial).into_diagnostic()?;
+        } else {
+            std::fs::rename(&self.partial, &self.target)
                 .into_diagnostic()
                 .wrap_err_with(|| {
-                    format!(
-                        "{} appeared while the job ran (results are never overwritten)",
-                        self.target.display()
-                    )
+                    format!("cannot move the results to {}", self.target.display())
                 })?;
         }
-        std::fs::rename(&self.partial, &self.target)
-            .into_diagnostic()
-            .wrap_err_with(|| format!("cannot move the results to {}", self.target.display()))?;
         self.finished = true;
         Ok(self.target.clone())
     }
@@ -77,5 +98,64 @@ impl Drop for Staged {
         if !self.finished {
             let _ = std::fs::remove_dir_all(&self.partial);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("bike-aim-staged-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    /// A new directory is the stage renamed; an existing empty one given by
+    /// a path that is not its name (`out/sub/..`, as `.` is the current
+    /// directory) receives the files, and no stage is left inside it.
+    #[test]
+    fn results_land_in_a_new_or_an_empty_existing_directory() {
+        let d = scratch("land");
+        let fresh = d.join("fresh");
+        let s = Staged::new(&fresh).unwrap();
+        std::fs::write(s.dir().join("a.txt"), "a").unwrap();
+        assert_eq!(s.finish().unwrap(), fresh);
+        assert_eq!(std::fs::read_to_string(fresh.join("a.txt")).unwrap(), "a");
+        let empty = d.join("empty");
+        std::fs::create_dir_all(empty.join("sub")).unwrap();
+        let s = Staged::new(&empty.join("sub").join("..").join("sub")).unwrap();
+        std::fs::write(s.dir().join("b.txt"), "b").unwrap();
+        s.finish().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(empty.join("sub/b.txt")).unwrap(),
+            "b"
+        );
+        let inside: Vec<_> = std::fs::read_dir(empty.join("sub")).unwrap().collect();
+        assert_eq!(inside.len(), 1, "only the result, no stage");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    /// A non-empty directory is refused up front; one written to while the
+    /// job ran is refused at the end with what the user put there intact.
+    #[test]
+    fn a_users_files_are_never_overwritten() {
+        let d = scratch("refuse");
+        std::fs::write(d.join("mine.txt"), "mine").unwrap();
+        let e = Staged::new(&d).unwrap_err().to_string();
+        assert!(e.contains("already exists"), "{e}");
+        let late = d.join("late");
+        std::fs::create_dir_all(&late).unwrap();
+        let s = Staged::new(&late).unwrap();
+        std::fs::write(s.dir().join("telemetry.csv"), "ours").unwrap();
+        std::fs::write(late.join("telemetry.csv"), "theirs").unwrap();
+        let e = s.finish().unwrap_err().to_string();
+        assert!(e.contains("was written to while the job ran"), "{e}");
+        assert_eq!(
+            std::fs::read_to_string(late.join("telemetry.csv")).unwrap(),
+            "theirs"
+        );
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

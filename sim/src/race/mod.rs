@@ -1,6 +1,7 @@
 //! The race: the racing rider rides the full model round a circuit for a
-//! number of laps with fixed-step RK4, and the loop watches for what ends a
-//! race early (capsize, wheelie or stoppie beyond a limit, leaving the
+//! number of laps with RK4 at a fixed step (split into substeps where the
+//! wheel spins ask), and the loop watches for what ends a race early
+//! (capsize, wheelie or stoppie beyond a limit, leaving the
 //! track, a non-finite state), reporting time, track position and cause.
 //!
 //! Every `1 / log_rate` seconds the loop hands a [`Snapshot`] (state, its
@@ -20,6 +21,7 @@ use nalgebra::Vector3;
 use crate::schedule::{N_E, state_at};
 pub use rider::{Command, Rider, RiderStyle};
 use runtime::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
+use runtime::forces::tyre;
 use runtime::integrate::{
     Gravity, State, StepError, kinetic_energy, potential_energy, rk4_step_gravity,
 };
@@ -28,23 +30,30 @@ use runtime::track::Track;
 /// Integration and logging settings.
 ///
 /// The default step of 5 ms sits inside RK4's stability limit
-/// (|lambda h| < 2.78 on the real axis) for every fast mode of the bike at
-/// racing speed: tyre radial spring on the unsprung masses ~120 rad/s
-/// (|lambda h| = 0.6), fork and shock end stops ~160 rad/s (0.8), fork
-/// damping on the front unsprung mass ~100 1/s (0.5) and the slip-damped
-/// wheel spin, whose rate falls with speed as ~4,200 / v 1/s (1.4 at the
-/// 15 m/s of the slowest hairpins; it would limit h below ~8 m/s, which the
-/// rolling start never reaches). Accuracy: the lap time is the same to the
-/// millisecond as at 1 ms with the same control period, and the energy
-/// balance closes to ~1e-5 of the gross work or better.
+/// (|lambda h| < 2.78 on the real axis, 2.83 on the imaginary) for every
+/// fast mode of the bike at racing speed: tyre radial spring on the
+/// unsprung masses ~90 rad/s (|lambda h| = 0.45), fork and shock end stops
+/// ~160 rad/s (0.8), fork damping on the front unsprung mass ~100 1/s
+/// (0.5) and the wheel spin damped by the slip force, whose rate is
+/// `dF_x/ds F_z r_e^2 / (I v)` (424 1/s at 10 m/s, 100 at 40 m/s upright,
+/// twice that on a front tyre under full braking; `tyre::spin_rate`).
+/// Where that rate would pass `spin_limit / step` (at 5 ms: below ~12 m/s,
+/// and below ~20 m/s on a front under full braking, as in Shanghai's 38
+/// km/h hairpin; at 10 ms: the braking zones and slow corners) the step is
+/// split into equal substeps that keep it below, the command held and
+/// nothing logged in between. Accuracy against 1 ms with the same control
+/// period (`sim/tests/it/race.rs`): a lap of Shanghai to 0.015 s, the
+/// energy balance closed to ~1e-7 of the gross work.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// RK4 step, s.
+    /// RK4 step, s (split into substeps where the wheel-spin mode asks).
     pub step: f64,
     /// Steps per rider command (the rider's control period is `step * control_every`).
     pub control_every: usize,
     /// Snapshots per second.
     pub log_rate: f64,
+    /// Largest estimated |lambda h| of the wheel-spin mode per RK4 substep.
+    pub spin_limit: f64,
     /// Lean beyond which the bike has capsized, rad.
     pub capsize_lean: f64,
     /// Pitch (either way) beyond which a wheelie or stoppie ends the race, rad.
@@ -59,6 +68,7 @@ impl Default for Settings {
             step: 5e-3,
             control_every: 1,
             log_rate: 100.0,
+            spin_limit: 2.0,
             capsize_lean: 70f64.to_radians(),
             pitch_limit: 30f64.to_radians(),
             off_track_margin: 1.0,
@@ -192,6 +202,18 @@ pub fn rolling_start(rider: &Rider) -> State {
     )
 }
 
+/// RK4 substeps for the step `h` from a state whose loads are `l`: enough
+/// that the faster wheel's slip-damped spin mode ([`tyre::spin_rate`], 10 %
+/// added for its coupling through the chassis) stays within `limit` of
+/// `|lambda h|` per substep.
+fn substeps(bike: &Bike, l: &Loads, h: f64, limit: f64) -> usize {
+    let p = bike.model.params();
+    let rate = tyre::spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy).max(
+        tyre::spin_rate(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
+    );
+    ((1.1 * rate * h / limit).ceil() as usize).clamp(1, 64)
+}
+
 /// Rides `laps` laps from the rolling start. `snap` receives every logged
 /// instant, `progress` the race time after each logged instant.
 pub fn run(
@@ -280,25 +302,43 @@ pub fn run(
         if tn < -(w_right + settings.off_track_margin) {
             return Err(stop(Cause::OffTrack(tn + w_right)));
         }
-        // One RK4 step; the stage powers integrate the work with the same
-        // weights, and the first stage is the instant's loads and acceleration.
-        let mut stage = 0usize;
-        let mut powers = [0.0; 4];
-        let mut first = None;
+        // One step of RK4 in `n` substeps; the stage powers integrate the
+        // work with the same weights, and the first stage is the instant's
+        // loads and acceleration.
+        let n = substeps(bike, &felt, h, settings.spin_limit);
+        let hs = h / n as f64;
         let inputs = cmd.inputs;
-        // The stage forces exclude gravity (the fused dynamics adds it), so
-        // their power is that of the non-gravitational forces directly.
-        let (next, k1) = rk4_step_gravity(m, &s, h, t, Gravity::Added, &mut |_, st| {
-            let l = bike.applied_loads(st, &inputs, road);
-            powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
-            stage += 1;
-            let q = l.q;
-            if first.is_none() {
-                first = Some(l);
+        // The instant's work and distance, logged with its state below.
+        let (work_t, distance_t) = (work, distance);
+        let mut first = None;
+        let mut k1_z = [0.0; N_Z];
+        let mut next = s.clone();
+        for k in 0..n {
+            let mut stage = 0usize;
+            let mut powers = [0.0; 4];
+            let t_k = t + k as f64 * hs;
+            // The stage forces exclude gravity (the fused dynamics adds it),
+            // so their power is that of the non-gravitational forces directly.
+            let (after, k1) = rk4_step_gravity(m, &next, hs, t_k, Gravity::Added, &mut |_, st| {
+                let l = bike.applied_loads(st, &inputs, road);
+                powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
+                stage += 1;
+                let q = l.q;
+                if first.is_none() {
+                    first = Some(l);
+                }
+                q
+            })
+            .map_err(|e| stop(Cause::Integration(e)))?;
+            if k == 0 {
+                k1_z = k1.z;
             }
-            q
-        })
-        .map_err(|e| stop(Cause::Integration(e)))?;
+            let p = (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3]) / 6.0;
+            work += hs * p;
+            gross += hs * p.abs();
+            distance += hs * 0.5 * (next.z[0].hypot(next.z[1]) + after.z[0].hypot(after.z[1]));
+            next = after;
+        }
         felt = first.expect("RK4 evaluates its first stage");
         if log {
             // On the logger's clock ticks (k / log_rate, as a logger's file
@@ -310,20 +350,16 @@ pub fn run(
                 lap,
                 lap_time: tick(t - lap_start),
                 state: &s,
-                zdot: k1.z,
+                zdot: k1_z,
                 loads: &felt,
                 command: &cmd,
                 track_s: ts,
                 track_n: tn,
-                distance,
-                work,
+                distance: distance_t,
+                work: work_t,
             });
             progress(t);
         }
-        let p = (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3]) / 6.0;
-        work += h * p;
-        gross += h * p.abs();
-        distance += h * 0.5 * (s.z[0].hypot(s.z[1]) + next.z[0].hypot(next.z[1]));
         s = next;
         step += 1;
         // Time from the step count, not summed step by step: a logger's

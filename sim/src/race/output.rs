@@ -100,6 +100,11 @@ pub struct Recorder {
     model: generated::racebike::Model,
     rng: StdRng,
     offsets: Vec<f64>,
+    /// Each telemetry column's sensor (None: exact) and its decimal step,
+    /// looked up once at the header.
+    columns: Vec<(Option<crate::sensor_model::Sensor>, Option<u32>)>,
+    /// The text of one telemetry field.
+    field: Vec<u8>,
     /// Noise, quantisation and zero spreads per channel (the shipped
     /// `model-spec/racebike-sensors.toml` unless replaced before the first sample).
     pub sensor_model: SensorModel,
@@ -197,6 +202,8 @@ impl Recorder {
             model,
             rng: StdRng::seed_from_u64(seed ^ 0x5e_45_0a),
             offsets: Vec::new(),
+            columns: Vec::new(),
+            field: Vec::new(),
             sensor_model: SensorModel::default(),
             header_written: false,
             sensors: true,
@@ -251,12 +258,19 @@ impl Recorder {
                 if self.sensors && sd > 0.0 {
                     self.tally.summary.sensor_offsets.push((n.to_string(), off));
                 }
+                let sensor = self.sensor_model.get(n).filter(|_| self.sensors).copied();
+                self.columns
+                    .push((sensor, sensor.and_then(|x| x.decimals())));
             }
             self.header_written = true;
         }
-        let mut row = Vec::with_capacity(sample.len());
-        for (k, (n, v)) in sample.iter().enumerate() {
-            let value = match self.sensor_model.get(n).filter(|_| self.sensors) {
+        // Each reading's shortest round-trip text (crate::decimal: from the
+        // step count where the reading is on a decimal step) into the
+        // writer's buffer, no String per value (formatting was most of the
+        // writing's time).
+        for (k, (_, v)) in sample.iter().enumerate() {
+            let (sensor, decimals) = self.columns[k];
+            let value = match sensor {
                 Some(x) => {
                     let noisy = v
                         + self.offsets[k]
@@ -267,14 +281,11 @@ impl Recorder {
                 }
                 None => *v,
             };
-            row.push(value);
+            self.field.clear();
+            crate::decimal::write(&mut self.field, value, decimals);
+            self.telemetry.write_field(&self.field)?;
         }
-        // Through serde: each value by ryu's shortest round trip into the
-        // writer's buffer, no String per value (formatting was most of the
-        // writing's time).
-        self.telemetry
-            .serialize(&row)
-            .map_err(std::io::Error::other)?;
+        self.telemetry.write_record(None::<&[u8]>)?;
         self.truth_row(s)?;
         let lean = sample
             .iter()

@@ -178,3 +178,49 @@ fn coasting_turns_slow_as_drag_says_and_outcorner_steady_ones_at_speed() {
         "limit gains {gain:?}"
     );
 }
+
+/// The kept-Jacobian continuation (`trim::turns_from`: secant predictor,
+/// the last Jacobian reused) finds the same steady turns as Newton afresh
+/// from the previous trim at every step (`trim::newton_turns_from`), the
+/// route it replaced: every trim both reach agrees to 1e-8 in every unknown
+/// the trim holds, at 20 and 60 m/s both ways, up to the 0.25 m/s^2 grid
+/// of the schedule's limit probe; and it reaches at least as far.
+#[test]
+fn the_kept_jacobian_continuation_finds_newtons_trims() {
+    let bike = Bike::default_racebike();
+    let mut straight = trim::straight(&bike, 10.0).expect("straight running");
+    for v in [20.0, 40.0, 60.0] {
+        straight = trim::straight_from(&bike, &straight, v).expect("straight running");
+        if v == 40.0 {
+            continue;
+        }
+        for sign in [1.0, -1.0] {
+            let ks: Vec<f64> = (1..=60).map(|j| sign * j as f64 * 0.25 / (v * v)).collect();
+            let kept = trim::turns_from(&bike, &straight, &ks);
+            let newton = trim::newton_turns_from(&bike, &straight, &ks);
+            eprintln!(
+                "{v} m/s, sign {sign}: kept {} trims, Newton {}",
+                kept.len(),
+                newton.len()
+            );
+            assert!(newton.len() > 20 && kept.len() >= newton.len());
+            for (a, b) in kept.iter().zip(&newton) {
+                let d = a
+                    .state
+                    .y
+                    .iter()
+                    .zip(&b.state.y)
+                    .chain(a.state.z.iter().zip(&b.state.z))
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+                    .max((a.inputs.steer_torque - b.inputs.steer_torque).abs() * 1e-2)
+                    .max((a.inputs.drive_torque - b.inputs.drive_torque).abs() * 1e-3);
+                assert!(
+                    d < 1e-8,
+                    "{v} m/s, lean {:.1} deg: {d:e}",
+                    b.lean.to_degrees()
+                );
+            }
+        }
+    }
+}

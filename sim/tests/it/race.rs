@@ -80,3 +80,102 @@ fn a_given_race_line_is_the_one_the_rider_plans_on() {
     eprintln!("planned lap: race line {default:.2} s, centre line {centre:.2} s");
     assert!(centre > default + 1.0, "{centre} against {default}");
 }
+
+/// The race's step against the 1 ms reference with the same control
+/// period, on a lap of Shanghai, whose 38 km/h hairpin is the slowest
+/// corner of the 14 circuits: at the default 5 ms (rider at 200 Hz) and at
+/// a 10 ms step split into substeps where the wheel spins' slip mode asks
+/// (`race::Settings`; rider at 100 Hz on regulators designed for it). Each
+/// rides the reference's lap to 0.015 s (measured; 0.05 s allowed) and
+/// closes the energy balance to ~1e-7 (5 ms) and ~1e-6 (10 ms) of the
+/// gross work (1 ms: ~2e-10); the 10 ms
+/// step without its substeps lets the spin mode go unstable where the
+/// speed is low or the front loaded, and its balance is far worse.
+#[test]
+fn split_steps_ride_the_1_ms_reference_lap() {
+    use sim::race::setup::SCHEDULE_SPEEDS;
+    use sim::race::{Finished, Settings};
+    let ride = |race: &Race, settings: &Settings| -> Finished {
+        let mut r = race.clone();
+        r.run(1, settings, &mut |_| {}, &mut |_| {})
+            .unwrap_or_else(|stop| panic!("{stop}"))
+    };
+    let error = |f: &Finished| ((f.energy.1 - f.energy.0) - f.work).abs() / f.gross_work;
+    let race = Race::new("Shanghai", 1).expect("race setup");
+    let mut race_10ms = race.clone();
+    let style = race.rider.style.clone();
+    race_10ms.rider.schedule = sim::schedule::Schedule::build(
+        &race.bike,
+        &SCHEDULE_SPEEDS,
+        style.schedule_points,
+        style.schedule_reach,
+        10e-3,
+    )
+    .expect("the schedule at 10 ms");
+    let fine = |race: &Race, every: usize| {
+        ride(
+            race,
+            &Settings {
+                step: 1e-3,
+                control_every: every,
+                ..Settings::default()
+            },
+        )
+    };
+    let ten = Settings {
+        step: 10e-3,
+        ..Settings::default()
+    };
+    for (what, got, reference, bound) in [
+        (
+            "5 ms",
+            ride(&race, &Settings::default()),
+            fine(&race, 5),
+            1e-6,
+        ),
+        (
+            "10 ms split",
+            ride(&race_10ms, &ten),
+            fine(&race_10ms, 10),
+            1e-5,
+        ),
+    ] {
+        eprintln!(
+            "{what}: lap {} s (1 ms: {} s), energy error {:.2e} (1 ms: {:.2e})",
+            got.lap_times[0],
+            reference.lap_times[0],
+            error(&got),
+            error(&reference)
+        );
+        assert!(
+            (got.lap_times[0] - reference.lap_times[0]).abs() <= 0.05,
+            "{what}: lap {} s against the 1 ms reference's {} s",
+            got.lap_times[0],
+            reference.lap_times[0]
+        );
+        assert!(
+            error(&got) < bound,
+            "{what}: energy error {:.2e}",
+            error(&got)
+        );
+        assert!(
+            error(&reference) < 1e-8,
+            "1 ms: energy error {:.2e}",
+            error(&reference)
+        );
+    }
+    let split = ride(&race_10ms, &ten);
+    let unsplit = ride(
+        &race_10ms,
+        &Settings {
+            spin_limit: f64::INFINITY,
+            ..ten
+        },
+    );
+    assert!(
+        error(&unsplit) > 10.0 * error(&split),
+        "unsplit {:.2e} against split {:.2e}",
+        error(&unsplit),
+        error(&split)
+    );
+}
