@@ -6,7 +6,8 @@
 //!
 //! Run: `cargo run --release -p sim --example race_trace -- [TRACK] [LAPS]`
 //! (env: `SEED` the rider's seed, `STEP` integration step in s, `CONTROL`
-//! steps per rider command, `SPIN` the wheel-spin mode's |lambda h| per substep, `EVERY` print spacing in m, `DRAWN=1` the
+//! steps per rider command, `SPIN` the wheel-spin mode's |lambda h| per substep, `PERIOD`
+//! the control period the regulators are redesigned for (s), `EVERY` print spacing in m, `DRAWN=1` the
 //! seed's drawn true bike, `QUIET=1` only the result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
 use nalgebra::Vector3;
@@ -42,6 +43,22 @@ fn main() {
         race.rider.plan.time,
         race.rider.plan.v.iter().cloned().fold(0.0, f64::max) * 3.6
     );
+    if let Ok(p) = std::env::var("PERIOD") {
+        // The regulators redesigned for another control period.
+        let period: f64 = p.parse().expect("PERIOD in s");
+        let (points, reach) = (
+            race.rider.style.schedule_points,
+            race.rider.style.schedule_reach,
+        );
+        race.rider.schedule = sim::schedule::Schedule::build(
+            &race.bike,
+            &sim::race::setup::SCHEDULE_SPEEDS,
+            points,
+            reach,
+            period,
+        )
+        .expect("the schedule");
+    }
     let settings = Settings {
         step: env("STEP", Settings::default().step),
         control_every: env("CONTROL", Settings::default().control_every as f64) as usize,

@@ -259,8 +259,12 @@ impl Recorder {
                     self.tally.summary.sensor_offsets.push((n.to_string(), off));
                 }
                 let sensor = self.sensor_model.get(n).filter(|_| self.sensors).copied();
-                self.columns
-                    .push((sensor, sensor.and_then(|x| x.decimals())));
+                // An exact channel (time on the logger's ticks, lap, section,
+                // the constant tyre pressures) tries six decimals: the
+                // integer path takes what is a whole number of 1e-6, ryu
+                // the rest.
+                let decimals = sensor.map_or(Some(6), |x| x.decimals());
+                self.columns.push((sensor, decimals));
             }
             self.header_written = true;
         }
