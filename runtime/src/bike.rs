@@ -149,20 +149,29 @@ impl Bike {
     pub fn applied_loads(&self, s: &State, u: &Inputs, road: &dyn Road) -> Loads {
         let m = &self.model;
         let (y, z) = (&s.y, &s.z);
-        let mut q = [0.0; N_Z];
-        let wheel = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
+        let contact = |w: Wheel, p: &TyreParams, centre: fn(&Model, &[f64; N_Y], &mut [f64; 3])| {
             let (point, normal) = road.everywhere().unwrap_or_else(|| {
                 let mut c = [0.0; 3];
                 centre(m, y, &mut c);
                 road.patch(c[0], c[1])
             });
-            let ct = tyre::contact(m, y, z, w, p, &point, &normal);
-            let f = tyre::forces(p, &ct);
-            (ct, f)
+            tyre::contact(m, y, z, w, p, &point, &normal)
         };
-        let (ch, fh) = wheel(Wheel::Rear, &self.tyre_h, racebike::f_rH1I);
-        let (cv, fv) = wheel(Wheel::Front, &self.tyre_v, racebike::f_rV1I);
-        for (c, f) in [(&ch, &fh), (&cv, &fv)] {
+        // Built in place: the contacts (with their 3 x 11 Jacobians) are
+        // not moved between structs on the way out.
+        let mut l = Loads {
+            q: [0.0; N_Z],
+            q_grav: [0.0; N_Z],
+            contact_h: contact(Wheel::Rear, &self.tyre_h, racebike::f_rH1I),
+            contact_v: contact(Wheel::Front, &self.tyre_v, racebike::f_rV1I),
+            tyre_h: TyreForces::default(),
+            tyre_v: TyreForces::default(),
+            aero: aero::AeroLoad::default(),
+        };
+        l.tyre_h = tyre::forces(&self.tyre_h, &l.contact_h);
+        l.tyre_v = tyre::forces(&self.tyre_v, &l.contact_v);
+        let mut q = [0.0; N_Z];
+        for (c, f) in [(&l.contact_h, &l.tyre_h), (&l.contact_v, &l.tyre_v)] {
             let qt = tyre::generalized(c, f);
             for j in 0..N_Z {
                 q[j] += qt[j];
@@ -172,10 +181,10 @@ impl Bike {
         let mut a = [[0.0; 3]; 3];
         racebike::f_AIC(m, y, &mut a);
         let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
-        let n = ch.axes[2];
+        let n = l.contact_h.axes[2];
         let lean = lean_angle(&a_ic, &n);
-        let l_ref = (cv.point - ch.point).norm();
-        let al = aero::load(
+        let l_ref = (l.contact_v.point - l.contact_h.point).norm();
+        l.aero = aero::load(
             &self.aero,
             &self.air,
             &a_ic,
@@ -184,20 +193,13 @@ impl Bike {
             lean,
             l_ref,
         );
-        let qa = aero::generalized(&al);
+        let qa = aero::generalized(&l.aero);
         let qi = internal::generalized(&self.internal, y, z, u);
         for j in 0..N_Z {
             q[j] += qa[j] + qi[j];
         }
-        Loads {
-            q,
-            q_grav: [0.0; N_Z],
-            contact_h: ch,
-            contact_v: cv,
-            tyre_h: fh,
-            tyre_v: fv,
-            aero: al,
-        }
+        l.q = q;
+        l
     }
 }
 

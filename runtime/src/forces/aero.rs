@@ -193,7 +193,7 @@ pub fn coefficients(c: &AeroCoefficients, v: f64, phi: f64) -> ([f64; 3], [f64; 
 }
 
 /// Aerodynamic force and moment acting at C1.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AeroLoad {
     /// Dynamic pressure of the upstream flow, Pa.
     pub q_dyn: f64,

@@ -144,12 +144,24 @@ pub fn contact(
     let n = [normal.x, normal.y, normal.z];
     let (mut r0, mut v0, mut om, mut vc, mut axle) =
         ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
-    let (mut j0, mut jw) = ([[0.0; N_Z]; 3], [[0.0; N_Z]; 3]);
+    // The crown's Jacobian is written where the contact's goes (no copy of
+    // 3 x 11 per wheel and stage).
+    let (mut jacobian, mut jw) = ([[0.0; N_Z]; 3], [[0.0; N_Z]; 3]);
     // One generated pass for the whole wheel (the separate f_rH4I, f_vH4I,
     // J_vz_H4, f_vH1I, f_omIHH, f_AIH, J_wz_H give the same numbers; the
     // fused one shares their trigonometry and rotations).
     (kinematics(w))(
-        m, y, z, &n, &mut r0, &mut v0, &mut j0, &mut om, &mut jw, &mut vc, &mut axle,
+        m,
+        y,
+        z,
+        &n,
+        &mut r0,
+        &mut v0,
+        &mut jacobian,
+        &mut om,
+        &mut jw,
+        &mut vc,
+        &mut axle,
     );
     // Penetration of the undeformed contact point below the road plane.
     let deflection = -(Vector3::from(r0) - road_point).dot(normal);
@@ -159,7 +171,6 @@ pub fn contact(
     let point = Vector3::from(r0) + normal * s;
     let omega_i = Vector3::from(om);
     let v = Vector3::from(v0) + omega_i.cross(&(normal * s));
-    let mut jacobian = j0;
     for k in 0..N_Z {
         let dw = Vector3::new(jw[0][k], jw[1][k], jw[2][k]).cross(&(normal * s));
         for i in 0..3 {
@@ -187,7 +198,7 @@ pub fn contact(
 }
 
 /// Tyre forces in contact axes (F_x forward, F_y left, F_z along the normal), N.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TyreForces {
     /// Longitudinal force.
     pub fx: f64,
