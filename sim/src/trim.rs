@@ -149,9 +149,9 @@ type Factored = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
 /// [`solve`] that starts from the factorised Jacobian `jac` when it holds
 /// one (a neighbouring trim's) and leaves the last one it used there. A
 /// kept Jacobian is replaced by a fresh one as soon as a step with it fails
-/// or contracts the residual by less than half, so the solve fails only
-/// where Newton with a fresh Jacobian at every step fails: a continuation
-/// costs a few residuals per point instead of 23 per iteration.
+/// or contracts the residual by less than half; where the solve still does
+/// not converge the continuation falls back to [`solve`]. A continuation
+/// costs a few residuals per point instead of 23 per Newton iteration.
 fn solve_reusing(
     bike: &Bike,
     mut u: Vec<f64>,
@@ -329,7 +329,8 @@ pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim>
 /// the route the trims were found by before the kept Jacobian (3x the
 /// time): the independent path the continuation is tested against. Both
 /// end at the same grid step at every speed of the gain schedule, on the
-/// shipped bike and five drawn ones.
+/// shipped bike and four drawn ones (seeds 1, 3, 4, 5; seed 2's cannot be
+/// scheduled either way).
 pub fn newton_turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
     steady_turns(bike, straight, curvatures, Solver::Afresh)
 }
