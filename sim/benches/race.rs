@@ -38,16 +38,12 @@ fn bench_simulation(c: &mut Criterion) {
 /// (faster, but not the default: README, "Race simulation").
 fn bench_race(c: &mut Criterion) {
     use sim::race::Settings;
-    use sim::race::setup::{Race, SCHEDULE_SPEEDS};
+    use sim::race::setup::Race;
     let race = Race::new("Sepang", 1).expect("race setup");
     let mut slow_rider = race.clone();
-    let (points, reach) = (
-        slow_rider.rider.style.schedule_points,
-        slow_rider.rider.style.schedule_reach,
-    );
-    slow_rider.rider.schedule =
-        sim::schedule::Schedule::build(&slow_rider.bike, &SCHEDULE_SPEEDS, points, reach, 10e-3)
-            .expect("the schedule at 10 ms");
+    slow_rider
+        .redesign_for(10e-3)
+        .expect("the schedule at 10 ms");
     let mut g = c.benchmark_group("race");
     g.sample_size(10);
     for (name, race, settings) in [

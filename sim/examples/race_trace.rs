@@ -45,19 +45,8 @@ fn main() {
     );
     if let Ok(p) = std::env::var("PERIOD") {
         // The regulators redesigned for another control period.
-        let period: f64 = p.parse().expect("PERIOD in s");
-        let (points, reach) = (
-            race.rider.style.schedule_points,
-            race.rider.style.schedule_reach,
-        );
-        race.rider.schedule = sim::schedule::Schedule::build(
-            &race.bike,
-            &sim::race::setup::SCHEDULE_SPEEDS,
-            points,
-            reach,
-            period,
-        )
-        .expect("the schedule");
+        race.redesign_for(p.parse().expect("PERIOD in s"))
+            .expect("the schedule");
     }
     let settings = Settings {
         step: env("STEP", Settings::default().step),

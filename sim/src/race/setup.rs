@@ -84,6 +84,17 @@ impl Race {
         )
     }
 
+    /// The rider's regulators redesigned for the control period `period`
+    /// (s): for a race run with other settings than the default ones
+    /// (`Settings::step * Settings::control_every`), which the set-up
+    /// designs them for.
+    pub fn redesign_for(&mut self, period: f64) -> Result<(), crate::schedule::ScheduleError> {
+        let style = &self.rider.style;
+        let (points, reach) = (style.schedule_points, style.schedule_reach);
+        self.rider.schedule = Schedule::build(&self.bike, &SCHEDULE_SPEEDS, points, reach, period)?;
+        Ok(())
+    }
+
     /// A race on a built-in circuit (`name`) or a centre-line CSV file, with
     /// the race line of the built-in circuit of that name when there is one
     /// and the centre line otherwise; `seed` drives the rider's variation.

@@ -93,7 +93,6 @@ fn a_given_race_line_is_the_one_the_rider_plans_on() {
 /// speed is low or the front loaded, and its balance is far worse.
 #[test]
 fn split_steps_ride_the_1_ms_reference_lap() {
-    use sim::race::setup::SCHEDULE_SPEEDS;
     use sim::race::{Finished, Settings};
     let ride = |race: &Race, settings: &Settings| -> Finished {
         let mut r = race.clone();
@@ -103,15 +102,9 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     let error = |f: &Finished| ((f.energy.1 - f.energy.0) - f.work).abs() / f.gross_work;
     let race = Race::new("Shanghai", 1).expect("race setup");
     let mut race_10ms = race.clone();
-    let style = race.rider.style.clone();
-    race_10ms.rider.schedule = sim::schedule::Schedule::build(
-        &race.bike,
-        &SCHEDULE_SPEEDS,
-        style.schedule_points,
-        style.schedule_reach,
-        10e-3,
-    )
-    .expect("the schedule at 10 ms");
+    race_10ms
+        .redesign_for(10e-3)
+        .expect("the schedule at 10 ms");
     let fine = |race: &Race, every: usize| {
         ride(
             race,
