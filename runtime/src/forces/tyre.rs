@@ -245,10 +245,11 @@ pub fn forces(p: &TyreParams, c: &Contact) -> TyreForces {
 /// Rate of the wheel spin's slip-damped mode, 1/s: the slip force's
 /// initial slope (`dfx F_z` per unit slip, the steepest point of TMsimple)
 /// through the slip's denominator onto the spin inertia `inertia` about
-/// the axle, `dfx F_z r_e^2 / (den I)`. Within 10 % of the fastest
-/// eigenvalue of the linearised bike in straight running at 8-80 m/s (the
-/// two wheels' modes couple through the chassis's surge, which this leaves
-/// out): what sets the largest stable explicit step.
+/// the axle, `dfx F_z r_e^2 / (den I)`. Within 10 % below the fastest real
+/// eigenvalue of the linearised bike in straight running at 10-80 m/s, the
+/// wheel spins' (the two wheels' modes couple through the chassis's surge,
+/// which this leaves out; `sim/tests/it/stability.rs`): what sets the
+/// largest stable explicit step.
 pub fn spin_rate(p: &TyreParams, c: &Contact, f: &TyreForces, inertia: f64) -> f64 {
     let den = (c.r_e * c.omega.abs()).max(c.v_x.abs()).max(p.v_reg);
     p.dfx * f.fz * c.r_e * c.r_e / (den * inertia)
