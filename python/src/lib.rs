@@ -338,6 +338,11 @@ impl Model {
     }
 }
 
+/// The names of a function's arguments, comma-separated.
+fn arg_names(list: &[rb::Arg]) -> String {
+    list.iter().map(|a| a.name).collect::<Vec<_>>().join(", ")
+}
+
 /// A generated function bound to its model: `f(*inputs, **inputs)` with
 /// each input of shape (len,) for one state or (n, len) for n (the
 /// batched ones must agree on n; an unbatched one is used for every
@@ -376,12 +381,11 @@ impl Function {
     }
 
     fn __repr__(&self) -> String {
-        let names = |list: &[rb::Arg]| list.iter().map(|a| a.name).collect::<Vec<_>>().join(", ");
         format!(
             "<bike_aim generated function {}({}) -> {}>",
             self.f.name,
-            names(self.f.inputs),
-            names(self.f.outputs)
+            arg_names(self.f.inputs),
+            arg_names(self.f.outputs)
         )
     }
 
@@ -398,11 +402,7 @@ impl Function {
             return Err(PyTypeError::new_err(format!(
                 "{name}() takes {} inputs ({}), got {}",
                 f.inputs.len(),
-                f.inputs
-                    .iter()
-                    .map(|a| a.name)
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                arg_names(f.inputs),
                 args.len()
             )));
         }
@@ -418,11 +418,7 @@ impl Function {
                 None => {
                     return Err(PyTypeError::new_err(format!(
                         "{name}() has no input `{k}` (its inputs: {})",
-                        f.inputs
-                            .iter()
-                            .map(|a| a.name)
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        arg_names(f.inputs)
                     )));
                 }
             }

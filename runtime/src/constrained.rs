@@ -94,13 +94,7 @@ pub trait ConstrainedModel<const NY: usize, const NZ: usize, const NC: usize, co
             }
             self.jacobian(&s.y, &mut b);
             // du = -B_h^T (B_h B_h^T)^-1 phi, B_h the holonomic rows.
-            let mut s_h = [[0.0; NH]; NH];
-            for i in 0..NH {
-                for j in 0..=i {
-                    s_h[i][j] = dot(&b[i], &b[j]);
-                }
-            }
-            let s_h = Factor::new(s_h).ok_or(ConstraintError::Dependent)?;
+            let s_h = Factor::new(gram::<NH, NC, NZ>(&b)).ok_or(ConstraintError::Dependent)?;
             let mut w = phi;
             s_h.forward(&mut w);
             s_h.backward(&mut w);
@@ -241,13 +235,7 @@ impl<const NZ: usize, const NC: usize> Schur<NZ, NC> {
                 y[i] = v * l.inv_diag[i];
             }
         }
-        let mut s = [[0.0; NC]; NC];
-        for i in 0..NC {
-            for j in 0..=i {
-                s[i][j] = dot(&yt[i], &yt[j]);
-            }
-        }
-        let s = Factor::new(s).ok_or(ConstraintError::Dependent)?;
+        let s = Factor::new(gram::<NC, NC, NZ>(&yt)).ok_or(ConstraintError::Dependent)?;
         Ok(Schur { l, yt, s })
     }
 
@@ -277,6 +265,19 @@ impl<const NZ: usize, const NC: usize> Schur<NZ, NC> {
 
 fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+/// The lower triangle of `A A^T` for the first `R` of the `M` rows `rows`
+/// (what [`Factor`] reads): `B_h B_h^T` of the position step, `Y^T Y` of
+/// the Schur complement.
+fn gram<const R: usize, const M: usize, const N: usize>(rows: &[[f64; N]; M]) -> [[f64; R]; R] {
+    let mut g = [[0.0; R]; R];
+    for i in 0..R {
+        for j in 0..=i {
+            g[i][j] = dot(&rows[i], &rows[j]);
+        }
+    }
+    g
 }
 
 /// The lower Cholesky factor L of a symmetric positive definite matrix
@@ -360,12 +361,13 @@ pub mod whipple {
     /// Number of velocity-constraint rows.
     pub const N_C: usize = w::CONSTRAINT_ROWS.len();
 
+    /// Number of holonomic rows.
+    pub const N_H: usize = N_HOLONOMIC;
+
     /// q = q_app + q_gyro + q_grav.
     fn sum(qa: &[f64; N_Z], qg: &[f64; N_Z], qw: &[f64; N_Z]) -> [f64; N_Z] {
         std::array::from_fn(|i| qa[i] + qg[i] + qw[i])
     }
-    /// Number of holonomic rows.
-    pub const N_H: usize = N_HOLONOMIC;
 
     impl super::ConstrainedModel<N_Y, N_Z, N_C, N_H> for Model {
         fn quaternion_at(&self) -> Option<usize> {

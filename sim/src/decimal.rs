@@ -47,20 +47,21 @@ fn write_steps(out: &mut Vec<u8>, k: i64, d: u32) {
     let mut digits = itoa::Buffer::new();
     let s = digits.format(k.unsigned_abs()).as_bytes();
     let d = d as usize;
-    let (int, frac): (&[u8], Vec<u8>) = if s.len() > d {
-        (&s[..s.len() - d], s[s.len() - d..].to_vec())
+    // The integer part, and the fraction's digits after its leading zeros
+    // (no buffer per value: this runs for every field of the telemetry).
+    let (int, frac): (&[u8], &[u8]) = if s.len() > d {
+        s.split_at(s.len() - d)
     } else {
-        let mut f = vec![b'0'; d - s.len()];
-        f.extend_from_slice(s);
-        (b"0", f)
+        (b"0", s)
     };
     out.extend_from_slice(int);
     out.push(b'.');
-    let end = frac.iter().rposition(|&c| c != b'0').map_or(0, |i| i + 1);
-    if end == 0 {
-        out.push(b'0');
-    } else {
-        out.extend_from_slice(&frac[..end]);
+    match frac.iter().rposition(|&c| c != b'0') {
+        None => out.push(b'0'),
+        Some(last) => {
+            out.extend(std::iter::repeat_n(b'0', d - frac.len()));
+            out.extend_from_slice(&frac[..=last]);
+        }
     }
 }
 

@@ -109,37 +109,8 @@ fn residual(bike: &Bike, u: &[f64], v: f64, curvature: f64, mode: Mode) -> Optio
 
 /// Newton's method with a damped step from the guess `u`, a fresh
 /// Jacobian at every step.
-fn solve(
-    bike: &Bike,
-    mut u: Vec<f64>,
-    v: f64,
-    curvature: f64,
-    mode: Mode,
-) -> Option<(Vec<f64>, f64)> {
-    let mut r = residual(bike, &u, v, curvature, mode)?;
-    for _ in 0..40 {
-        if r.amax() < 1e-9 {
-            break;
-        }
-        let step = jacobian(bike, &u, v, curvature, mode)?.lu().solve(&(-&r))?;
-        let mut t = 1.0;
-        loop {
-            let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(a, d)| a + t * d).collect();
-            if let Some(rt) =
-                residual(bike, &trial, v, curvature, mode).filter(|rt| rt.norm() < r.norm())
-            {
-                u = trial;
-                r = rt;
-                break;
-            }
-            t *= 0.5;
-            if t < 1e-6 {
-                // No further progress: converged to the differencing noise, or stuck.
-                return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
-            }
-        }
-    }
-    Some((u, r.amax()))
+fn solve(bike: &Bike, u: Vec<f64>, v: f64, curvature: f64, mode: Mode) -> Option<(Vec<f64>, f64)> {
+    newton(bike, u, v, curvature, mode, &mut None, false)
 }
 
 /// The factorised Jacobian of the residual, kept between the solves of a
@@ -154,22 +125,39 @@ type Factored = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
 /// costs a few residuals per point instead of 23 per Newton iteration.
 fn solve_reusing(
     bike: &Bike,
-    mut u: Vec<f64>,
+    u: Vec<f64>,
     v: f64,
     curvature: f64,
     mode: Mode,
     jac: &mut Option<Factored>,
 ) -> Option<(Vec<f64>, f64)> {
+    newton(bike, u, v, curvature, mode, jac, true)
+}
+
+/// Damped Newton from `u`; with `keep`, the Jacobian in `jac` is used
+/// until it stops contracting the residual by half (see
+/// [`solve_reusing`]), without, a fresh one is made at every step.
+fn newton(
+    bike: &Bike,
+    mut u: Vec<f64>,
+    v: f64,
+    curvature: f64,
+    mode: Mode,
+    jac: &mut Option<Factored>,
+    keep: bool,
+) -> Option<(Vec<f64>, f64)> {
     let mut r = residual(bike, &u, v, curvature, mode)?;
-    // Whether the Jacobian in `jac` was made at this solve's iterate.
-    let mut fresh = false;
     for _ in 0..40 {
         if r.amax() < 1e-9 {
             break;
         }
-        if jac.is_none() {
+        if !keep {
+            *jac = None;
+        }
+        // Whether the Jacobian in `jac` was made at this iterate.
+        let fresh = jac.is_none();
+        if fresh {
             *jac = Some(jacobian(bike, &u, v, curvature, mode)?.lu());
-            fresh = true;
         }
         let Some(step) = jac.as_ref().and_then(|lu| lu.solve(&(-&r))) else {
             if fresh {
@@ -204,8 +192,6 @@ fn solve_reusing(
                 return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
             }
         }
-        // Made after the iterate moved on, it is no longer this iterate's.
-        fresh = false;
     }
     Some((u, r.amax()))
 }
