@@ -31,37 +31,35 @@ fn bench_simulation(c: &mut Criterion) {
 }
 
 /// A whole flying lap of Sepang with the racing rider at the race's
-/// default step (5 ms, rider at 200 Hz; the 1,500x-real-time
-/// target: a 148.6 s lap in 99 ms), against the same lap at the 1 ms of
-/// the accuracy reference, and at a 10 ms step split where the wheel spins
-/// ask with the rider at 100 Hz on regulators designed for that period
-/// (faster, but not the default: README, "Race simulation").
+/// default step (10 ms split where the wheel spins ask, rider at 100 Hz;
+/// the 1,500x-real-time target: a 148.6 s lap in 99 ms), against
+/// the previous default (5 ms, rider at 200 Hz on regulators designed for
+/// that period) as the baseline, and the same lap at the 1 ms of the
+/// accuracy reference.
 fn bench_race(c: &mut Criterion) {
     use sim::race::Settings;
     use sim::race::setup::Race;
     let race = Race::new("Sepang", 1).expect("race setup");
-    let mut slow_rider = race.clone();
-    slow_rider
-        .redesign_for(10e-3)
-        .expect("the schedule at 10 ms");
+    let mut fast_rider = race.clone();
+    fast_rider.redesign_for(5e-3).expect("the schedule at 5 ms");
     let mut g = c.benchmark_group("race");
     g.sample_size(10);
     for (name, race, settings) in [
         ("sepang_lap_default", &race, Settings::default()),
         (
-            "sepang_lap_h1ms",
-            &race,
+            "sepang_lap_h5ms_rider_200hz",
+            &fast_rider,
             Settings {
-                step: 1e-3,
-                control_every: 5,
+                step: 5e-3,
                 ..Settings::default()
             },
         ),
         (
-            "sepang_lap_h10ms_split_rider_100hz",
-            &slow_rider,
+            "sepang_lap_h1ms",
+            &race,
             Settings {
-                step: 10e-3,
+                step: 1e-3,
+                control_every: 10,
                 ..Settings::default()
             },
         ),

@@ -37,6 +37,22 @@ pub const LONGITUDINAL: [usize; 10] = [1, 3, 5, 7, 8, 10, 14, 16, 17, 18];
 /// with that at 1 ms to ~1e-4, the finite differences' own level).
 const H_LIN: f64 = 2.5e-3;
 
+/// Weight of the steering torque per control period in the regulators'
+/// cost, 1/(N m)^2: 1e-3 at the 200 Hz of the first rider, and inversely
+/// with the period, so that a slower rider keeps the faster one's stiffness
+/// in roll. With the same weight per period, the regulators for 100 Hz come
+/// out with roll gains 8-12 % below the 200 Hz ones at every grid speed (a
+/// command held twice as long is, at the optimum, asked for less): that
+/// rider leaned 1.5 deg more in the flicks and stopped 1 of 236 21-lap
+/// races (seeds 1-20, 14 circuits; Hockenheim seed 1, off the track at
+/// 64 deg); at 0.7 of the weight 1 of 280 (Budapest seed 15, a capsize).
+/// At half (this law) its roll gains are 12-21 % above the 200 Hz ones and
+/// all 280 finish, lean peaks -61.3 / 62.0 deg (the 200 Hz rider: 62.4 deg
+/// on seeds 11-20).
+pub fn steer_weight(period: f64) -> f64 {
+    1e-3 * 5e-3 / period
+}
+
 /// The state in path coordinates relative to the path point `origin` with
 /// tangent heading `heading` (rad from the inertial x axis):
 /// `[n, z, roll, pitch, yaw, theta_S, delta, s_G, z_0 .. z_10]` with the
@@ -213,7 +229,7 @@ fn design(bike: &Bike, t: &Trim, kappa: f64, period: f64) -> Option<(Point, f64)
     ] {
         q[(i, i)] = w;
     }
-    let r = DMatrix::from_element(1, 1, 1e-3);
+    let r = DMatrix::from_element(1, 1, steer_weight(period));
     let k = dlqr(&a, &b, &q, &r)?;
     let mut gain = [0.0; N_E];
     for i in 0..N_E {

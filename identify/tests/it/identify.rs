@@ -182,14 +182,22 @@ fn prepared_states_and_identified_drag_follow_the_truth() {
     // Identification: drag of the upright bike in the final AIM segment.
     let id = identify::identify(&tel, &race.bike, &setup, &driveline).unwrap();
     // The sensor zeros estimated on the straights: ~0 with exact sensors
-    // (the next test checks them against real offsets).
+    // (the next test checks them against real offsets). What is left is the
+    // method's own error, and it depends on how the rider rides the
+    // straights: IMU_AccZ reads -0.011 .. -0.015 m/s^2 on one lap of
+    // Sepang, seeds 1-6, at the race's 10 ms step (rider at 100 Hz), and
+    // -0.002 .. -0.005 at the former 5 ms (rider at 200 Hz). The prepared
+    // attitude's and wheel-speed derivative's errors, a few hundredths of a
+    // m/s^2 each on these straights, partly cancel; with the true attitude,
+    // acceleration and C1 height, the expected reading is the measured one
+    // to 0.0025 m/s^2 (the IMU's lever arm) on either step.
     let zeros = &id.sensor_zeros;
     eprintln!(
         "zeros, exact sensors: aSteer {:+.4} deg, IMU_AccZ {:+.4} m/s^2 over {} samples",
         zeros.a_steer.value, zeros.imu_acc_z.value, zeros.imu_acc_z.samples
     );
     assert!(zeros.imu_acc_z.samples > 1000, "{zeros:?}");
-    assert!(zeros.imu_acc_z.value.abs() < 0.01, "{zeros:?}");
+    assert!(zeros.imu_acc_z.value.abs() < 0.02, "{zeros:?}");
     assert!(zeros.a_steer.value.abs() < 0.02, "{zeros:?}");
     let times: Vec<f64> = truth.iter().map(|x| x.0).collect();
     let (got, want, n) = upright_drag(&id, &times, &|i| truth[i].3);

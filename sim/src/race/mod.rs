@@ -29,21 +29,23 @@ use runtime::track::Track;
 
 /// Integration and logging settings.
 ///
-/// The default step of 5 ms sits inside RK4's stability limit
-/// (|lambda h| < 2.78 on the real axis, 2.83 on the imaginary) for every
-/// fast mode of the bike at racing speed: tyre radial spring on the
-/// unsprung masses ~90 rad/s (|lambda h| = 0.45), fork and shock end stops
-/// ~160 rad/s (0.8), fork damping on the front unsprung mass ~100 1/s
-/// (0.5) and the wheel spin damped by the slip force, whose rate is
-/// `dF_x/ds F_z r_e^2 / (I v)` (424 1/s at 10 m/s, 100 at 40 m/s upright,
-/// twice that on a front tyre under full braking; `tyre::spin_rate`).
-/// Where that rate would pass `spin_limit / step` (at 5 ms: below ~12 m/s,
-/// and below ~20 m/s on a front under full braking, as in Shanghai's 38
-/// km/h hairpin; at 10 ms: the braking zones and slow corners) the step is
-/// split into equal substeps that keep it below, the command held and
-/// nothing logged in between. Accuracy against 1 ms with the same control
-/// period (`sim/tests/it/race.rs`): a lap of Shanghai to 0.015 s, the
-/// energy balance closed to ~1e-7 of the gross work.
+/// The default step of 10 ms (the loggers' 100 Hz tick; the rider
+/// commands at every step, on regulators designed for that period) sits
+/// inside RK4's stability limit (|lambda h| < 2.78 on the real axis, 2.83
+/// on the imaginary) for every fast mode of the bike at racing speed but
+/// one: tyre radial spring on the unsprung masses ~90 rad/s (|lambda h| =
+/// 0.9), fork and shock end stops ~160 rad/s (1.6), fork damping on the
+/// front unsprung mass ~100 1/s (1.0). The one is the wheel spin damped by
+/// the slip force, whose rate is `dF_x/ds F_z r_e^2 / (I v)` (424 1/s at
+/// 10 m/s, 100 at 40 m/s upright, twice that on a front tyre under full
+/// braking; `tyre::spin_rate`): where it would pass `spin_limit / step`
+/// (at 10 ms: the braking zones and slow corners; at 5 ms below ~12 m/s,
+/// and below ~20 m/s on a front under full braking) the step is split into
+/// equal substeps that keep it below, the command held and nothing logged
+/// in between. Accuracy against 1 ms with the same control period
+/// (`sim/tests/it/race.rs`): a lap of Shanghai to 0.015 s, the energy
+/// balance closed to ~1e-6 of the gross work (5 ms with the rider at
+/// 200 Hz: ~1e-7).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// RK4 step, s (split into substeps where the wheel-spin mode asks).
@@ -65,7 +67,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            step: 5e-3,
+            step: 10e-3,
             control_every: 1,
             log_rate: 100.0,
             spin_limit: 2.0,

@@ -52,8 +52,9 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
         sm.top_speed_kmh
     );
     // The energy balance: measured 2.4e-8 of the gross work per lap at
-    // h = 1 ms and 2e-7 .. 2e-5 at the race's h = 5 ms (the O(h^4) growth,
-    // 625x, plus non-smooth events: tyres leaving the road, end stops).
+    // h = 1 ms, ~1e-7 at h = 5 ms and ~1e-6 at the race's h = 10 ms (the
+    // O(h^4) growth plus non-smooth events: tyres leaving the road, end
+    // stops).
     assert_energy_balance(&fin, "default race");
 }
 
@@ -83,14 +84,14 @@ fn a_given_race_line_is_the_one_the_rider_plans_on() {
 
 /// The race's step against the 1 ms reference with the same control
 /// period, on a lap of Shanghai, whose 38 km/h hairpin is the slowest
-/// corner of the 14 circuits: at the default 5 ms (rider at 200 Hz) and at
-/// a 10 ms step split into substeps where the wheel spins' slip mode asks
-/// (`race::Settings`; rider at 100 Hz on regulators designed for it). Each
-/// rides the reference's lap to 0.015 s (measured; 0.05 s allowed) and
-/// closes the energy balance to ~1e-7 (5 ms) and ~1e-6 (10 ms) of the
-/// gross work (1 ms: ~2e-10); the 10 ms
-/// step without its substeps lets the spin mode go unstable where the
-/// speed is low or the front loaded, and its balance is far worse.
+/// corner of the 14 circuits: at the default 10 ms split into substeps
+/// where the wheel spins' slip mode asks (`race::Settings`; rider at
+/// 100 Hz) and at 5 ms with the rider at 200 Hz on regulators designed for
+/// that. Each rides the reference's lap to 0.015 s (measured; 0.05 s
+/// allowed) and closes the energy balance to ~1e-6 (10 ms) and ~1e-7
+/// (5 ms) of the gross work (1 ms: ~2e-10); the 10 ms step without its
+/// substeps lets the spin mode go unstable where the speed is low or the
+/// front loaded, and its balance is far worse.
 #[test]
 fn split_steps_ride_the_1_ms_reference_lap() {
     use sim::race::{Finished, Settings};
@@ -101,10 +102,8 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     };
     let error = |f: &Finished| ((f.energy.1 - f.energy.0) - f.work).abs() / f.gross_work;
     let race = Race::new("Shanghai", 1).expect("race setup");
-    let mut race_10ms = race.clone();
-    race_10ms
-        .redesign_for(10e-3)
-        .expect("the schedule at 10 ms");
+    let mut race_5ms = race.clone();
+    race_5ms.redesign_for(5e-3).expect("the schedule at 5 ms");
     let fine = |race: &Race, every: usize| {
         ride(
             race,
@@ -115,23 +114,20 @@ fn split_steps_ride_the_1_ms_reference_lap() {
             },
         )
     };
-    let ten = Settings {
-        step: 10e-3,
+    let ten = Settings::default();
+    assert_eq!(ten.step, 10e-3);
+    let five = Settings {
+        step: 5e-3,
         ..Settings::default()
     };
     for (what, got, reference, bound) in [
         (
-            "5 ms",
-            ride(&race, &Settings::default()),
-            fine(&race, 5),
-            1e-6,
-        ),
-        (
-            "10 ms split",
-            ride(&race_10ms, &ten),
-            fine(&race_10ms, 10),
+            "10 ms split (default)",
+            ride(&race, &ten),
+            fine(&race, 10),
             1e-5,
         ),
+        ("5 ms", ride(&race_5ms, &five), fine(&race_5ms, 5), 1e-6),
     ] {
         eprintln!(
             "{what}: lap {} s (1 ms: {} s), energy error {:.2e} (1 ms: {:.2e})",
@@ -157,9 +153,9 @@ fn split_steps_ride_the_1_ms_reference_lap() {
             error(&reference)
         );
     }
-    let split = ride(&race_10ms, &ten);
+    let split = ride(&race, &ten);
     let unsplit = ride(
-        &race_10ms,
+        &race,
         &Settings {
             spin_limit: f64::INFINITY,
             ..ten
