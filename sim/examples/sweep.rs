@@ -5,7 +5,10 @@
 //!
 //! Run: `cargo run --release -p sim --example sweep -- [LAPS] [SEEDS] [TRACKS]`
 //! with SEEDS as `1-5` or `1,3`, TRACKS comma-separated (default: all 14),
-//! two races at a time (env `THREADS`).
+//! two races at a time (env `THREADS`). Env `DRAWN=1` races each seed's
+//! drawn true bike (as `simulate --truth drawn`); `STEP` (s) integrates at
+//! that step with the regulators redesigned for it as the control period
+//! (the shipped default otherwise).
 
 use std::sync::Mutex;
 
@@ -16,10 +19,28 @@ use sim::race::setup::Race;
 
 /// One race's outcome as a table row.
 fn race(track: &str, seed: u64, laps: u32) -> String {
-    let mut race = match Race::new(track, seed) {
+    let setup = if std::env::var("DRAWN").is_ok() {
+        let tolerances = sim::truth::shipped_tolerances().expect("shipped tolerances");
+        let (team, _) = sim::truth::drawn_bike(&tolerances, seed).expect("a drawn bike");
+        Race::with_bike(track, seed, team.bike)
+    } else {
+        Race::new(track, seed)
+    };
+    let mut race = match setup {
         Ok(r) => r,
         Err(e) => return format!("| {track} | {seed} | setup failed: {e} | | | | |"),
     };
+    let mut settings = Settings::default();
+    if let Some(step) = std::env::var("STEP")
+        .ok()
+        .and_then(|x| x.parse::<f64>().ok())
+    {
+        if let Err(e) = race.redesign_for(step) {
+            return format!("| {track} | {seed} | redesign failed: {e} | | | | |");
+        }
+        settings.step = step;
+        settings.control_every = 1;
+    }
     let plan = race.rider.plan.time;
     let plan_top = race.rider.plan.v.iter().cloned().fold(0.0, f64::max) * 3.6;
     let model = race.bike.model.clone();
@@ -27,7 +48,7 @@ fn race(track: &str, seed: u64, laps: u32) -> String {
     let t0 = std::time::Instant::now();
     let r = race.run(
         laps,
-        &Settings::default(),
+        &settings,
         &mut |s| {
             let lean = chassis_lean(&model, &s.state.y, &s.loads.contact_h.axes[2]).to_degrees();
             tally.observe(s, lean);

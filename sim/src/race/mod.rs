@@ -43,9 +43,9 @@ use runtime::track::Track;
 /// and below ~20 m/s on a front under full braking) the step is split into
 /// equal substeps that keep it below, the command held and nothing logged
 /// in between. Accuracy against 1 ms with the same control period
-/// (`sim/tests/it/race.rs`): a lap of Shanghai to 0.015 s, the energy
-/// balance closed to ~1e-6 of the gross work (5 ms with the rider at
-/// 200 Hz: ~1e-7).
+/// (`sim/tests/it/race.rs`): a lap of Shanghai to 0.02 s, the energy
+/// balance closed to 1.4e-6 of the gross work (5 ms with the rider at
+/// 200 Hz: 0.015 s, 1.3e-7).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// RK4 step, s (split into substeps where the wheel-spin mode asks).
