@@ -433,6 +433,16 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
     if (0..p).any(|i| !(cov[(i, i)].is_finite() && cov[(i, i)] >= 0.0)) {
         return Err(FitError::Singular(form.formula()));
     }
+    // Nor has it one when the data fix only a combination of its
+    // coefficients: with b ~ 3e-12, a e^{bx} + c e^{-bx} is the line
+    // (a + c) + (a - c) b x for any a ~ -c ~ 1e9, whose variances come out
+    // finite and tiny next to the coefficients (they passed the bound
+    // check) but whose correlations are -1 to twelve digits, or 0/0 where
+    // b's variance rounds to zero. (A polynomial is linear least squares:
+    // its coefficients' correlation is the design's, never a degeneracy.)
+    if !matches!(form, Form::Poly(_)) && !separately_determined(&cov) {
+        return Err(FitError::Singular(form.formula()));
+    }
     let bounds = (0..p)
         .map(|i| (c[i] - t * cov[(i, i)].sqrt(), c[i] + t * cov[(i, i)].sqrt()))
         .collect();
@@ -453,6 +463,29 @@ pub fn fit(form: Form, x: &[f64], y: &[f64]) -> Result<Fit, FitError> {
         correlation_lags,
     })
 }
+
+/// Whether every coefficient of covariance `cov` is determined apart from
+/// the others: positive variances and no pair correlated beyond
+/// [`MAX_CORRELATION`].
+fn separately_determined(cov: &DMatrix<f64>) -> bool {
+    let p = cov.nrows();
+    (0..p).all(|i| cov[(i, i)] > 0.0)
+        && (0..p).all(|i| {
+            (0..i).all(|j| {
+                let r = cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt();
+                r.is_finite() && r.abs() <= MAX_CORRELATION
+            })
+        })
+}
+
+/// Largest correlation of two coefficient estimates of a determined
+/// nonlinear fit. Measured on the fits of eight simulated races with drawn
+/// bikes: the degenerate exponential forms come out at 1 - 2e-11 and
+/// closer (and fail the bound check too), or with a variance of zero; the
+/// determined ones at most 1 - 4e-9 (a e^{bx} + c e^{-bx} on a small,
+/// nearly odd side force, a ~ -c with b ~ 0.1: 2 a sinh(b x), whose
+/// product a b is fixed better than either), most below 0.999.
+pub const MAX_CORRELATION: f64 = 1.0 - 1e-10;
 
 /// The coefficients' covariance when the residuals are correlated from
 /// sample to sample (samples in time order), as Morelli and Klein correct
@@ -510,4 +543,51 @@ pub fn correlated_covariance(
     }
     let cov = jtj_inverse * s * jtj_inverse * (n as f64 / (n - p) as f64);
     (cov, lags)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A degenerate B.3 like the one a simulated race's lift gave without
+    /// its steering channel (a line by cancellation, a ~ -c ~ 1.9e9,
+    /// b ~ 3e-12): its variances are finite and its bounds inside ten
+    /// times each coefficient, so only the correlations show that the data
+    /// fix a + c and (a - c) b alone. A determined B.3 of the same
+    /// samples' size passes.
+    #[test]
+    fn a_line_by_cancellation_is_not_separately_determined() {
+        let n = 5412;
+        let x: Vec<f64> = (0..n)
+            .map(|i| -0.92 + 1.84 * i as f64 / (n - 1) as f64)
+            .collect();
+        let covariance = |c: &[f64], y: &[f64]| {
+            let (jtj, _, e) = normal(Form::ExpPair, c, &x, y);
+            jtj.try_inverse().map(|inv| inv * (e / (n - 3) as f64))
+        };
+        let wiggle = |i: usize| 0.02 * ((i as f64) * 0.7).sin();
+        // The race's fit (a ~ 1.9e9) took b's variance to zero; a ~ 1e5
+        // is the same line, 0.0946 - 0.011 x, with every variance finite.
+        let degenerate = [-1e5 + 0.0473, 5.5e-8, 1e5 + 0.0473];
+        let line: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, xi)| Form::ExpPair.eval(&degenerate, *xi) + wiggle(i))
+            .collect();
+        let cov = covariance(&degenerate, &line).expect("the degenerate fit's covariance");
+        // What the bound check saw: every half-width well inside ten times
+        // its coefficient.
+        for (i, c) in degenerate.iter().enumerate() {
+            assert!(cov[(i, i)] < (10.0 * c / 1.96).powi(2), "{i}: {cov}");
+        }
+        assert!(!separately_determined(&cov), "{cov}");
+        let shaped = [0.17, 2.0, 0.2];
+        let curved: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, xi)| Form::ExpPair.eval(&shaped, *xi) + wiggle(i))
+            .collect();
+        let cov = covariance(&shaped, &curved).expect("a determined fit's covariance");
+        assert!(separately_determined(&cov), "{cov}");
+    }
 }

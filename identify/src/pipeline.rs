@@ -305,6 +305,11 @@ pub struct ZeroShift {
     pub imu_acc_z: f64,
 }
 
+/// Largest wheel load, in weights of the whole bike, that deflects a tyre
+/// in the second preparation pass: peaks of a racebike's wheel loads
+/// (full braking with downforce, kerbs) stay below two.
+pub const MAX_WHEEL_LOAD_WEIGHTS: f64 = 3.0;
+
 /// Prepares `tel` for the AIM solve (`identify::prep`, two passes for the
 /// tyres' deflection) and estimates and takes off the steering angle's and
 /// the vertical accelerometer's zeros (each off by `shift`).
@@ -326,13 +331,20 @@ pub fn preparation(
     // before the second pass (the closure and the slip angles use it).
     let a_steer = zeros::steering(tel, &first);
     let mut ellipse = None;
+    // A wheel load is at most MAX_WHEEL_LOAD_WEIGHTS times the bike's
+    // weight where it deflects the tyre: data the bike cannot have made
+    // (wheel speeds a third of the lean's and yaw rate's) give the first
+    // pass loads of ~1 MN, a deflection of metres and no closure at all.
+    let most = MAX_WHEEL_LOAD_WEIGHTS * bike.static_geometry().mass * bike.model.params().g;
     let loads: Vec<(f64, f64)> = first
         .iter()
         .map(|p| {
             let s =
                 aim_loads::solve_from(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z(), ellipse);
             ellipse = s.as_ref().map(|s| s.ellipse);
-            s.map_or((0.0, 0.0), |s| (s.fz.0.max(0.0), s.fz.1.max(0.0)))
+            s.map_or((0.0, 0.0), |s| {
+                (s.fz.0.clamp(0.0, most), s.fz.1.clamp(0.0, most))
+            })
         })
         .collect();
     second_pass(tel, bike, setup, driveline, shift, (a_steer, loads), &memo)

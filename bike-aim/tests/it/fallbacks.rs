@@ -46,9 +46,10 @@ fn effect(base: &[(String, Vec<[f64; 4]>)], tel: &Telemetry) -> Vec<(String, f64
 /// Where a stand-in costs more than the budget, the README says so and
 /// this is its figure (rounded up): the wheel revolutions from the wheel
 /// speed over the static rolling radius miss the dynamic load's change of
-/// radius, 3.4 % of the c_D(speed) fit (budget 3 %); the steering angle 0
-/// moves the pitch moment by 0.044 (budget 0.022: the front assembly's
-/// pose in a corner sets where the front load acts).
+/// radius, 3.2 % of the c_D(speed) fit (budget 3 %; 3.4 % on an earlier
+/// round's race); the steering angle 0 moves the pitch moment by 0.0225
+/// (budget 0.022; 0.044 on an earlier race: the front assembly's pose in a
+/// corner sets where the front load acts).
 fn allowed(gone: &str, fit: &str) -> f64 {
     match (gone, fit.split(' ').next().unwrap_or("")) {
         ("cWheelFn", "c_D") if fit.contains("speed") => 0.02,

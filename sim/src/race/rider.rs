@@ -13,7 +13,8 @@
 //!   into engine braking and front/rear brake pressures. Traction control
 //!   and anti-wheelie cut the throttle when the rear slip or the front load
 //!   says so, and the drive keeps the front loaded for the curvature of the
-//!   next 1.5 s; the front brake is eased when the rear lifts.
+//!   next 1.5 s; the front brake is eased when the rear lifts (its load as
+//!   felt through the seat, not the wheel hop).
 //! - Gears: the gear with the most wheel torque at full throttle, at most
 //!   one shift per `shift_time`.
 //! - Variation: each lap the rider's pace (share of the planned braking
@@ -85,6 +86,8 @@ pub struct RiderStyle {
     pub lag: f64,
     /// Time constant of the front load as the rider feels it, s.
     pub front_feel: f64,
+    /// Time constant of the rear load as the rider feels it, s.
+    pub rear_feel: f64,
     /// Shortest time between gear shifts, s.
     pub shift_time: f64,
     /// Engine speed share of the rev limit at which the rider upshifts.
@@ -143,6 +146,7 @@ impl RiderStyle {
             steer_limit: f.get("rider_steer_limit", "N m")?,
             lag: f.get("rider_lag", "s")?,
             front_feel: f.get("rider_front_feel", "s")?,
+            rear_feel: f.get("rider_rear_feel", "s")?,
             shift_time: f.get("rider_shift_time", "s")?,
             upshift_rev_share: one("rider_upshift_rev_share")?,
             downshift_rev_share: one("rider_downshift_rev_share")?,
@@ -213,6 +217,7 @@ pub struct Rider {
     last_t: f64,
     smooth: (f64, f64, f64),
     front_feel: f64,
+    rear_feel: f64,
     n_integral: f64,
 }
 
@@ -278,6 +283,7 @@ impl Rider {
             last_t: 0.0,
             smooth: (0.0, 0.0, 0.0),
             front_feel: f64::NAN,
+            rear_feel: f64::NAN,
             n_integral: 0.0,
         };
         r.new_lap();
@@ -333,6 +339,16 @@ impl Rider {
                 + (1.0 - (-dt / self.style.front_feel).exp()) * (last.tyre_v.fz - self.front_feel)
         } else {
             last.tyre_v.fz
+        };
+        // The rear load likewise, through the seat: the stoppie guard eases
+        // the front brake on the rear going light, not on its wheel hop (on
+        // the raw load the guard chattered with the hop under hard braking,
+        // 3-10 bar from one sample to the next, and the bike arrived fast).
+        self.rear_feel = if self.rear_feel.is_finite() {
+            self.rear_feel
+                + (1.0 - (-dt / self.style.rear_feel).exp()) * (last.tyre_h.fz - self.rear_feel)
+        } else {
+            last.tyre_h.fz
         };
         let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
         self.hint = Some(s_line);
@@ -468,7 +484,7 @@ impl Rider {
         let mut t_front = brake - t_rear;
         // Ease the front brake as the rear wheel unloads (stoppie): none at
         // the floor's share of the static front load, full a band above it.
-        let rear = last.tyre_h.fz / self.bike.front_static;
+        let rear = self.rear_feel / self.bike.front_static;
         t_front *= ((rear - self.style.stoppie_floor) / self.style.stoppie_band).clamp(0.0, 1.0);
         // The rider feels a wheel starting to lock and eases that brake.
         let limit = self.style.slip_limit;
