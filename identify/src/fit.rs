@@ -569,12 +569,14 @@ mod tests {
         // The race's fit (a ~ 1.9e9) took b's variance to zero; a ~ 1e5
         // is the same line, 0.0946 - 0.011 x, with every variance finite.
         let degenerate = [-1e5 + 0.0473, 5.5e-8, 1e5 + 0.0473];
-        let line: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(i, xi)| Form::ExpPair.eval(&degenerate, *xi) + wiggle(i))
-            .collect();
-        let cov = covariance(&degenerate, &line).expect("the degenerate fit's covariance");
+        let data = |c: &[f64]| -> Vec<f64> {
+            x.iter()
+                .enumerate()
+                .map(|(i, xi)| Form::ExpPair.eval(c, *xi) + wiggle(i))
+                .collect()
+        };
+        let cov =
+            covariance(&degenerate, &data(&degenerate)).expect("the degenerate fit's covariance");
         // What the bound check saw: every half-width well inside ten times
         // its coefficient.
         for (i, c) in degenerate.iter().enumerate() {
@@ -582,12 +584,7 @@ mod tests {
         }
         assert!(!separately_determined(&cov), "{cov}");
         let shaped = [0.17, 2.0, 0.2];
-        let curved: Vec<f64> = x
-            .iter()
-            .enumerate()
-            .map(|(i, xi)| Form::ExpPair.eval(&shaped, *xi) + wiggle(i))
-            .collect();
-        let cov = covariance(&shaped, &curved).expect("a determined fit's covariance");
+        let cov = covariance(&shaped, &data(&shaped)).expect("a determined fit's covariance");
         assert!(separately_determined(&cov), "{cov}");
     }
 }
