@@ -82,6 +82,12 @@ pub enum Command {
         /// Seed of the rider's lap-to-lap variation and the sensor noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Integration step in ms, 1-15; the rider commands at every step,
+        /// on regulators designed for it. 10 ms (the loggers' tick) by
+        /// default; 5 ms takes the truth's energy error from ~1e-6 to
+        /// ~1e-7 of the work at ~1.4x the time (README, "Step size").
+        #[arg(long, default_value_t = 10.0)]
+        step_ms: f64,
         /// Aerodynamic loads: the shipped pure aerodynamics, or Appendix B's
         /// six AIM fits applied literally (they contain the rider's motion,
         /// Sec. 6.5).
@@ -312,6 +318,7 @@ pub fn run(cli: Cli) -> Result<()> {
             race_line,
             laps,
             seed,
+            step_ms,
             aero,
             truth,
             truth_file,
@@ -329,6 +336,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 race_line: race_line.as_deref(),
                 laps,
                 seed,
+                step: step_ms * 1e-3,
                 aero,
                 truth,
                 truth_file,

@@ -12,6 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use identify::prep::{REQUIRED, logger_and_driveline, prepare};
 use identify::reconstruct::{TUNING, reconstruct};
 use runtime::team::team_bike;
+use sim::race::Settings;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
 use telemetry::gps::Reference;
@@ -31,7 +32,16 @@ fn bench_reconstruct(c: &mut Criterion) {
         sensors: true,
         truth: sim::truth_table::TruthFormat::Npy,
     };
-    record_race(&mut race, 1, &dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");
+    record_race(
+        &mut race,
+        1,
+        &Settings::default(),
+        &dir,
+        &logging,
+        &mut |_| {},
+        &mut |_| {},
+    )
+    .expect("recorded");
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
     let tel = read_csv(&text, "telemetry.csv", &ChannelMap::default(), &REQUIRED).unwrap();
     let _ = std::fs::remove_dir_all(&dir);

@@ -12,6 +12,7 @@ use identify::pipeline::per_sample;
 use identify::prep::{self, Prepared, REQUIRED};
 use runtime::forces::internal::Inputs;
 use runtime::integrate::State;
+use sim::race::Settings;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
 use telemetry::gps::Reference;
@@ -44,6 +45,7 @@ fn main() {
     let rec = record_race(
         &mut race,
         1,
+        &Settings::default(),
         &dir,
         &logging,
         &mut |s| {

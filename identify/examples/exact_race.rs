@@ -4,6 +4,7 @@
 //!
 //! Run: `cargo run --release -p identify --example exact_race -- TRACK LAPS SEED OUT_DIR`
 
+use sim::race::Settings;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::Race;
 use telemetry::gps::Reference;
@@ -28,7 +29,15 @@ fn main() {
         sensors: false,
         truth: sim::truth_table::TruthFormat::Npy,
     };
-    let rec =
-        record_race(&mut race, laps, dir, &logging, &mut |_| {}, &mut |_| {}).expect("recorded");
+    let rec = record_race(
+        &mut race,
+        laps,
+        &Settings::default(),
+        dir,
+        &logging,
+        &mut |_| {},
+        &mut |_| {},
+    )
+    .expect("recorded");
     println!("{:?}", rec.result);
 }

@@ -244,6 +244,7 @@ fn paths(telemetry: Option<&Path>, out: Option<&Path>) -> Result<(PathBuf, PathB
                 race_line: None,
                 laps: 21,
                 seed: 1,
+                step: sim::race::Settings::default().step,
                 aero: None,
                 truth: crate::commands::simulate::Truth::Nominal,
                 truth_file: crate::commands::simulate::TruthFile::Npy,

@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use miette::{IntoDiagnostic, Result, miette};
 
 use runtime::track;
+use sim::race::Settings;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::{Race, RaceLine};
 
@@ -169,6 +170,9 @@ fn write_format(dir: &Path, format: LogFormat, track: &str, seed: u64) -> Result
     Ok(written)
 }
 
+/// Shortest and longest integration step `simulate` takes, s.
+pub const STEP_RANGE: (f64, f64) = (1e-3, 15e-3);
+
 /// What race to run.
 pub struct RaceSpec<'a> {
     /// Built-in circuit or centre-line file.
@@ -179,6 +183,8 @@ pub struct RaceSpec<'a> {
     pub laps: u32,
     /// Seed of the rider's variation, the sensor noise and a drawn bike.
     pub seed: u64,
+    /// Integration step, s (the rider commands at every step).
+    pub step: f64,
     /// Aerodynamic coefficients other than the shipped ones.
     pub aero: Option<runtime::forces::aero::AeroCoefficients>,
     /// The true bike.
@@ -197,6 +203,7 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         race_line,
         laps,
         seed,
+        step,
         ref aero,
         truth,
         truth_file,
@@ -207,6 +214,16 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
     };
     if laps == 0 {
         return Err(miette!("--laps must be at least 1"));
+    }
+    // RK4's stability limit (|lambda h| < 2.78) for the end stops' ~160
+    // rad/s sets the longest step; below 1 ms a race only gets slower.
+    if !(STEP_RANGE.0..=STEP_RANGE.1).contains(&step) {
+        return Err(miette!(
+            "--step-ms {} is outside {}-{} ms: a longer step leaves RK4's stability limit for the suspension's end stops (~160 rad/s), a shorter one gains nothing",
+            step * 1e3,
+            STEP_RANGE.0 * 1e3,
+            STEP_RANGE.1 * 1e3
+        ));
     }
     let stage = Staged::new(out)?;
     let summary_path = stage.dir().join("summary.json");
@@ -236,6 +253,13 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         None => RaceLine::Shipped,
     };
     let mut race = Race::with_bike_on(track, line, seed, bike).map_err(|e| miette!("{e}"))?;
+    let mut settings = Settings::default();
+    if step != settings.step {
+        // The rider's regulators are designed for its control period.
+        race.redesign_for(step).map_err(|e| miette!("{e}"))?;
+        settings.step = step;
+        settings.control_every = 1;
+    }
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(
@@ -245,6 +269,7 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
     let recorded = record_race(
         &mut race,
         laps,
+        &settings,
         stage.dir(),
         &Logging {
             gps: gps_reference(track),
@@ -287,6 +312,9 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         .into(),
     );
     json["true_parameters"] = serde_json::to_value(&drawn).into_diagnostic()?;
+    // How the truth was integrated: its accuracy depends on it.
+    json["step_s"] = settings.step.into();
+    json["control_period_s"] = (settings.step * settings.control_every as f64).into();
     if let Some(stop) = &outcome {
         json["stopped"] = serde_json::Value::String(stop.to_string());
     }

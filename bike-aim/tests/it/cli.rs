@@ -228,29 +228,21 @@ fn simulate_with_appendix_b_loads_stops_with_a_clear_error() {
 fn simulate_is_reproducible_and_refuses_bad_arguments() {
     let dir = std::env::temp_dir().join(format!("bike-aim-sim-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let run = |sub: &str, format: &str| {
+    // One lap of seed 3's drawn bike with the options `with`.
+    let run = |sub: &str, with: &[&str]| {
         let out = dir.join(sub);
-        let (ok, stdout, stderr) = bike_aim(
-            &[
-                "simulate",
-                "--laps",
-                "1",
-                "--seed",
-                "3",
-                "--format",
-                format,
-                "--truth",
-                "drawn",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            "",
-        );
+        let mut args = vec!["simulate", "--laps", "1", "--seed", "3", "--truth", "drawn"];
+        args.extend_from_slice(with);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let (ok, stdout, stderr) = bike_aim(&args, "");
         assert!(ok, "{stdout}\n{stderr}");
         out
     };
     // The second run writes the .ld: the same race, the same numbers.
-    let (a, b) = (run("a", "csv"), run("b", "ld"));
+    let (a, b) = (
+        run("a", &["--format", "csv"]),
+        run("b", &["--format", "ld"]),
+    );
     for f in ["truth.npy", "summary.json"] {
         let (x, y) = (
             std::fs::read(a.join(f)).unwrap(),
@@ -331,6 +323,39 @@ fn simulate_is_reproducible_and_refuses_bad_arguments() {
     assert!(!ok && stderr.contains("already exists"), "{stderr}");
     let (ok, _, stderr) = bike_aim(&["simulate", "--laps", "0", "--out", "x"], "");
     assert!(!ok && stderr.contains("at least 1"), "{stderr}");
+    // Another step: the regulators redesigned for it, the step in
+    // summary.json, and a different race; one outside RK4's stable range
+    // is refused before anything is written.
+    let five = run("five", &["--step-ms", "5"]);
+    let summary = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (ten, five) = (summary(&a), summary(&five));
+    assert_eq!(ten["step_s"], 0.01);
+    assert_eq!(five["step_s"], 0.005);
+    assert_eq!(five["control_period_s"], 0.005);
+    let lap = |j: &serde_json::Value| j["lap_times"][0].as_f64().unwrap();
+    assert!(
+        lap(&ten) != lap(&five) && (lap(&ten) - lap(&five)).abs() < 0.5,
+        "{} s at 10 ms, {} s at 5 ms",
+        lap(&ten),
+        lap(&five)
+    );
+    let coarse = dir.join("coarse");
+    let (ok, _, stderr) = bike_aim(
+        &[
+            "simulate",
+            "--step-ms",
+            "30",
+            "--out",
+            coarse.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert!(
+        !ok && stderr.contains("outside 1-15 ms") && !coarse.exists(),
+        "{stderr}"
+    );
     let (ok, _, stderr) = bike_aim(
         &[
             "simulate",

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use runtime::bike::Bike;
+use sim::race::Settings;
 use sim::race::output::{Logging, Recorded, record_race};
 use sim::race::setup::Race;
 use telemetry::gps::Reference;
@@ -35,7 +36,16 @@ pub fn sepang() -> &'static Shared {
             sensors: true,
             truth: sim::truth_table::TruthFormat::Npy,
         };
-        let rec = record_race(&mut race, 3, &dir, &logging, &mut |_| {}, &mut |_| {}).unwrap();
+        let rec = record_race(
+            &mut race,
+            3,
+            &Settings::default(),
+            &dir,
+            &logging,
+            &mut |_| {},
+            &mut |_| {},
+        )
+        .unwrap();
         assert!(rec.result.is_ok(), "{:?}", rec.result);
         Shared {
             dir,

@@ -4,6 +4,7 @@
 //! simulator's true ones, and the identified drag against the applied one.
 
 use identify::prep::{self, REQUIRED};
+use sim::race::Settings;
 use sim::race::Snapshot;
 use sim::race::output::{Logging, Recorded, record_race};
 use sim::race::setup::Race;
@@ -106,7 +107,16 @@ pub(crate) fn simulated(
         sensors,
         truth: sim::truth_table::TruthFormat::Npy,
     };
-    let rec = record_race(&mut race, laps, &dir, &logging, also, &mut |_| {}).unwrap();
+    let rec = record_race(
+        &mut race,
+        laps,
+        &Settings::default(),
+        &dir,
+        &logging,
+        also,
+        &mut |_| {},
+    )
+    .unwrap();
     assert!(rec.result.is_ok(), "{:?}", rec.result);
     let text = std::fs::read_to_string(dir.join("telemetry.csv")).unwrap();
     let tel = read_csv(&text, "telemetry.csv", &ChannelMap::default(), &REQUIRED).unwrap();

@@ -440,11 +440,12 @@ pub enum RecordError {
     Shipped(&'static model_spec::SpecError),
 }
 
-/// Races `laps` laps of `race` into `dir` (telemetry.csv, the truth file),
-/// handing every snapshot also to `also`.
+/// Races `laps` laps of `race` with `settings` into `dir` (telemetry.csv,
+/// the truth file), handing every snapshot also to `also`.
 pub fn record_race(
     race: &mut super::setup::Race,
     laps: u32,
+    settings: &super::Settings,
     dir: &Path,
     logging: &Logging,
     also: &mut dyn FnMut(&Snapshot),
@@ -471,7 +472,7 @@ pub fn record_race(
     let mut io_error = None;
     let result = race.run(
         laps,
-        &super::Settings::default(),
+        settings,
         &mut |s| {
             if io_error.is_none() {
                 io_error = rec.record(s).err();
