@@ -79,6 +79,10 @@ pub struct Identification {
     /// Times (s) of the samples whose tyre-load solve found no loads (left
     /// out of `samples`; reported, never dropped silently).
     pub load_failures: Vec<f64>,
+    /// Times (s) of the samples whose first-pass wheel load passed
+    /// [`MAX_WHEEL_LOAD_WEIGHTS`] and was capped there to deflect the tyre:
+    /// data the bike cannot have made (reported, never capped silently).
+    pub capped_loads: Vec<f64>,
     /// What went into the error budget (`None`: no budget was made).
     pub budget: Option<crate::budget::BudgetSummary>,
     /// The trajectory reconstruction the lap was corrected with (`None`:
@@ -292,6 +296,9 @@ pub struct Preparation {
     /// The second pass's smoothed channels and closure, for the moved
     /// preparations of [`Self::moved`] to take what they share.
     memo: Arc<Memo>,
+    /// Times (s) of the samples whose first-pass load was capped
+    /// ([`Identification::capped_loads`]).
+    pub capped_loads: Vec<f64>,
 }
 
 /// Shifts of the estimated sensor zeros (in their logger units), for the
@@ -336,6 +343,7 @@ pub fn preparation(
     // (wheel speeds a third of the lean's and yaw rate's) give the first
     // pass loads of ~1 MN, a deflection of metres and no closure at all.
     let most = MAX_WHEEL_LOAD_WEIGHTS * bike.static_geometry().mass * bike.model.params().g;
+    let mut capped = Vec::new();
     let loads: Vec<(f64, f64)> = first
         .iter()
         .map(|p| {
@@ -343,11 +351,16 @@ pub fn preparation(
                 aim_loads::solve_from(bike, &p.state, &p.zdot, &p.inputs, &Vector3::z(), ellipse);
             ellipse = s.as_ref().map(|s| s.ellipse);
             s.map_or((0.0, 0.0), |s| {
+                if s.fz.0.max(s.fz.1) > most {
+                    capped.push(p.t);
+                }
                 (s.fz.0.clamp(0.0, most), s.fz.1.clamp(0.0, most))
             })
         })
         .collect();
-    second_pass(tel, bike, setup, driveline, shift, (a_steer, loads), &memo)
+    let mut prep = second_pass(tel, bike, setup, driveline, shift, (a_steer, loads), &memo)?;
+    prep.capped_loads = capped;
+    Ok(prep)
 }
 
 /// The second pass of [`preparation`] from what the first gave:
@@ -413,6 +426,7 @@ fn second_pass(
         sideslip_closure,
         first_pass,
         memo: Arc::new(memo),
+        capped_loads: Vec::new(),
     })
 }
 
@@ -443,6 +457,11 @@ impl Preparation {
             self.first_pass.clone(),
             &self.memo,
         )
+        .map(|mut moved| {
+            // The same first pass, so the same loads capped.
+            moved.capped_loads = self.capped_loads.clone();
+            moved
+        })
     }
 
     /// Whether sample `i` lies in the final AIM segment.
@@ -567,6 +586,7 @@ pub fn identify_prepared(
         fits,
         sensor_zeros: prep.zeros.clone(),
         load_failures,
+        capped_loads: prep.capped_loads.clone(),
         budget: None,
         reconstruction: None,
         reconstruction_refused: None,

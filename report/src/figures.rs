@@ -442,6 +442,15 @@ pub fn index_html(
             id.load_failures[0]
         );
     }
+    if !id.capped_loads.is_empty() {
+        let _ = write!(
+            h,
+            "<p>{} samples with a wheel load over {} times the bike's weight, capped there to deflect the tyre (first at t = {:.2} s): data the bike cannot have made.</p>",
+            id.capped_loads.len(),
+            identify::pipeline::MAX_WHEEL_LOAD_WEIGHTS,
+            id.capped_loads[0]
+        );
+    }
     h.push_str("<h2>Coefficients (Appendix B layout, 95 % bounds)</h2><table><tr><th>quantity</th><th>against</th><th>Eq.</th><th>form</th><th>coefficients (bounds)</th><th>bounds, correlated residuals</th><th>R&sup2;</th><th>samples</th></tr>");
     for f in &id.fits {
         let mut c = match &f.failed {

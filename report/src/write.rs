@@ -122,6 +122,10 @@ pub fn write_report(
             "count": id.load_failures.len(),
             "times_s": id.load_failures,
         },
+        "capped_loads": {
+            "count": id.capped_loads.len(),
+            "times_s": id.capped_loads,
+        },
         "fits": id.fits,
         "error_budget": id.budget,
         "reconstruction": id.reconstruction,

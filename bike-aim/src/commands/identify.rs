@@ -212,6 +212,7 @@ pub fn identify_json(file: &Path, method: identify::pipeline::Method) -> Result<
         "representative_lap": averaging,
         "sensor_zeros": id.sensor_zeros,
         "load_failures": { "count": id.load_failures.len(), "times_s": id.load_failures },
+        "capped_loads": { "count": id.capped_loads.len(), "times_s": id.capped_loads },
         "fits": id.fits,
         "reconstruction": id.reconstruction,
         "reconstruction_refused": id.reconstruction_refused,
@@ -337,6 +338,14 @@ fn print_result(
             "  {} samples left out: the tyre-load solve found no loads (first at t = {:.2} s)",
             id.load_failures.len(),
             id.load_failures[0]
+        );
+    }
+    if !id.capped_loads.is_empty() {
+        println!(
+            "  {} samples with a wheel load over {} times the bike's weight, capped there to deflect the tyre (first at t = {:.2} s): data the bike cannot have made",
+            id.capped_loads.len(),
+            identify::pipeline::MAX_WHEEL_LOAD_WEIGHTS,
+            id.capped_loads[0]
         );
     }
     match &id.reconstruction {

@@ -94,6 +94,11 @@ fn report_writes_every_figure_as_svg_and_png_and_never_overwrites() {
     }
     let slow_id =
         identify::identify(&slow_lap, &race.bike, &race.rec.setup, &race.rec.driveline).unwrap();
+    // Wheel speeds a third of what the lean and yaw rate need: the first
+    // pass's loads run away (~1 MN) and are capped, and said so; the
+    // race's own lap has none.
+    assert!(id.capped_loads.is_empty(), "{:?}", id.capped_loads);
+    assert!(!slow_id.capped_loads.is_empty());
     assert!(
         slow_id.problems()[0].starts_with("no sample lies in the final AIM segment"),
         "{:?}",
