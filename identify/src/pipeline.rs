@@ -290,15 +290,13 @@ pub struct Preparation {
     /// heading in the telemetry): c_Y is then zero by construction.
     pub sideslip_closure: bool,
     /// What the first pass gave the second: the steering zero's estimate
-    /// (before any shift) and each sample's vertical tyre loads (rear,
-    /// front; N, 0 where the load solve failed).
-    first_pass: (zeros::Estimate, Vec<(f64, f64)>),
+    /// (before any shift), each sample's vertical tyre loads (rear, front;
+    /// N, 0 where the load solve failed) and the times of the samples whose
+    /// load was capped ([`Identification::capped_loads`]).
+    first_pass: (zeros::Estimate, Vec<(f64, f64)>, Vec<f64>),
     /// The second pass's smoothed channels and closure, for the moved
     /// preparations of [`Self::moved`] to take what they share.
     memo: Arc<Memo>,
-    /// Times (s) of the samples whose first-pass load was capped
-    /// ([`Identification::capped_loads`]).
-    pub capped_loads: Vec<f64>,
 }
 
 /// Shifts of the estimated sensor zeros (in their logger units), for the
@@ -358,9 +356,8 @@ pub fn preparation(
             })
         })
         .collect();
-    let mut prep = second_pass(tel, bike, setup, driveline, shift, (a_steer, loads), &memo)?;
-    prep.capped_loads = capped;
-    Ok(prep)
+    let first_pass = (a_steer, loads, capped);
+    second_pass(tel, bike, setup, driveline, shift, first_pass, &memo)
 }
 
 /// The second pass of [`preparation`] from what the first gave:
@@ -373,7 +370,7 @@ fn second_pass(
     setup: &LoggerSetup,
     driveline: &Driveline,
     shift: &ZeroShift,
-    first_pass: (zeros::Estimate, Vec<(f64, f64)>),
+    first_pass: (zeros::Estimate, Vec<(f64, f64)>, Vec<f64>),
     reuse: &Memo,
 ) -> Result<Preparation, IdentifyError> {
     let mut a_steer = first_pass.0.clone();
@@ -426,7 +423,6 @@ fn second_pass(
         sideslip_closure,
         first_pass,
         memo: Arc::new(memo),
-        capped_loads: Vec::new(),
     })
 }
 
@@ -457,11 +453,12 @@ impl Preparation {
             self.first_pass.clone(),
             &self.memo,
         )
-        .map(|mut moved| {
-            // The same first pass, so the same loads capped.
-            moved.capped_loads = self.capped_loads.clone();
-            moved
-        })
+    }
+
+    /// Times (s) of the samples whose first-pass wheel load was capped
+    /// ([`Identification::capped_loads`]).
+    pub fn capped_loads(&self) -> &[f64] {
+        &self.first_pass.2
     }
 
     /// Whether sample `i` lies in the final AIM segment.
@@ -586,7 +583,7 @@ pub fn identify_prepared(
         fits,
         sensor_zeros: prep.zeros.clone(),
         load_failures,
-        capped_loads: prep.capped_loads.clone(),
+        capped_loads: prep.capped_loads().to_vec(),
         budget: None,
         reconstruction: None,
         reconstruction_refused: None,

@@ -41,19 +41,14 @@ fn bench_race(c: &mut Criterion) {
     use sim::race::setup::Race;
     let race = Race::new("Sepang", 1).expect("race setup");
     let mut fast_rider = race.clone();
-    fast_rider.redesign_for(5e-3).expect("the schedule at 5 ms");
+    let five = fast_rider
+        .settings_for_step(5e-3)
+        .expect("the schedule at 5 ms");
     let mut g = c.benchmark_group("race");
     g.sample_size(10);
     for (name, race, settings) in [
         ("sepang_lap_default", &race, Settings::default()),
-        (
-            "sepang_lap_h5ms_rider_200hz",
-            &fast_rider,
-            Settings {
-                step: 5e-3,
-                ..Settings::default()
-            },
-        ),
+        ("sepang_lap_h5ms_rider_200hz", &fast_rider, five),
         (
             "sepang_lap_h1ms",
             &race,

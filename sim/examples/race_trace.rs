@@ -30,8 +30,7 @@ fn main() {
     let seed = env("SEED", 1.0) as u64;
     let mut race = if std::env::var("DRAWN").is_ok() {
         // The race's true bike drawn for the seed, as `simulate --truth drawn`.
-        let tolerances = sim::truth::shipped_tolerances().expect("shipped tolerances");
-        let (team, _) = sim::truth::drawn_bike(&tolerances, seed).expect("a drawn bike");
+        let (team, _) = sim::truth::shipped_drawn_bike(seed).expect("a drawn bike");
         Race::with_bike(&name, seed, team.bike)
     } else {
         Race::new(&name, seed)

@@ -20,8 +20,7 @@ use sim::race::setup::Race;
 /// One race's outcome as a table row.
 fn race(track: &str, seed: u64, laps: u32) -> String {
     let setup = if std::env::var("DRAWN").is_ok() {
-        let tolerances = sim::truth::shipped_tolerances().expect("shipped tolerances");
-        let (team, _) = sim::truth::drawn_bike(&tolerances, seed).expect("a drawn bike");
+        let (team, _) = sim::truth::shipped_drawn_bike(seed).expect("a drawn bike");
         Race::with_bike(track, seed, team.bike)
     } else {
         Race::new(track, seed)
@@ -30,17 +29,14 @@ fn race(track: &str, seed: u64, laps: u32) -> String {
         Ok(r) => r,
         Err(e) => return format!("| {track} | {seed} | setup failed: {e} | | | | |"),
     };
-    let mut settings = Settings::default();
-    if let Some(step) = std::env::var("STEP")
+    let step = std::env::var("STEP")
         .ok()
         .and_then(|x| x.parse::<f64>().ok())
-    {
-        if let Err(e) = race.redesign_for(step) {
-            return format!("| {track} | {seed} | redesign failed: {e} | | | | |");
-        }
-        settings.step = step;
-        settings.control_every = 1;
-    }
+        .unwrap_or(Settings::default().step);
+    let settings = match race.settings_for_step(step) {
+        Ok(s) => s,
+        Err(e) => return format!("| {track} | {seed} | redesign failed: {e} | | | | |"),
+    };
     let plan = race.rider.plan.time;
     let plan_top = race.rider.plan.v.iter().cloned().fold(0.0, f64::max) * 3.6;
     let model = race.bike.model.clone();

@@ -100,6 +100,12 @@ pub fn drawn_bike(
     Ok((team_bike(Some(&over))?, drawn))
 }
 
+/// [`drawn_bike`] within the shipped tolerances ([`shipped_tolerances`]):
+/// the true bike of `simulate --truth drawn` for race `seed`.
+pub fn shipped_drawn_bike(seed: u64) -> Result<(TeamBike, Vec<DrawnParam>), TruthError> {
+    drawn_bike(&shipped_tolerances()?, seed)
+}
+
 /// The draw of race `seed`: each parameter of `tolerances` (all named in
 /// `used`, as [`Tolerances::check`] ensures) at its nominal value plus its
 /// standard deviation times a standard normal number truncated at

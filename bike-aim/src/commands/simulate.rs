@@ -7,7 +7,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use miette::{IntoDiagnostic, Result, miette};
 
 use runtime::track;
-use sim::race::Settings;
 use sim::race::output::{Logging, record_race};
 use sim::race::setup::{Race, RaceLine};
 
@@ -231,9 +230,7 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
     let (mut bike, drawn) = match truth {
         Truth::Nominal => (runtime::bike::Bike::default_racebike(), Vec::new()),
         Truth::Drawn => {
-            let (team, drawn) = sim::truth::shipped_tolerances()
-                .and_then(|t| sim::truth::drawn_bike(&t, seed))
-                .map_err(truth_report)?;
+            let (team, drawn) = sim::truth::shipped_drawn_bike(seed).map_err(truth_report)?;
             (team.bike, drawn)
         }
     };
@@ -253,13 +250,8 @@ pub fn simulate(race: &RaceSpec, format: LogFormat, out: &Path) -> Result<()> {
         None => RaceLine::Shipped,
     };
     let mut race = Race::with_bike_on(track, line, seed, bike).map_err(|e| miette!("{e}"))?;
-    let mut settings = Settings::default();
-    if step != settings.step {
-        // The rider's regulators are designed for its control period.
-        race.redesign_for(step).map_err(|e| miette!("{e}"))?;
-        settings.step = step;
-        settings.control_every = 1;
-    }
+    // The rider's regulators designed for the step as its control period.
+    let settings = race.settings_for_step(step).map_err(|e| miette!("{e}"))?;
     let planned = race.rider.plan.time;
     let bar = ProgressBar::new((planned * laps as f64 / race.rider.style.pace).ceil() as u64);
     bar.set_style(

@@ -209,11 +209,19 @@ pub fn rolling_start(rider: &Rider) -> State {
 /// added for its coupling through the chassis) stays within `limit` of
 /// `|lambda h|` per substep.
 fn substeps(bike: &Bike, l: &Loads, h: f64, limit: f64) -> usize {
+    ((1.1 * wheel_spin_rate(bike, l) * h / limit).ceil() as usize).clamp(1, 64)
+}
+
+/// The faster wheel's slip-damped spin rate ([`tyre::spin_rate`]) under
+/// the loads `l`, 1/s.
+pub fn wheel_spin_rate(bike: &Bike, l: &Loads) -> f64 {
     let p = bike.model.params();
-    let rate = tyre::spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy).max(
-        tyre::spin_rate(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
-    );
-    ((1.1 * rate * h / limit).ceil() as usize).clamp(1, 64)
+    tyre::spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy).max(tyre::spin_rate(
+        &bike.tyre_v,
+        &l.contact_v,
+        &l.tyre_v,
+        p.Theta_Vyy,
+    ))
 }
 
 /// Rides `laps` laps from the rolling start. `snap` receives every logged

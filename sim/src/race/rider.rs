@@ -221,6 +221,17 @@ pub struct Rider {
     n_integral: f64,
 }
 
+/// A load as the rider feels it: `was` followed to `now` with a first-order
+/// lag of time constant `tau` over `dt`; `now` itself at the start (`was`
+/// not yet finite).
+fn felt(was: f64, now: f64, dt: f64, tau: f64) -> f64 {
+    if was.is_finite() {
+        was + (1.0 - (-dt / tau).exp()) * (now - was)
+    } else {
+        now
+    }
+}
+
 /// What the rider knows of the bike: mass, static load split and geometry,
 /// the rear tyre's friction limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -334,22 +345,12 @@ impl Rider {
         // The front load as the rider feels it, through the bars and the
         // pitch, not the tyre's wheel-hop ripple (first order over the style's
         // front_feel).
-        self.front_feel = if self.front_feel.is_finite() {
-            self.front_feel
-                + (1.0 - (-dt / self.style.front_feel).exp()) * (last.tyre_v.fz - self.front_feel)
-        } else {
-            last.tyre_v.fz
-        };
+        self.front_feel = felt(self.front_feel, last.tyre_v.fz, dt, self.style.front_feel);
         // The rear load likewise, through the seat: the stoppie guard eases
         // the front brake on the rear going light, not on its wheel hop (on
         // the raw load the guard chattered with the hop under hard braking,
         // 3-10 bar from one sample to the next, and the bike arrived fast).
-        self.rear_feel = if self.rear_feel.is_finite() {
-            self.rear_feel
-                + (1.0 - (-dt / self.style.rear_feel).exp()) * (last.tyre_h.fz - self.rear_feel)
-        } else {
-            last.tyre_h.fz
-        };
+        self.rear_feel = felt(self.rear_feel, last.tyre_h.fz, dt, self.style.rear_feel);
         let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
         self.hint = Some(s_line);
         let (position, heading, normal) = self.line.pose(s_line);

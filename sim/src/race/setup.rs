@@ -95,6 +95,24 @@ impl Race {
         Ok(())
     }
 
+    /// The settings that race at step `step` (s) with the rider commanding
+    /// at every step, its regulators redesigned for that period when it is
+    /// not the default one.
+    pub fn settings_for_step(
+        &mut self,
+        step: f64,
+    ) -> Result<super::Settings, crate::schedule::ScheduleError> {
+        let default = super::Settings::default();
+        if step != default.step * default.control_every as f64 {
+            self.redesign_for(step)?;
+        }
+        Ok(super::Settings {
+            step,
+            control_every: 1,
+            ..default
+        })
+    }
+
     /// A race on a built-in circuit (`name`) or a centre-line CSV file, with
     /// the race line of the built-in circuit of that name when there is one
     /// and the centre line otherwise; `seed` drives the rider's variation.

@@ -103,7 +103,9 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     let error = |f: &Finished| ((f.energy.1 - f.energy.0) - f.work).abs() / f.gross_work;
     let race = Race::new("Shanghai", 1).expect("race setup");
     let mut race_5ms = race.clone();
-    race_5ms.redesign_for(5e-3).expect("the schedule at 5 ms");
+    let five = race_5ms
+        .settings_for_step(5e-3)
+        .expect("the schedule at 5 ms");
     let fine = |race: &Race, every: usize| {
         ride(
             race,
@@ -116,10 +118,6 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     };
     let ten = Settings::default();
     assert_eq!(ten.step, 10e-3);
-    let five = Settings {
-        step: 5e-3,
-        ..Settings::default()
-    };
     for (what, got, reference, bound) in [
         (
             "10 ms split (default)",

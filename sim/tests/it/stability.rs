@@ -52,16 +52,15 @@ fn weave_is_unstable_with_the_thesis_inertias_and_stable_with_plausible_ones() {
     assert!((0.0..1.0).contains(&capsize), "capsize {capsize} 1/s");
 }
 
-/// `tyre::spin_rate`, what the race's substeps are chosen by, against the
+/// `sim::race::wheel_spin_rate` (`tyre::spin_rate` of the faster wheel),
+/// what the race's substeps are chosen by, against the
 /// linearised bike: the faster wheel's estimate is within 12 % below the
 /// fastest real eigenvalue of straight running (the wheel-spin modes, which
 /// couple through the chassis's surge and so run a little faster than
 /// each wheel alone; the race adds 10 % for that) at 10, 40 and 80 m/s.
 #[test]
 fn the_spin_rate_estimate_follows_the_wheel_spin_eigenvalues() {
-    use runtime::forces::tyre::spin_rate;
     let bike = Bike::default_racebike();
-    let p = bike.model.params();
     for v in [10.0, 40.0, 80.0] {
         let s = straight_running(&bike, &FlatRoad, v).expect("the bike settles");
         let (a, _) = linearise(&bike, &FlatRoad, &s);
@@ -72,12 +71,7 @@ fn the_spin_rate_estimate_follows_the_wheel_spin_eigenvalues() {
             .map(|e| -e.re)
             .fold(0.0, f64::max);
         let l = bike.loads(&s, &Default::default(), &FlatRoad);
-        let est = spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy).max(spin_rate(
-            &bike.tyre_v,
-            &l.contact_v,
-            &l.tyre_v,
-            p.Theta_Vyy,
-        ));
+        let est = sim::race::wheel_spin_rate(&bike, &l);
         eprintln!("{v} m/s: estimate {est:.1} 1/s, fastest real eigenvalue {fastest:.1} 1/s");
         assert!(
             (0.88..1.0).contains(&(est / fastest)),
