@@ -1,11 +1,21 @@
 //! Quasi-steady lap simulation of the racebike on a path: a g-g-v envelope
-//! from tyre friction (friction ellipse, lean limit), engine power through
-//! the best gear, aerodynamic drag (including its growth with lean, Eq. B.1
-//! shape) and rolling resistance, and the wheelie and stoppie limits of the
-//! static geometry; the speed profile is the minimum of the cornering limit
-//! and forward (accelerating) and backward (braking) integrations around the
+//! and the speed profile it allows, the minimum of the cornering limit and
+//! forward (accelerating) and backward (braking) integrations around the
 //! closed lap. It is the rider's plan: the reference speed of the forward
 //! simulation and the lap time it is measured against.
+//!
+//! The envelope is the full model's where the race set-up gives its
+//! tables (`sim::race::setup`): the lateral limit of the coasting turns
+//! (drive off, `sim::trim::coasting_turns_from`) and, below it, the
+//! steady turns' limit, where the most drive the rear can give just holds
+//! the speed against the lean-dependent drag (Eq. B.1's shape); beyond
+//! that the plan slows through the turn. The braking side of the g-g
+//! diagram takes an exponent below the ellipse's 2 (trail braking), the
+//! drive keeps the rider's front load for the curvature ahead, and the
+//! lean's rate is limited. Without tables it is a point mass on a friction
+//! ellipse (tyre friction, lean limit), with engine power through the best
+//! gear, aerodynamic drag and rolling resistance, and the wheelie and
+//! stoppie limits of the static geometry.
 
 use runtime::bike::Bike;
 use runtime::forces::aero;
@@ -42,9 +52,31 @@ pub struct Envelope {
     pub driveline: Driveline,
     /// Largest total deceleration the rider uses, m/s^2.
     pub decel_max: f64,
-    /// Lateral limit over speed (m/s, m/s^2) where the full model's steady
-    /// turns set it (`Schedule::lateral_limit`); empty: `mu_y g` at every speed.
+    /// Lateral limit over speed (m/s, m/s^2) where the full model's
+    /// coasting turns set it (`Schedule::lateral_limit`, times the plan's
+    /// share); empty: `mu_y g` at every speed.
     pub lateral: Vec<(f64, f64)>,
+    /// The full model's steady-turn limit over speed (m/s, m/s^2): the
+    /// lateral acceleration at which the most drive the rear can give just
+    /// holds the speed; beyond it, out to the coasting limit, the bike
+    /// slows. Empty: the point-mass friction ellipse on `lateral` alone
+    /// sets the drive.
+    pub steady: Vec<(f64, f64)>,
+    /// The full model's coasting turns: at each speed (m/s), the
+    /// longitudinal acceleration (m/s^2, negative) at lateral
+    /// accelerations 0, 0.25, 0.5, ... m/s^2 (`Schedule::coasting_decel`).
+    /// Where given, the drag, lift and rolling resistance the plan works
+    /// against are these, not the point mass's (which at its lateral
+    /// limit slows 30-37 % less than the coasting turn at 20-60 m/s: it
+    /// leans less, by the tyres' width, and has no slip losses).
+    pub coasting: Vec<(f64, Vec<f64>)>,
+    /// Exponent of the braking side of the g-g diagram:
+    /// `(a_x / a_x,max)^p + (a_y / a_y,max)^p <= 1`; 2 is the friction
+    /// ellipse, below 2 the brake comes off sooner as the lean goes in.
+    pub brake_exponent: f64,
+    /// The rider's rule for the front's load under drive (none: the drive
+    /// may unload the front to the wheelie limit).
+    pub front_keep: Option<FrontKeep>,
     /// Largest rate of change of the steady lean along the path, rad/s
     /// (infinite: none). A flick from one lean to the other takes time:
     /// where the curvature changes fast (chicanes, S-bends) the plan slows
@@ -87,6 +119,10 @@ impl Envelope {
             driveline: driveline.clone(),
             decel_max,
             lateral: Vec::new(),
+            steady: Vec::new(),
+            coasting: Vec::new(),
+            brake_exponent: 2.0,
+            front_keep: None,
             lean_rate_max: f64::INFINITY,
             tyre_rear: bike.tyre_h.clone(),
             rear_share: 1.0 - front_share,
@@ -153,6 +189,78 @@ impl Envelope {
         self
     }
 
+    /// The envelope with the full model's steady-turn limit `a_st(v)`
+    /// tabulated over speed (see [`Envelope::steady`]).
+    pub fn with_steady_limit(mut self, table: Vec<(f64, f64)>) -> Envelope {
+        self.steady = table;
+        self
+    }
+
+    /// The envelope with the full model's coasting decelerations (see
+    /// [`Envelope::coasting`]).
+    pub fn with_coasting(mut self, table: Vec<(f64, Vec<f64>)>) -> Envelope {
+        self.coasting = table;
+        self
+    }
+
+    /// The resistances (drag, rolling resistance less the lift's share,
+    /// slip losses) at speed `v` and lateral acceleration `a_y` as a force
+    /// along the path, N: the full model's coasting turns' where tabulated
+    /// (linear in lateral acceleration along each speed's row, held at its
+    /// end), else the point mass's drag and rolling resistance.
+    pub fn resistance(&self, v: f64, a_y: f64) -> f64 {
+        let point_mass = |v: f64| {
+            let normal = self.mass * self.g - self.lift(v, a_y);
+            self.drag(v, a_y) + self.f_rr * normal
+        };
+        if self.coasting.is_empty() {
+            return point_mass(v);
+        }
+        // The coasting turns' resistance over the point mass's at each grid
+        // speed, interpolated in speed, times the point mass's at `v`: the
+        // ratio is smooth in speed where the force (drag ~ v^2) is not, so
+        // the 10 m/s grid does not bend the top speed (interpolating the
+        // decelerations themselves put it 3 km/h low).
+        let ratios: Vec<(f64, f64)> = self
+            .coasting
+            .iter()
+            .map(|(s, r)| {
+                let x = (a_y.abs() / 0.25).min((r.len() - 1) as f64);
+                let i = (x.floor() as usize).min(r.len().saturating_sub(2));
+                let w = x - i as f64;
+                let a_x = if r.len() == 1 {
+                    r[0]
+                } else {
+                    r[i] * (1.0 - w) + r[i + 1] * w
+                };
+                (*s, -self.mass_eff * a_x / point_mass(*s))
+            })
+            .collect();
+        runtime::forces::driveline::interpolate(&ratios, v) * point_mass(v)
+    }
+
+    /// The coasting turns' lateral limit at speed `v` where tabulated (the
+    /// end of each row of [`Envelope::coasting`]), else the lateral limit
+    /// of [`Envelope::a_y_max_at`], m/s^2.
+    pub fn coasting_limit(&self, v: f64) -> f64 {
+        if self.coasting.is_empty() {
+            return self.a_y_max_at(v);
+        }
+        let ends: Vec<(f64, f64)> = self
+            .coasting
+            .iter()
+            .map(|(s, r)| (*s, r.len().saturating_sub(1) as f64 * 0.25))
+            .collect();
+        runtime::forces::driveline::interpolate(&ends, v)
+    }
+
+    /// The envelope with the braking side's exponent `p` (see
+    /// [`Envelope::brake_exponent`]).
+    pub fn with_brake_exponent(mut self, p: f64) -> Envelope {
+        self.brake_exponent = p;
+        self
+    }
+
     /// Largest lateral acceleration at speed `v`, m/s^2.
     pub fn a_y_max_at(&self, v: f64) -> f64 {
         if self.lateral.is_empty() {
@@ -200,8 +308,39 @@ impl Envelope {
         (1.0 - (a_y / self.a_y_max_at(v)).powi(2)).max(0.0).sqrt()
     }
 
-    /// Largest forward acceleration at speed v and lateral acceleration a_y.
+    /// Largest forward acceleration at speed v and lateral acceleration a_y
+    /// (negative where the bike cannot hold its speed in the turn).
     pub fn a_accel(&self, v: f64, a_y: f64) -> f64 {
+        if self.steady.is_empty() {
+            return self.a_accel_ellipse(v, a_y);
+        }
+        let normal = self.mass * self.g - self.lift(v, a_y);
+        let resist = self.resistance(v, a_y);
+        let a_st = runtime::forces::driveline::interpolate(&self.steady, v);
+        if a_y >= a_st {
+            // Beyond the steady turn the drive cannot hold the speed: from
+            // the steady limit (the most drive, no acceleration) to the
+            // coasting limit (no drive, slowing by drag and rolling
+            // resistance alone), linearly.
+            let a_lat = self.coasting_limit(v);
+            let w = ((a_y - a_st) / (a_lat - a_st).max(1e-9)).clamp(0.0, 1.0);
+            return -w * resist / self.mass_eff;
+        }
+        // Below it: the engine in the best gear (with the drive slip), and
+        // the straight-line traction's net acceleration falling on an
+        // ellipse to none at the steady limit.
+        let grip = (self.mu_x * normal).min(self.wheelie * self.mass * self.g);
+        let omega = v / self.r_rear;
+        let slip = self.drive_slip(self.engine_force(omega).min(grip), v, a_y);
+        let engine = (self.engine_force(omega / (1.0 - slip)).min(grip) - resist) / self.mass_eff;
+        let traction = (grip - self.resistance(v, 0.0)) / self.mass_eff
+            * (1.0 - (a_y / a_st).powi(2)).max(0.0).sqrt();
+        engine.min(traction)
+    }
+
+    /// [`Envelope::a_accel`] of the point mass on the friction ellipse of
+    /// `lateral` alone (no steady-turn table).
+    fn a_accel_ellipse(&self, v: f64, a_y: f64) -> f64 {
         let normal = self.mass * self.g - self.lift(v, a_y);
         // Rear traction (the rear carries the load transfer), wheelie limit, both inside the ellipse.
         let grip =
@@ -220,8 +359,10 @@ impl Envelope {
     /// Largest deceleration (positive number) at speed v and lateral acceleration a_y.
     pub fn a_brake(&self, v: f64, a_y: f64) -> f64 {
         let normal = self.mass * self.g - self.lift(v, a_y);
-        let grip =
-            (self.mu_x * normal).min(self.stoppie * self.mass * self.g) * self.ellipse(v, a_y);
+        let p = self.brake_exponent;
+        let u = (a_y / self.a_y_max_at(v)).clamp(0.0, 1.0);
+        let share = (1.0 - u.powf(p)).max(0.0).powf(1.0 / p);
+        let grip = (self.mu_x * normal).min(self.stoppie * self.mass * self.g) * share;
         ((grip + self.drag(v, a_y) + self.f_rr * normal) / self.mass_eff).min(self.decel_max)
     }
 
@@ -237,6 +378,55 @@ impl Envelope {
             }
         }
         lo
+    }
+}
+
+/// How much load the rider keeps on the front under drive
+/// (`sim::race::rider`): at least `wheelie_share` of the static front
+/// load, and `load_share` of it per unit of the front's lateral use
+/// (`v^2 kappa / (g mu_front)`) at the tightest curvature within `window`
+/// seconds ahead. The drive force it leaves is what unloads the front to
+/// that floor through the load transfer (`F_x h / l`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontKeep {
+    /// Look-ahead time, s.
+    pub window: f64,
+    /// Front load kept per unit lateral use ahead, share of the static front load.
+    pub load_share: f64,
+    /// Front load share of the static one below which no drive is given.
+    pub wheelie_share: f64,
+    /// Lateral friction limit of the front tyre, F_y,max / F_z.
+    pub mu_front: f64,
+}
+
+impl Envelope {
+    /// The envelope with the rider's front-load rule under drive.
+    pub fn with_front_keep(mut self, keep: FrontKeep) -> Envelope {
+        self.front_keep = Some(keep);
+        self
+    }
+
+    /// Largest forward acceleration at station `i` of a path with curvature
+    /// `curvature` (stations `ds` apart) at speed `v`: [`Envelope::a_accel`],
+    /// and no more drive than the front-load rule leaves for what lies
+    /// within its window ahead.
+    fn a_accel_at(&self, curvature: &[f64], i: usize, ds: f64, v: f64) -> f64 {
+        let n = curvature.len();
+        let a_y = v * v * curvature[i].abs();
+        let a = self.a_accel(v, a_y);
+        let Some(keep) = self.front_keep else {
+            return a;
+        };
+        let ahead = ((v * keep.window / ds).ceil() as usize).clamp(1, n);
+        let k_max = (0..=ahead)
+            .map(|q| curvature[(i + q) % n].abs())
+            .fold(0.0, f64::max);
+        let use_ahead = v * v * k_max / (self.g * keep.mu_front);
+        let weight = self.mass * self.g;
+        let front_static = (1.0 - self.rear_share) * weight;
+        let floor = front_static * keep.wheelie_share.max(keep.load_share * use_ahead);
+        let f_cap = (front_static - floor).max(0.0) / self.transfer;
+        a.min((f_cap - self.resistance(v, a_y)) / self.mass_eff)
     }
 }
 
@@ -306,8 +496,12 @@ pub fn plan(env: &Envelope, path: &Track, ds: f64) -> Lap {
     for k in 0..2 * n {
         let i = (start + k) % n;
         let j = (i + 1) % n;
-        let a_y = v[i] * v[i] * curvature[i].abs();
-        let v_next = (v[i] * v[i] + 2.0 * env.a_accel(v[i], a_y).max(0.0) * ds).sqrt();
+        // With the full model's tables the forward sweep may slow the bike
+        // (a turn beyond the steady limit), otherwise the point mass holds
+        // its speed at the limit.
+        let a = env.a_accel_at(&curvature, i, ds, v[i]);
+        let a = if env.steady.is_empty() { a.max(0.0) } else { a };
+        let v_next = (v[i] * v[i] + 2.0 * a * ds).max(1.0).sqrt();
         v[j] = v[j].min(v_next);
     }
     // Backward: brake as hard as the envelope allows.

@@ -1,6 +1,7 @@
-//! Gain schedule of the racing rider: steady-turn trims of the full model
-//! (`sim::trim`) on a grid of speed and lateral acceleration, each with
-//! a discrete linear-quadratic regulator on the steering torque.
+//! Gain schedule of the racing rider: steady and coasting turn trims of
+//! the full model (`sim::trim`) on a grid of speed and lateral
+//! acceleration, each with a discrete linear-quadratic regulator on the
+//! steering torque.
 //!
 //! The regulator works in *path coordinates*: the state is moved into the
 //! frame of the reference path at the bike's projection onto it (origin at
@@ -160,20 +161,38 @@ impl Point {
 }
 
 /// Trims and gains over speed and lateral acceleration.
+///
+/// Each speed's row runs from the right-hand limit through straight
+/// running to the left-hand one, out to `reach` of the coasting turns'
+/// limit (drive off, slowing by drag: `sim::trim::coasting_turns_from`),
+/// which at speed lies far beyond the steady turns' (at 60 m/s 14.75
+/// against 8.75 m/s^2: the steady turn's rear spends its grip on the drive
+/// against the lean-dependent drag): steady turns (constant speed, the
+/// drive holding it) as far as they reach, coasting turns beyond.
 #[derive(Clone, Debug)]
 pub struct Schedule {
     /// Grid speeds, m/s, ascending.
     pub speeds: Vec<f64>,
-    /// Grid lateral accelerations as fractions of each speed's limit, ascending from -1 to 1.
-    pub fractions: Vec<f64>,
-    /// Largest lateral acceleration with a trim at each grid speed, m/s^2
-    /// (the grid goes to `reach` of it).
+    /// Grid lateral accelerations of each row, m/s^2, ascending (speed-major,
+    /// `2 n_side + 1` per row).
+    pub lateral: Vec<f64>,
+    /// Largest lateral acceleration with a trim at each grid speed, m/s^2:
+    /// the coasting turns' limit (the grid goes to `reach` of it).
     pub limit: Vec<f64>,
-    /// Share of the trim limit the grid spans.
+    /// Largest lateral acceleration with a steady (constant-speed) turn at
+    /// each grid speed, m/s^2.
+    pub steady_limit: Vec<f64>,
+    /// Longitudinal acceleration of the coasting turns at each grid speed
+    /// (m/s^2, negative), at lateral accelerations 0, 0.25, 0.5, ... m/s^2
+    /// out to the coasting limit: the full model's resistances (drag at
+    /// the trim's own lean, lift, rolling resistance, the tyres' slip
+    /// losses) over its effective mass.
+    pub coasting_decel: Vec<Vec<f64>>,
+    /// Share of the trim limits the grid spans.
     pub reach: f64,
     /// Control period the regulators were designed for, s.
     pub period: f64,
-    /// Operating points, speed-major.
+    /// Operating points, speed-major, in the order of `lateral`.
     pub points: Vec<Point>,
     /// Largest closed-loop eigenvalue modulus (per period) at each point,
     /// with the longitudinal errors ignored (below 1: stable).
@@ -281,20 +300,26 @@ pub enum ScheduleError {
         needed: usize,
     },
     /// No stabilising regulator at a grid point.
-    #[error("no regulator at {speed} m/s, {fraction} of the limit")]
+    #[error("no regulator at {speed} m/s, {lateral} m/s^2")]
     NoRegulator {
         /// Speed, m/s.
         speed: f64,
-        /// Signed share of the lateral limit.
-        fraction: f64,
+        /// Lateral acceleration (positive left), m/s^2.
+        lateral: f64,
     },
 }
 
 impl Schedule {
-    /// Trims the bike at every grid speed for lateral accelerations up to
-    /// `reach` of its trim limit (found by continuation in steps of
-    /// 0.25 m/s^2), `n_side` points each way, and designs the regulators for
-    /// control period `period`.
+    /// Trims the bike at every grid speed and designs the regulators for
+    /// control period `period`. Each speed's limits are found by
+    /// continuation in steps of 0.25 m/s^2: the steady turns' and the
+    /// coasting turns'. The row has `n_side` points each way, evenly out to
+    /// `reach` of the coasting limit: a steady turn where one exists within
+    /// `reach` of the steady limit, a coasting turn beyond. (A grid denser
+    /// in the steady branch, with coasting points added beyond it, rode
+    /// worse: 21 of 28 three-lap races against 28; interpolating between
+    /// a trim near the steady fold, whose rear spends its grip on the
+    /// drive, and a coasting one is a poor regulator.)
     pub fn build(
         bike: &Bike,
         speeds: &[f64],
@@ -302,27 +327,41 @@ impl Schedule {
         reach: f64,
         period: f64,
     ) -> Result<Schedule, ScheduleError> {
-        let fractions: Vec<f64> = (0..=2 * n_side)
-            .map(|j| (j as f64 - n_side as f64) / n_side as f64)
-            .collect();
         let mut straight = trim::straight(bike, speeds[0])
             .ok_or(ScheduleError::NoStraight { speed: speeds[0] })?;
-        let (mut limit, mut points, mut poles) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut limit, mut steady_limit) = (Vec::new(), Vec::new());
+        let (mut lateral, mut points, mut poles) = (Vec::new(), Vec::new(), Vec::new());
+        let mut coasting_decel = Vec::new();
         for &v in speeds {
             straight = trim::straight_from(bike, &straight, v)
                 .ok_or(ScheduleError::NoStraight { speed: v })?;
             let probe: Vec<f64> = (1..=80).map(|j| j as f64 * 0.25 / (v * v)).collect();
-            let a_lim = trim::turns_from(bike, &straight, &probe).len() as f64 * 0.25;
-            if a_lim == 0.0 {
+            let a_st = trim::turns_from(bike, &straight, &probe).len() as f64 * 0.25;
+            if a_st == 0.0 {
                 return Err(ScheduleError::NoTurn { speed: v });
             }
-            limit.push(a_lim);
-            let kappa = |f: f64| f * reach * a_lim / (v * v);
+            // The coasting turns from straight coasting out to their limit;
+            // the drive only takes grip, so that lies at or beyond the
+            // steady one.
+            let from_straight: Vec<f64> =
+                std::iter::once(0.0).chain(probe.iter().copied()).collect();
+            let coasting = trim::coasting_turns_from(bike, &straight, &from_straight);
+            let a_co = (coasting.len().saturating_sub(1) as f64 * 0.25).max(a_st);
+            steady_limit.push(a_st);
+            limit.push(a_co);
+            coasting_decel.push(coasting.iter().map(|t| t.a_x).collect());
+            // Lateral accelerations of one side, outwards, and how many of
+            // them are steady turns.
+            let side_a: Vec<f64> = (1..=n_side)
+                .map(|j| reach * a_co * j as f64 / n_side as f64)
+                .collect();
+            let n_steady = side_a.iter().filter(|&&a| a <= reach * a_st).count();
             let side = |sign: f64| -> Result<Vec<Trim>, ScheduleError> {
-                let ks: Vec<f64> = (1..=n_side)
-                    .map(|j| kappa(sign * j as f64 / n_side as f64))
-                    .collect();
-                let t = trim::turns_from(bike, &straight, &ks);
+                let ks: Vec<f64> = side_a.iter().map(|a| sign * a / (v * v)).collect();
+                let mut t = trim::turns_from(bike, &straight, &ks[..n_steady]);
+                if t.len() == n_steady {
+                    t.extend(trim::coasting_turns_from(bike, &straight, &ks[n_steady..]));
+                }
                 if t.len() < n_side {
                     return Err(ScheduleError::TrimsEnd {
                         speed: v,
@@ -339,20 +378,30 @@ impl Schedule {
                 .chain(std::iter::once(&straight))
                 .chain(left.iter())
                 .collect();
-            for (t, &f) in row.iter().zip(&fractions) {
+            let row_a: Vec<f64> = side_a
+                .iter()
+                .rev()
+                .map(|a| -a)
+                .chain(std::iter::once(0.0))
+                .chain(side_a.iter().copied())
+                .collect();
+            for (t, &a) in row.iter().zip(&row_a) {
                 let (p, pole) =
-                    design(bike, t, kappa(f), period).ok_or(ScheduleError::NoRegulator {
+                    design(bike, t, a / (v * v), period).ok_or(ScheduleError::NoRegulator {
                         speed: v,
-                        fraction: f,
+                        lateral: a,
                     })?;
                 poles.push(pole);
                 points.push(p);
             }
+            lateral.extend(row_a);
         }
         Ok(Schedule {
             speeds: speeds.to_vec(),
-            fractions,
+            lateral,
             limit,
+            steady_limit,
+            coasting_decel,
             reach,
             period,
             points,
@@ -360,40 +409,53 @@ impl Schedule {
         })
     }
 
-    /// Largest lateral acceleration with a steady turn at speed `v`
-    /// (interpolated between grid speeds, held beyond them), m/s^2.
+    /// Points per speed row.
+    fn row_len(&self) -> usize {
+        self.lateral.len() / self.speeds.len()
+    }
+
+    /// Largest lateral acceleration with a trim (the coasting turns') at
+    /// speed `v` (interpolated between grid speeds, held beyond them), m/s^2.
     pub fn lateral_limit(&self, v: f64) -> f64 {
         let (i, w) = bracket(&self.speeds, v);
         self.limit[i] * (1.0 - w) + self.limit[i + 1] * w
     }
 
+    /// Largest lateral acceleration with a steady turn at speed `v`, m/s^2.
+    pub fn steady_lateral_limit(&self, v: f64) -> f64 {
+        let (i, w) = bracket(&self.speeds, v);
+        self.steady_limit[i] * (1.0 - w) + self.steady_limit[i + 1] * w
+    }
+
     /// The operating point at speed `v` and lateral acceleration `a_y`
-    /// (positive left), bilinear between grid points, held at the grid's edges.
+    /// (positive left): linear along each of the two bracketing speed rows
+    /// (each in its own lateral grid), then between the rows; held at the
+    /// grid's edges.
     pub fn at(&self, v: f64, a_y: f64) -> Point {
         let (i, wv) = bracket(&self.speeds, v);
-        let f = a_y / (self.reach * self.lateral_limit(v));
-        let (j, wf) = bracket(&self.fractions, f);
-        let nf = self.fractions.len();
-        let p = |a: usize, b: usize| &self.points[a * nf + b];
-        let corners = [
-            (p(i, j), (1.0 - wv) * (1.0 - wf)),
-            (p(i + 1, j), wv * (1.0 - wf)),
-            (p(i, j + 1), (1.0 - wv) * wf),
-            (p(i + 1, j + 1), wv * wf),
-        ];
+        let nf = self.row_len();
         let mut out = Point {
             x0: [0.0; N_E],
             steer: 0.0,
             drive: 0.0,
             gain: [0.0; N_E],
         };
-        for (c, w) in corners {
-            for k in 0..N_E {
-                out.x0[k] += w * c.x0[k];
-                out.gain[k] += w * c.gain[k];
+        for (row, w_row) in [(i, 1.0 - wv), (i + 1, wv)] {
+            if w_row == 0.0 {
+                continue;
             }
-            out.steer += w * c.steer;
-            out.drive += w * c.drive;
+            let (j, wf) = bracket(&self.lateral[row * nf..(row + 1) * nf], a_y);
+            for (c, w) in [
+                (&self.points[row * nf + j], w_row * (1.0 - wf)),
+                (&self.points[row * nf + j + 1], w_row * wf),
+            ] {
+                for k in 0..N_E {
+                    out.x0[k] += w * c.x0[k];
+                    out.gain[k] += w * c.gain[k];
+                }
+                out.steer += w * c.steer;
+                out.drive += w * c.drive;
+            }
         }
         out
     }

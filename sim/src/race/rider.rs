@@ -60,8 +60,11 @@ pub struct RiderStyle {
     pub lateral_cap: f64,
     /// Share of each speed's steady-turn limit the gain schedule's grid reaches.
     pub schedule_reach: f64,
-    /// Grid points of the gain schedule on each side of straight running.
+    /// Steady-turn grid points of the gain schedule on each side of straight running.
     pub schedule_points: usize,
+    /// Exponent of the plan's braking side of the g-g diagram (2: the
+    /// friction ellipse; below 2 the brake comes off sooner with the lean).
+    pub trail_brake_exponent: f64,
     /// Deceleration the plan uses, m/s^2.
     pub decel_max: f64,
     /// Share of the planned speed, mean over laps.
@@ -74,6 +77,13 @@ pub struct RiderStyle {
     pub lean_rate_max: f64,
     /// Preview time of the curvature, s.
     pub preview: f64,
+    /// Half-width of the stretch around the preview point over which the
+    /// curvature is averaged, share of the preview distance.
+    pub preview_spread: f64,
+    /// Roll (from the line's frame) beyond which the rider stands the bike up, rad.
+    pub lean_guard: f64,
+    /// Steering torque per radian of roll beyond the guard, N m/rad.
+    pub lean_guard_gain: f64,
     /// Time over which the integral of the line's offset is corrected, s.
     pub line_integral_time: f64,
     /// Largest integral of the line's offset, m s.
@@ -134,12 +144,16 @@ impl RiderStyle {
             lateral_cap: f.get("rider_lateral_cap", "m/s^2")?,
             schedule_reach: one("rider_schedule_reach")?,
             schedule_points: f.get_count("rider_schedule_points")?,
+            trail_brake_exponent: one("rider_trail_brake_exponent")?,
             decel_max: f.get("rider_decel_max", "m/s^2")?,
             pace: one("rider_pace")?,
             pace_sd: one("rider_pace_sd")?,
             line_sd: f.get("rider_line_sd", "m")?,
             lean_rate_max: f.get("rider_lean_rate_max", "rad/s")?,
             preview: f.get("rider_preview", "s")?,
+            preview_spread: one("rider_preview_spread")?,
+            lean_guard: f.get("rider_lean_guard", "rad")?,
+            lean_guard_gain: f.get("rider_lean_guard_gain", "N m/rad")?,
             line_integral_time: f.get("rider_line_integral_time", "s")?,
             line_integral_bound: f.get("rider_line_integral_bound", "m s")?,
             speed_gain: f.get("rider_speed_gain", "1/s")?,
@@ -332,6 +346,21 @@ impl Rider {
         self.target(s).0
     }
 
+    /// The line's curvature the rider steers for from station `s_line` at
+    /// speed `v`, 1/m: its mean over five points spread evenly over
+    /// `preview_spread` of the preview distance either side of the preview
+    /// point. A race line's curvature ripples (Shanghai's long Turn 7-8
+    /// bend, 500 m radius, by +-20 % over ~65 m); followed point by point at
+    /// 210 km/h it drove the lean loop into a growing oscillation.
+    pub fn preview_curvature(&self, s_line: f64, v: f64) -> f64 {
+        let (d, h) = (v * self.style.preview, self.style.preview_spread);
+        [-1.0, -0.5, 0.0, 0.5, 1.0]
+            .iter()
+            .map(|k| self.line.curvature(s_line + d * (1.0 + k * h)))
+            .sum::<f64>()
+            / 5.0
+    }
+
     /// Engages `gear` (for the start).
     pub fn set_gear(&mut self, gear: usize) {
         self.gear = gear.clamp(1, 6);
@@ -358,7 +387,7 @@ impl Rider {
         let origin = Vector3::new(origin.x, origin.y, 0.0);
         let v = s.z[0].hypot(s.z[1]);
         // Steering about the steady turn a preview ahead.
-        let kappa = self.line.curvature(s_line + v * self.style.preview);
+        let kappa = self.preview_curvature(s_line, v);
         let point = self.schedule.at(v, v * v * kappa);
         let x = coords(s, &origin, heading);
         // The regulators hold no integral: on a long corner under drive or
@@ -370,7 +399,13 @@ impl Rider {
         let dn = x[0] - point.x0[0];
         let bound = self.style.line_integral_bound;
         self.n_integral = (self.n_integral + dt * dn).clamp(-bound, bound);
+        // Beyond the guard's roll the rider stands the bike up (and runs
+        // wide) rather than lean further on tyres near their limit: a
+        // positive steering torque leans the bike right (countersteering).
+        let guard = self.style.lean_guard;
+        let beyond = (x[2] - guard).max(0.0) - (-x[2] - guard).max(0.0);
         let steer = (point.steer_torque(&x)
+            - self.style.lean_guard_gain * beyond
             - point.gain[0] * self.n_integral / self.style.line_integral_time)
             .clamp(-self.style.steer_limit, self.style.steer_limit);
         // Speed: planned acceleration plus the error correction.

@@ -90,8 +90,13 @@ impl Race {
     /// designs them for.
     pub fn redesign_for(&mut self, period: f64) -> Result<(), crate::schedule::ScheduleError> {
         let style = &self.rider.style;
-        let (points, reach) = (style.schedule_points, style.schedule_reach);
-        self.rider.schedule = Schedule::build(&self.bike, &SCHEDULE_SPEEDS, points, reach, period)?;
+        self.rider.schedule = Schedule::build(
+            &self.bike,
+            &SCHEDULE_SPEEDS,
+            style.schedule_points,
+            style.schedule_reach,
+            period,
+        )?;
         Ok(())
     }
 
@@ -210,11 +215,27 @@ impl Race {
         let f = shipped_forces().map_err(SetupError::Shipped)?;
         let driveline = Driveline::from_file(f)?;
         let style = RiderStyle::from_file(shipped_rider().map_err(SetupError::Shipped)?)?;
-        let table = schedule
+        // The plan corners at its share of the full model's coasting-turn
+        // limit (the rest is the margin for transients), capped; the drive
+        // runs out at the full model's steady-turn limit and the
+        // resistances are the coasting turns' (Envelope::steady, ::coasting).
+        let table: Vec<(f64, f64)> = schedule
             .speeds
             .iter()
             .zip(&schedule.limit)
             .map(|(v, a)| (*v, (a * style.grip_share).min(style.lateral_cap)))
+            .collect();
+        let steady: Vec<(f64, f64)> = schedule
+            .speeds
+            .iter()
+            .copied()
+            .zip(schedule.steady_limit.iter().copied())
+            .collect();
+        let coasting = schedule
+            .speeds
+            .iter()
+            .copied()
+            .zip(schedule.coasting_decel.iter().cloned())
             .collect();
         // The bike's own static geometry (MODEL.md's figures for the shipped
         // spec), computed from the generated functions: a spec edit moves the
@@ -234,7 +255,20 @@ impl Race {
             front_share,
         )
         .with_lateral_limit(table)
+        .with_steady_limit(steady)
+        .with_coasting(coasting)
+        .with_brake_exponent(style.trail_brake_exponent)
         .with_lean_rate_limit(style.lean_rate_max);
+        // The plan gives no more drive than the rider's front-load rule
+        // lets it: a plan that drives harder out of corners than the rider
+        // will is one the rider cannot follow (laps 4.4-5.0 % over it on
+        // Silverstone and Austin, against 1.5-2.8 % with the rule).
+        let envelope = envelope.with_front_keep(lapsim::FrontKeep {
+            window: style.front_steer_window,
+            load_share: style.front_steer_load,
+            wheelie_share: style.wheelie_share,
+            mu_front: bike.tyre_v.fy_max,
+        });
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let facts = BikeFacts {
             mass_eff: envelope.mass_eff,

@@ -180,3 +180,110 @@ fn the_plans_drive_slip_inverts_the_tyre_model() {
     eprintln!("top speed {top:.1} km/h with the drive slip, {top_stiff:.1} without");
     assert!(top < top_stiff - 2.0, "{top} against {top_stiff} km/h");
 }
+
+/// The g-g-v envelope of the shipped race: below the full model's
+/// steady-turn limit the drive can still accelerate the bike, at it no
+/// more than hold the speed, and beyond it, out to the coasting limit,
+/// the bike slows; at the coasting limit by the coasting turn's own
+/// deceleration (its lean's drag, lift, rolling resistance and slip
+/// losses), which a coasting turn trimmed afresh at exactly that lateral
+/// acceleration matches to 3 % (the table's 0.25 m/s^2 grid; 0.4 % at 40 and 60 m/s). The point
+/// mass alone would slow 30-37 % less there at 20-60 m/s (it leans less,
+/// by the tyres' width, and has no slip losses). And on the plan: beyond
+/// the steady limit, wherever the plan is not on its braking curve, it
+/// does not accelerate.
+#[test]
+fn the_g_g_v_envelope_coasts_beyond_the_steady_limit() {
+    let race = sim::race::setup::Race::new("Sepang", 1).unwrap();
+    let (e, bike) = (&race.envelope, &race.bike);
+    let mut straight = sim::trim::straight(bike, 10.0).unwrap();
+    for v in [20.0, 40.0, 60.0] {
+        let a_st = runtime::forces::driveline::interpolate(&e.steady, v);
+        let a_co = e.coasting_limit(v);
+        assert!(a_co > a_st, "{v} m/s: {a_co} {a_st}");
+        assert!(e.a_accel(v, 0.5 * a_st) > 0.0);
+        assert!(e.a_accel(v, a_st).abs() < 1e-9, "{}", e.a_accel(v, a_st));
+        let mid = e.a_accel(v, 0.5 * (a_st + a_co));
+        let at_limit = e.a_accel(v, a_co - 0.1);
+        assert!(at_limit < mid && mid < 0.0, "{v} m/s: {mid} {at_limit}");
+        straight = sim::trim::straight_from(bike, &straight, v).unwrap();
+        let a_y = a_co - 0.1;
+        let coast = sim::trim::coasting_turns_from(bike, &straight, &[a_y / (v * v)]);
+        let a_x = coast[0].a_x;
+        let frac = (a_y - a_st) / (a_co - a_st);
+        eprintln!(
+            "{v} m/s at {a_y:.2} m/s^2: envelope {at_limit:.3} m/s^2, coasting turn {a_x:.3} times {frac:.3}"
+        );
+        assert!(
+            (at_limit / (frac * a_x) - 1.0).abs() < 0.03,
+            "{v} m/s: {at_limit} against {a_x}"
+        );
+    }
+    // The shipped plan's cap keeps it below the steady limit but for a few
+    // stations; at 95 % of the coasting limit, uncapped, it corners beyond.
+    let mut beyond = 0;
+    for name in ["Sepang", "Silverstone"] {
+        let race = sim::race::setup::Race::new(name, 1).unwrap();
+        let s = &race.rider.schedule;
+        let e = race.envelope.clone().with_lateral_limit(
+            s.speeds
+                .iter()
+                .zip(&s.limit)
+                .map(|(v, a)| (*v, 0.95 * a))
+                .collect(),
+        );
+        let lap = lapsim::plan(&e, &race.rider.line, 2.0);
+        for i in 0..lap.s.len() {
+            let a_y = lap.v[i] * lap.v[i] * lap.curvature[i].abs();
+            if a_y > runtime::forces::driveline::interpolate(&e.steady, lap.v[i]) + 0.05
+                && lap.v_brake[i] > lap.v[i] + 0.01
+            {
+                beyond += 1;
+                assert!(
+                    lap.a_x[i] <= 1e-9,
+                    "{name} {} m: a_x {} at {a_y} m/s^2",
+                    lap.s[i],
+                    lap.a_x[i]
+                );
+            }
+        }
+    }
+    eprintln!("{beyond} stations beyond the steady limit off the braking curve");
+    assert!(beyond > 20, "{beyond} stations beyond the steady limit");
+}
+
+/// The braking side of the g-g diagram with exponent p: on its boundary
+/// `(F_x / F_x0)^p + (a_y / a_y,max)^p = 1`, with `F_x0` the brakes' force
+/// upright (grip or stoppie limit), recovered from the deceleration with
+/// the drag, lift and rolling resistance of the lean taken out. Below 2
+/// the boundary lies inside the friction ellipse.
+#[test]
+fn the_trail_braking_exponent_shapes_the_braking_side() {
+    let v = 8.0;
+    for p in [2.0, 1.5, 1.0] {
+        let mut e = envelope().with_brake_exponent(p);
+        e.decel_max = 100.0;
+        let weight = e.mass * e.g;
+        let f0 = (e.mu_x * weight).min(e.stoppie * weight);
+        let a_lat = e.a_y_max_at(v);
+        for u in [0.3, 0.6, 0.9] {
+            let a_y = u * a_lat;
+            let (force, _) = runtime::forces::aero::coefficients(&e.aero, v, (a_y / e.g).atan());
+            let q = 0.5 * e.rho * v * v;
+            let normal = weight - q * force[2];
+            // The grip the brakes use at this lean (the stoppie limit does
+            // not shrink with lift, the grip does).
+            let f0_here = (e.mu_x * normal).min(e.stoppie * weight);
+            let share = (e.a_brake(v, a_y) * e.mass_eff - q * force[0] - e.f_rr * normal) / f0_here;
+            let boundary = share.powf(p) + u.powf(p);
+            assert!((boundary - 1.0).abs() < 1e-9, "p {p}, u {u}: {boundary}");
+            if p < 2.0 {
+                assert!(
+                    share * share + u * u < 1.0 - 1e-3,
+                    "p {p}, u {u}: inside the ellipse"
+                );
+            }
+            assert!(f0_here <= f0 + 1e-9);
+        }
+    }
+}

@@ -8,4 +8,5 @@ mod lapsim;
 mod logger;
 mod params;
 mod race;
+mod schedule;
 mod stability;

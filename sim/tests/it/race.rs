@@ -151,18 +151,26 @@ fn split_steps_ride_the_1_ms_reference_lap() {
             error(&reference)
         );
     }
+    // Without the substeps the spin mode goes unstable: the energy balance
+    // opens by more than ten times, or the race does not even finish (with
+    // this round's rider it capsizes at Shanghai's Turn 14, 4,796 m).
     let split = ride(&race, &ten);
-    let unsplit = ride(
-        &race,
+    let unsplit = race.clone().run(
+        1,
         &Settings {
             spin_limit: f64::INFINITY,
             ..ten
         },
+        &mut |_| {},
+        &mut |_| {},
     );
-    assert!(
-        error(&unsplit) > 10.0 * error(&split),
-        "unsplit {:.2e} against split {:.2e}",
-        error(&unsplit),
-        error(&split)
-    );
+    match unsplit {
+        Ok(unsplit) => assert!(
+            error(&unsplit) > 10.0 * error(&split),
+            "unsplit {:.2e} against split {:.2e}",
+            error(&unsplit),
+            error(&split)
+        ),
+        Err(stop) => eprintln!("unsplit: {stop}"),
+    }
 }
