@@ -216,14 +216,20 @@ impl Race {
         let driveline = Driveline::from_file(f)?;
         let style = RiderStyle::from_file(shipped_rider().map_err(SetupError::Shipped)?)?;
         // The plan corners at its share of the full model's coasting-turn
-        // limit (the rest is the margin for transients), capped; the drive
-        // runs out at the full model's steady-turn limit and the
+        // limit (the rest is the margin for transients), capped, and no
+        // harder than the steady turn holds at that speed (above ~45 m/s,
+        // where the steady limit falls below the share: there the rider's
+        // regulators interpolate between steady and coasting trims, and on
+        // drawn bikes a plan that cornered beyond it ran off the track in
+        // Spielberg's 245 km/h kink, 9 of 40 six-lap races against 4 with
+        // it); the drive runs out at the steady-turn limit and the
         // resistances are the coasting turns' (Envelope::steady, ::coasting).
         let table: Vec<(f64, f64)> = schedule
             .speeds
             .iter()
             .zip(&schedule.limit)
-            .map(|(v, a)| (*v, (a * style.grip_share).min(style.lateral_cap)))
+            .zip(&schedule.steady_limit)
+            .map(|((v, a), st)| (*v, (a * style.grip_share).min(style.lateral_cap).min(*st)))
             .collect();
         let steady: Vec<(f64, f64)> = schedule
             .speeds
