@@ -218,12 +218,13 @@ impl Envelope {
         }
         // The coasting turns' resistance over the point mass's at each grid
         // speed, interpolated in speed, times the point mass's at `v`: the
-        // ratio is smooth in speed where the force (drag ~ v^2) is not, so
-        // the 10 m/s grid does not bend the top speed (interpolating the
-        // decelerations themselves put it 3 km/h low).
+        // ratio is smooth in speed where the force (drag ~ v^2) is not:
+        // interpolated itself, the force would lie on the chord between
+        // grid speeds, 3 % high at 75 m/s between 70 and 82.
         let ratios: Vec<(f64, f64)> = self
             .coasting
             .iter()
+            .filter(|(_, r)| !r.is_empty())
             .map(|(s, r)| {
                 let x = (a_y.abs() / 0.25).min((r.len() - 1) as f64);
                 let i = (x.floor() as usize).min(r.len().saturating_sub(2));
@@ -236,6 +237,9 @@ impl Envelope {
                 (*s, -self.mass_eff * a_x / point_mass(*s))
             })
             .collect();
+        if ratios.is_empty() {
+            return point_mass(v);
+        }
         runtime::forces::driveline::interpolate(&ratios, v) * point_mass(v)
     }
 

@@ -2,9 +2,12 @@
 //! lap plan, as a rider does.
 //!
 //! - Steering: the gain-scheduled regulator of `sim::schedule` about the
-//!   steady turn of the current speed and the line's curvature a preview
-//!   time ahead (the rider looks ahead and leans in before the apex), with
-//!   the error measured in the line's frame at the bike's projection onto it.
+//!   steady (or, beyond the steady limit, coasting) turn of the current
+//!   speed and the line's curvature a preview time ahead, averaged over a
+//!   stretch around that point (the rider looks ahead and leans in before
+//!   the apex), with the error measured in the line's frame at the bike's
+//!   projection onto it. Beyond a lean guard the rider stands the bike up
+//!   and runs wide rather than lean further.
 //!   The torque is countersteering by construction: the regulator's only
 //!   input is the steering torque. A slow integral of the line's offset
 //!   takes out what the steady-turn regulators leave under drive or braking.
@@ -54,13 +57,14 @@ pub fn shipped_rider() -> Result<&'static ParamFile, &'static model_spec::SpecEr
 /// changes a field, or loads another file with [`RiderStyle::from_file`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct RiderStyle {
-    /// Share of the full model's steady-turn lateral limit the plan uses.
+    /// Share of the full model's coasting-turn lateral limit the plan corners at.
     pub grip_share: f64,
     /// Largest planned lateral acceleration, m/s^2.
     pub lateral_cap: f64,
-    /// Share of each speed's steady-turn limit the gain schedule's grid reaches.
+    /// Share of each speed's coasting-turn limit the gain schedule's grid reaches.
     pub schedule_reach: f64,
-    /// Steady-turn grid points of the gain schedule on each side of straight running.
+    /// Grid points of the gain schedule on each side of straight running
+    /// (steady turns where they exist, coasting ones beyond).
     pub schedule_points: usize,
     /// Exponent of the plan's braking side of the g-g diagram (2: the
     /// friction ellipse; below 2 the brake comes off sooner with the lean).
