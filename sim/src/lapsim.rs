@@ -199,8 +199,25 @@ impl Envelope {
     /// The envelope with the full model's coasting decelerations (see
     /// [`Envelope::coasting`]).
     pub fn with_coasting(mut self, table: Vec<(f64, Vec<f64>)>) -> Envelope {
-        self.coasting = table;
+        // A speed without coasting turns has nothing to say.
+        self.coasting = table.into_iter().filter(|(_, r)| !r.is_empty()).collect();
         self
+    }
+
+    /// `f(speed, row)` of the coasting table's rows, linear in speed
+    /// between the two that bracket `v`, held beyond them (as
+    /// `driveline::interpolate`); the table must not be empty.
+    fn over_speeds(&self, v: f64, f: impl Fn(f64, &[f64]) -> f64) -> f64 {
+        let t = &self.coasting;
+        let at = |i: usize| f(t[i].0, &t[i].1);
+        match t.iter().position(|(s, _)| v <= *s) {
+            Some(0) => at(0),
+            None => at(t.len() - 1),
+            Some(j) => {
+                let w = (v - t[j - 1].0) / (t[j].0 - t[j - 1].0);
+                at(j - 1) + w * (at(j) - at(j - 1))
+            }
+        }
     }
 
     /// The resistances (drag, rolling resistance less the lift's share,
@@ -221,26 +238,18 @@ impl Envelope {
         // ratio is smooth in speed where the force (drag ~ v^2) is not:
         // interpolated itself, the force would lie on the chord between
         // grid speeds, 3 % high at 75 m/s between 70 and 82.
-        let ratios: Vec<(f64, f64)> = self
-            .coasting
-            .iter()
-            .filter(|(_, r)| !r.is_empty())
-            .map(|(s, r)| {
-                let x = (a_y.abs() / 0.25).min((r.len() - 1) as f64);
-                let i = (x.floor() as usize).min(r.len().saturating_sub(2));
-                let w = x - i as f64;
-                let a_x = if r.len() == 1 {
-                    r[0]
-                } else {
-                    r[i] * (1.0 - w) + r[i + 1] * w
-                };
-                (*s, -self.mass_eff * a_x / point_mass(*s))
-            })
-            .collect();
-        if ratios.is_empty() {
-            return point_mass(v);
-        }
-        runtime::forces::driveline::interpolate(&ratios, v) * point_mass(v)
+        let ratio = |speed: f64, r: &[f64]| {
+            let x = (a_y.abs() / 0.25).min((r.len() - 1) as f64);
+            let i = (x.floor() as usize).min(r.len().saturating_sub(2));
+            let w = x - i as f64;
+            let a_x = if r.len() == 1 {
+                r[0]
+            } else {
+                r[i] * (1.0 - w) + r[i + 1] * w
+            };
+            -self.mass_eff * a_x / point_mass(speed)
+        };
+        self.over_speeds(v, ratio) * point_mass(v)
     }
 
     /// The coasting turns' lateral limit at speed `v` where tabulated (the
@@ -250,12 +259,7 @@ impl Envelope {
         if self.coasting.is_empty() {
             return self.a_y_max_at(v);
         }
-        let ends: Vec<(f64, f64)> = self
-            .coasting
-            .iter()
-            .map(|(s, r)| (*s, r.len().saturating_sub(1) as f64 * 0.25))
-            .collect();
-        runtime::forces::driveline::interpolate(&ends, v)
+        self.over_speeds(v, |_, r| (r.len() - 1) as f64 * 0.25)
     }
 
     /// The envelope with the braking side's exponent `p` (see
