@@ -177,19 +177,20 @@ impl Bike {
                 q[j] += qt[j];
             }
         }
-        // Aerodynamics at C1, with the lean relative to the rear contact's road normal.
+        // Aerodynamics at C1, with the lean relative to the rear contact's
+        // road normal (the patch axes made once for both).
         let mut a = [[0.0; 3]; 3];
         racebike::f_AIC(m, y, &mut a);
         let a_ic = Matrix3::from_fn(|i, j| a[i][j]);
-        let n = l.contact_h.axes[2];
-        let lean = lean_angle(&a_ic, &n);
+        let a_ip = aero::patch_axes(&a_ic, &l.contact_h.axes[2]);
+        let lean = lean_in_patch(&a_ic, &a_ip);
         let l_ref = (l.contact_v.point - l.contact_h.point).norm();
-        l.aero = aero::load(
+        l.aero = aero::load_in_patch(
             &self.aero,
             &self.air,
             &a_ic,
+            &a_ip,
             &Vector3::new(z[0], z[1], z[2]),
-            &n,
             lean,
             l_ref,
         );
@@ -207,9 +208,15 @@ impl Bike {
 /// the patch x axis that brings the normal onto the chassis z axis
 /// (positive: leaning right, DIN ISO 8855).
 pub fn lean_angle(a_ic: &Matrix3<f64>, n: &Vector3<f64>) -> f64 {
-    let a_ip = aero::patch_axes(a_ic, n);
-    let e_z = a_ip.transpose() * a_ic.column(2);
-    (-e_z.y).atan2(e_z.z)
+    lean_in_patch(a_ic, &aero::patch_axes(a_ic, n))
+}
+
+/// [`lean_angle`] in the road-patch axes `a_ip` already made ([`aero::patch_axes`]).
+fn lean_in_patch(a_ic: &Matrix3<f64>, a_ip: &Matrix3<f64>) -> f64 {
+    // Only e_z's y and z in patch axes are needed.
+    let c = a_ic.column(2);
+    let (ey, ez) = (a_ip.column(1).dot(&c), a_ip.column(2).dot(&c));
+    (-ey).atan2(ez)
 }
 
 /// The chassis's lean angle at coordinates `y` relative to road normal

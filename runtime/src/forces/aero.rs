@@ -156,7 +156,10 @@ impl Default for DefaultAero {
 
 /// Thesis drag fit B.1, `a e^{bx} + c e^{-bx}` (x: lean, rad).
 pub fn cd_b1(lean: f64) -> f64 {
-    0.23403 * (1.6511 * lean).exp() + 0.26795 * (-1.6511 * lean).exp()
+    // One exponential: e^{-bx} = 1 / e^{bx} (the hot path calls this four
+    // times per RK4 step).
+    let e = (1.6511 * lean).exp();
+    0.23403 * e + 0.26795 / e
 }
 
 /// Force coefficients (c_D, c_Y, c_L) and moment coefficients (roll, pitch,
@@ -166,11 +169,12 @@ pub fn coefficients(c: &AeroCoefficients, v: f64, phi: f64) -> ([f64; 3], [f64; 
         AeroCoefficients::Default(p) => {
             let upright = p.cd_d + p.cd_k * (p.cd_b * v).exp();
             let cd = upright * cd_b1(phi) / cd_b1(0.0);
-            let cl = p.cl0 * phi.cos().powi(2);
+            let cos = phi.cos();
+            let cl = p.cl0 * cos * cos;
             let cy = p.cy_lean * phi;
             (
                 [cd, cy, cl],
-                [p.cl_roll_lean * phi, p.cm0 * phi.cos(), p.cn_lean * phi],
+                [p.cl_roll_lean * phi, p.cm0 * cos, p.cn_lean * phi],
             )
         }
         AeroCoefficients::AppendixB => {
@@ -227,13 +231,29 @@ pub fn load(
     lean: f64,
     l_ref: f64,
 ) -> AeroLoad {
-    let up = upstream(a_ic, v_c1, air);
-    let q_dyn = 0.5 * air.density() * up.v_inf * up.v_inf;
-    let (cf, cm) = coefficients(c, up.v_inf, lean);
+    load_in_patch(c, air, a_ic, &patch_axes(a_ic, n), v_c1, lean, l_ref)
+}
+
+/// [`load`] with the road-patch axes `a_ip` ([`patch_axes`]) given, for a
+/// caller that has them already (the lean is measured in them).
+pub fn load_in_patch(
+    c: &AeroCoefficients,
+    air: &Air,
+    a_ic: &Matrix3<f64>,
+    a_ip: &Matrix3<f64>,
+    v_c1: &Vector3<f64>,
+    lean: f64,
+    l_ref: f64,
+) -> AeroLoad {
+    // Only the upstream speed enters (the coefficients depend on speed and
+    // lean, not on alpha and beta), and a rotation keeps a vector's length:
+    // |A_IC^T (w - v)| = |w - v|, without [`upstream`]'s axes and angles.
+    let v_inf = (air.wind - v_c1).norm();
+    let q_dyn = 0.5 * air.density() * v_inf * v_inf;
+    let (cf, cm) = coefficients(c, v_inf, lean);
     let a_x = 1.0;
     let force_p = Vector3::new(-cf[0], cf[1], cf[2]) * q_dyn * a_x;
     let moment_p = Vector3::new(cm[0], cm[1], cm[2]) * q_dyn * a_x * l_ref;
-    let a_ip = patch_axes(a_ic, n);
     let force_i = a_ip * force_p;
     let moment_c = a_ic.transpose() * (a_ip * moment_p);
     AeroLoad {

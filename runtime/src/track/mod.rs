@@ -5,6 +5,7 @@
 //! of a point onto (s, n).
 
 mod centreline;
+mod curvature;
 pub mod min_curvature;
 mod road;
 mod spline;
@@ -13,6 +14,7 @@ pub use centreline::{
     BUILT_IN, BUILT_IN_LINES, CROSSOVER_APART_M, CROSSOVER_DEG, Centreline, OPEN_LOOP_M,
     OPEN_LOOP_SPACINGS, SPIKE_DEG, TrackError, check, load, parse, parse_line, race_line,
 };
+pub use curvature::CurvatureTable;
 pub use road::TrackRoad;
 pub use spline::PeriodicSpline;
 
@@ -263,22 +265,32 @@ impl Track {
                 .min_by(|a, b| dist2(**a).total_cmp(&dist2(**b)))
                 .unwrap_or(&knots[0]),
         };
-        // Newton on g(s) = (r(s) - p) . r'(s) = 0.
+        // Newton on g(s) = (r(s) - p) . r'(s) = 0. The offset comes from the
+        // last evaluation: a converged step moves s by < 1e-10 m along the
+        // tangent, which changes n only at second order (~1e-20 m), so the
+        // spine need not be evaluated again at the final s.
+        let (mut px, mut dx, mut py, mut dy) = (0.0, 1.0, 0.0, 0.0);
+        let mut converged = false;
         for _ in 0..30 {
-            let (px, dx, ddx) = self.x.eval(s);
-            let (py, dy, ddy) = self.y.eval(s);
+            let ddx;
+            let ddy;
+            (px, dx, ddx) = self.x.eval(s);
+            (py, dy, ddy) = self.y.eval(s);
             let g = (px - x) * dx + (py - y) * dy;
             let dg = dx * dx + dy * dy + (px - x) * ddx + (py - y) * ddy;
             let step = if dg > 1e-9 { g / dg } else { g };
             let step = step.clamp(-5.0, 5.0);
             s -= step;
             if step.abs() < 1e-10 {
+                converged = true;
                 break;
             }
         }
         let s = s.rem_euclid(self.length());
-        let (px, dx, _) = self.x.eval(s);
-        let (py, dy, _) = self.y.eval(s);
+        if !converged {
+            (px, dx, _) = self.x.eval(s);
+            (py, dy, _) = self.y.eval(s);
+        }
         let norm = dx.hypot(dy);
         let n = ((x - px) * -dy + (y - py) * dx) / norm;
         (s, n)

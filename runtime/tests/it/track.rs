@@ -527,3 +527,45 @@ fn race_lines_outside_their_track_are_refused_naming_the_point() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The tabulated curvature between its grid stations against the spine's
+/// own (two spline evaluations), on every shipped race line. At 0.25 m the
+/// mean miss is 2e-8 to 2e-7 1/m (a 5,000 km radius) and 10-20x less than
+/// at 1 m on most lines (2.3x at Hockenheim, whose misses are few and local; the spline's third derivative steps at every knot, so the
+/// convergence lies between first and second order); the largest miss,
+/// where a line's knots crowd (Austin, Shanghai: 4.7e-4 1/m over a few
+/// decimetres), stays within 1 % of the line's tightest curvature.
+#[test]
+fn tabulated_curvature_follows_the_spine() {
+    use runtime::track::CurvatureTable;
+    for (name, _) in track::BUILT_IN_LINES {
+        let line = Track::new(&track::race_line(name).unwrap()).unwrap();
+        let miss = |spacing: f64| {
+            let table = CurvatureTable::new(&line, spacing);
+            let ds = table.spacing();
+            let n = (line.length() / ds).round() as usize;
+            // Off-grid points (and one lap on, to check the wrap).
+            (0..n)
+                .map(|k| {
+                    let s = (k as f64 + 0.37) * ds;
+                    let lap = if k % 2 == 0 { 0.0 } else { line.length() };
+                    (table.at(s + lap) - line.curvature(s)).abs()
+                })
+                .fold((0.0f64, 0.0), |(m, sum), e| (m.max(e), sum + e / n as f64))
+        };
+        let kappa_max = (0..10_000)
+            .map(|k| line.curvature(k as f64 * line.length() / 1e4).abs())
+            .fold(0.0, f64::max);
+        let (fine, coarse) = (miss(0.25), miss(1.0));
+        println!(
+            "{name}: max {:.2e} {:.2e} mean {:.2e} {:.2e} of {kappa_max:.3e}",
+            fine.0, coarse.0, fine.1, coarse.1
+        );
+        assert!(fine.0 < 0.01 * kappa_max, "{name}: {fine:?}");
+        assert!(fine.1 < 5e-7, "{name}: {fine:?}");
+        assert!(
+            coarse.1 > 2.0 * fine.1,
+            "{name}: {coarse:?} against {fine:?}"
+        );
+    }
+}

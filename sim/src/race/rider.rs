@@ -37,7 +37,7 @@ use runtime::bike::Loads;
 use runtime::forces::driveline::Driveline;
 use runtime::forces::internal::Inputs;
 use runtime::integrate::State;
-use runtime::track::Track;
+use runtime::track::{CurvatureTable, Track};
 
 /// The racing rider's tunables, as shipped in `model-spec/racebike-rider.toml`.
 pub const RIDER_FILE: &str = include_str!("../../../model-spec/racebike-rider.toml");
@@ -216,7 +216,8 @@ pub struct Command {
 pub struct Rider {
     /// Gain schedule.
     pub schedule: Schedule,
-    /// The race line.
+    /// The race line (the curvature the rider reads is tabulated from it
+    /// in [`Rider::new`]).
     pub line: Track,
     /// The lap plan along the line.
     pub plan: Lap,
@@ -237,6 +238,9 @@ pub struct Rider {
     front_feel: f64,
     rear_feel: f64,
     n_integral: f64,
+    /// The line's curvature on a 0.25 m grid: the preview and the
+    /// front-steer window read it twelve times per command.
+    kappa: CurvatureTable,
 }
 
 /// A load as the rider feels it: `was` followed to `now` with a first-order
@@ -272,6 +276,10 @@ pub struct BikeFacts {
     pub g: f64,
 }
 
+/// Spacing of the rider's curvature table, m (within 2e-7 1/m of the
+/// spine's own on average: `runtime/tests/it/track.rs`).
+const CURVATURE_GRID_M: f64 = 0.25;
+
 /// Points at which the rider looks along the front-steer window.
 const STEER_SAMPLES: usize = 6;
 
@@ -297,6 +305,7 @@ impl Rider {
         seed: u64,
     ) -> Rider {
         let mut r = Rider {
+            kappa: CurvatureTable::new(&line, CURVATURE_GRID_M),
             schedule,
             line,
             plan,
@@ -360,7 +369,7 @@ impl Rider {
         let (d, h) = (v * self.style.preview, self.style.preview_spread);
         [-1.0, -0.5, 0.0, 0.5, 1.0]
             .iter()
-            .map(|k| self.line.curvature(s_line + d * (1.0 + k * h)))
+            .map(|k| self.kappa.at(s_line + d * (1.0 + k * h)))
             .sum::<f64>()
             / 5.0
     }
@@ -491,7 +500,7 @@ impl Rider {
         let a_ahead = (0..=STEER_SAMPLES)
             .map(|k| {
                 let ahead = s_line + window * k as f64 / STEER_SAMPLES as f64;
-                v * v * self.line.curvature(ahead).abs()
+                v * v * self.kappa.at(ahead).abs()
             })
             .fold(0.0, f64::max);
         let use_ahead = a_ahead / (self.bike.g * self.bike.fy_max_front);
