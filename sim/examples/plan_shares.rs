@@ -23,6 +23,17 @@ fn main() {
         "shipped (0.75 of the coasting limit, capped at 11 m/s^2)",
         &|r| r.envelope.clone(),
     );
+    // The front-load rule with no look-ahead: the front keeps only the
+    // load its own side force needs where the bike is (F_z,f >= F_y,f /
+    // mu_f at the static split of the side force), so what this row saves
+    // against the shipped plan is all the look-ahead costs.
+    row("shipped, front-load rule at the current point only", &|r| {
+        let mut e = r.envelope.clone();
+        if let Some(k) = e.front_keep.as_mut() {
+            k.window = 0.0;
+        }
+        e
+    });
     for share in [0.75, 0.85, 0.9, 1.0] {
         for keep in [true, false] {
             let label = format!(

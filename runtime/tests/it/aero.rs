@@ -115,6 +115,37 @@ fn drag_opposes_motion_and_the_generalized_force_does_its_work() {
     assert!(a_ip.column(1).dot(&a_ic.column(0)).abs() < 1e-12);
 }
 
+/// The load's dynamic pressure from `|w - v|` against the upstream flow
+/// rotated into chassis axes (`upstream`, Eq. 3.27), with wind, and the
+/// lean from the patch axes' two columns against the whole rotated axis:
+/// the shortcuts the hot path takes give the long way's numbers.
+#[test]
+fn the_load_takes_the_upstream_speed_and_lean_the_long_way_gives() {
+    let c = AeroCoefficients::Default(DefaultAero::default());
+    let air = Air {
+        wind: Vector3::new(3.0, -7.0, 0.4),
+        ..Air::standard()
+    };
+    let n = Vector3::new(0.05, -0.12, 1.0).normalize();
+    for (roll, pitch, yaw) in [(0.7, 0.02, 0.4), (-0.9, -0.05, 2.8), (0.1, 0.3, -1.2)] {
+        let a_ic = *Rotation3::from_euler_angles(roll, pitch, yaw).matrix();
+        let v = a_ic * Vector3::new(55.0, 1.5, -0.3);
+        let up = aero::upstream(&a_ic, &v, &air);
+        let l = aero::load(&c, &air, &a_ic, &v, &n, 0.3, 1.3755);
+        let q_long = 0.5 * air.density() * up.v_inf * up.v_inf;
+        assert!(
+            (l.q_dyn - q_long).abs() < 1e-12 * q_long,
+            "{} {q_long}",
+            l.q_dyn
+        );
+        let e_z = aero::patch_axes(&a_ic, &n).transpose() * a_ic.column(2);
+        let lean = runtime::bike::lean_angle(&a_ic, &n);
+        assert!((lean - (-e_z.y).atan2(e_z.z)).abs() < 1e-15, "{lean}");
+        // And the lean is the roll's, less the road's own tilt (about 0.12 rad here).
+        assert!((lean - roll).abs() < 0.2, "{lean} against {roll}");
+    }
+}
+
 #[test]
 fn the_parameter_file_holds_the_defaults() {
     let text =
