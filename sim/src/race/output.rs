@@ -390,7 +390,10 @@ impl Tally {
                         kind: ["wheelie", "slide"][k].into(),
                         time: t0,
                         lap,
-                        duration: s.time - t0,
+                        // To the microsecond, as the lap times: the
+                        // difference of two logger ticks carries binary
+                        // noise (0.03999999999999915 s).
+                        duration: ((s.time - t0) * 1e6).round() / 1e6,
                     });
                     self.open[k] = None;
                 }

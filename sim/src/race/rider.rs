@@ -16,8 +16,9 @@
 //!   into engine braking and front/rear brake pressures. Traction control
 //!   and anti-wheelie cut the throttle when the rear slip or the front load
 //!   says so, and the drive keeps the front loaded for the curvature of the
-//!   next 1.5 s; the front brake is eased when the rear lifts (its load as
-//!   felt through the seat, not the wheel hop).
+//!   next 1.5 s; running wide in a corner the rider rolls off the throttle;
+//!   the front brake is eased when the rear lifts (its load as felt through
+//!   the seat, not the wheel hop).
 //! - Gears: the gear with the most wheel torque at full throttle, at most
 //!   one shift per `shift_time`.
 //! - Variation: each lap the rider's pace (share of the planned braking
@@ -88,6 +89,11 @@ pub struct RiderStyle {
     pub lean_guard: f64,
     /// Steering torque per radian of roll beyond the guard, N m/rad.
     pub lean_guard_gain: f64,
+    /// Distance outside the line, in a corner, beyond which the rider rolls
+    /// off the throttle, m.
+    pub wide_roll_off: f64,
+    /// Further distance over which the throttle is rolled off to closed, m.
+    pub wide_band: f64,
     /// Time over which the integral of the line's offset is corrected, s.
     pub line_integral_time: f64,
     /// Largest integral of the line's offset, m s.
@@ -158,6 +164,8 @@ impl RiderStyle {
             preview_spread: one("rider_preview_spread")?,
             lean_guard: f.get("rider_lean_guard", "rad")?,
             lean_guard_gain: f.get("rider_lean_guard_gain", "N m/rad")?,
+            wide_roll_off: f.get("rider_wide_roll_off", "m")?,
+            wide_band: f.get("rider_wide_band", "m")?,
             line_integral_time: f.get("rider_line_integral_time", "s")?,
             line_integral_bound: f.get("rider_line_integral_bound", "m s")?,
             speed_gain: f.get("rider_speed_gain", "1/s")?,
@@ -480,6 +488,17 @@ impl Rider {
         let free = (1.0 - corner * corner).max(0.0).sqrt();
         let slip_target =
             self.style.corner_slip + (self.style.slip_limit - self.style.corner_slip) * free;
+        // Running wide in a corner the rider rolls off the throttle rather
+        // than drive on: the load goes onto the front and the line tightens
+        // (Oschersleben's tightening left-hander at 1,360-1,550 m: 2.2 m
+        // wide at 55 deg with the throttle opening to 0.45 against a speed
+        // 4 km/h under the plan, and off the outside). Outside is right of
+        // the line in a left-hand corner (the offset is positive left). The
+        // corner share weighs it, so that a straight's offset does not.
+        let outside = -kappa.signum() * dn - self.style.wide_roll_off;
+        if outside > 0.0 {
+            throttle *= (1.0 - corner * outside / self.style.wide_band).clamp(0.0, 1.0);
+        }
         // Traction control and anti-wheelie.
         let slip = last.tyre_h.slip_x;
         if slip > slip_target {

@@ -56,6 +56,16 @@ fn the_default_21_lap_race_looks_like_a_moto2_race() {
     // O(h^4) growth plus non-smooth events: tyres leaving the road, end
     // stops).
     assert_energy_balance(&fin, "default race");
+    // The events (slides, wheelies) are stamped on the logger's ticks and
+    // written as such: at most 6 decimals (no 0.03999999999999915 s).
+    assert!(!sm.events.is_empty(), "a race has its slides");
+    for e in &sm.events {
+        for x in [e.time, e.duration] {
+            let text = x.to_string();
+            let decimals = text.split('.').nth(1).map_or(0, str::len);
+            assert!(decimals <= 6 && x >= 0.0, "{e:?}: {text}");
+        }
+    }
 }
 
 /// A race line given to the set-up (`simulate --race-line FILE`) is the one
@@ -173,4 +183,60 @@ fn split_steps_ride_the_1_ms_reference_lap() {
         ),
         Err(stop) => eprintln!("unsplit: {stop}"),
     }
+}
+
+/// Running wide in a corner the rider rolls off the throttle: the same
+/// state on Oschersleben's tightening left-hander placed 1.8 m outside the
+/// line and 1.8 m inside (same speed, 5 % under the plan's, so the rider
+/// wants drive; the loads are the same on the level road) gets a throttle
+/// at least a third lower outside; with the roll-off moved out of reach
+/// the two are the same to 2 %. (Oschersleben seed 7 left the outside of
+/// this corner at 1,554 m in lap 6 with the throttle opening.)
+#[test]
+fn running_wide_in_a_corner_rolls_off_the_throttle() {
+    use runtime::bike::FlatRoad;
+    use runtime::integrate::State;
+    let race = Race::new("Oschersleben", 7).expect("race setup");
+    let line = &race.rider.line;
+    // The tightest left-hand point of the line.
+    let s0 = (0..(line.length() as usize))
+        .map(|k| k as f64)
+        .max_by(|a, b| line.curvature(*a).total_cmp(&line.curvature(*b)))
+        .unwrap();
+    let kappa = line.curvature(s0);
+    assert!(kappa > 0.008, "a left-hander, {kappa} 1/m");
+    let v = 0.95 * race.rider.target_speed(s0);
+    let place_at = |offset: f64| -> State {
+        let (position, heading, normal) = line.pose(s0);
+        let p = race.rider.schedule.at(v, v * v * kappa);
+        let mut x = p.x0;
+        let f = v / x[8].hypot(x[9]);
+        for k in [8, 9, 10, 17, 18] {
+            x[k] *= f;
+        }
+        x[0] = 0.0;
+        let origin = position + normal * offset;
+        sim::race::place(
+            &x,
+            &nalgebra::Vector3::new(origin.x, origin.y, 0.0),
+            heading,
+        )
+    };
+    let throttle = |rider: &sim::race::Rider, offset: f64| {
+        let s = place_at(offset);
+        let loads = race.bike.loads(&s, &Default::default(), &FlatRoad);
+        let mut r = rider.clone();
+        r.command(1.0, &s, &loads).throttle
+    };
+    let (outside, inside) = (throttle(&race.rider, -1.8), throttle(&race.rider, 1.8));
+    println!("throttle outside {outside:.3}, inside {inside:.3}");
+    assert!(inside > 0.05, "the rider wants drive: {inside}");
+    assert!(outside < 0.67 * inside, "outside {outside} inside {inside}");
+    let mut no_roll_off = race.rider.clone();
+    no_roll_off.style.wide_roll_off = f64::INFINITY;
+    let (outside, inside) = (throttle(&no_roll_off, -1.8), throttle(&no_roll_off, 1.8));
+    assert!(
+        (outside - inside).abs() < 0.02 * inside,
+        "outside {outside} inside {inside}"
+    );
 }
