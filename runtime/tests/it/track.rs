@@ -531,7 +531,8 @@ fn race_lines_outside_their_track_are_refused_naming_the_point() {
 /// The tabulated curvature between its grid stations against the spine's
 /// own (two spline evaluations), on every shipped race line. At 0.25 m the
 /// mean miss is 2e-8 to 2e-7 1/m (a 5,000 km radius) and 10-20x less than
-/// at 1 m on most lines (2.3x at Hockenheim, whose misses are few and local; the spline's third derivative steps at every knot, so the
+/// at 1 m on most lines (2.3x at Hockenheim, whose misses are few and
+/// local; the spline's third derivative steps at every knot, so the
 /// convergence lies between first and second order); the largest miss,
 /// where a line's knots crowd (Austin, Shanghai: 4.7e-4 1/m over a few
 /// decimetres), stays within 1 % of the line's tightest curvature.
