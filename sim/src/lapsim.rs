@@ -407,6 +407,17 @@ pub struct FrontKeep {
     pub mu_front: f64,
 }
 
+impl FrontKeep {
+    /// The front load the drive may not go below, N, for a front whose
+    /// static load is `front_static` (N) when the tightest lateral
+    /// acceleration ahead is `a_y_ahead` (m/s^2): the rule of the plan and
+    /// of `sim::race::Rider::command` alike.
+    pub fn floor(&self, front_static: f64, a_y_ahead: f64, g: f64) -> f64 {
+        let use_ahead = a_y_ahead / (g * self.mu_front);
+        front_static * self.wheelie_share.max(self.load_share * use_ahead)
+    }
+}
+
 impl Envelope {
     /// The envelope with the rider's front-load rule under drive.
     pub fn with_front_keep(mut self, keep: FrontKeep) -> Envelope {
@@ -429,10 +440,8 @@ impl Envelope {
         let k_max = (0..=ahead)
             .map(|q| curvature[(i + q) % n].abs())
             .fold(0.0, f64::max);
-        let use_ahead = v * v * k_max / (self.g * keep.mu_front);
-        let weight = self.mass * self.g;
-        let front_static = (1.0 - self.rear_share) * weight;
-        let floor = front_static * keep.wheelie_share.max(keep.load_share * use_ahead);
+        let front_static = (1.0 - self.rear_share) * (self.mass * self.g);
+        let floor = keep.floor(front_static, v * v * k_max, self.g);
         let f_cap = (front_static - floor).max(0.0) / self.transfer;
         a.min((f_cap - self.resistance(v, a_y)) / self.mass_eff)
     }

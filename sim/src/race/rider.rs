@@ -193,6 +193,19 @@ impl RiderStyle {
     }
 }
 
+impl RiderStyle {
+    /// The front-load rule under drive ([`crate::lapsim::FrontKeep`]) for a
+    /// front tyre whose lateral limit is `mu_front` (F_y,max / F_z).
+    pub fn front_keep(&self, mu_front: f64) -> crate::lapsim::FrontKeep {
+        crate::lapsim::FrontKeep {
+            window: self.front_steer_window,
+            load_share: self.front_steer_load,
+            wheelie_share: self.wheelie_share,
+            mu_front,
+        }
+    }
+}
+
 impl Default for RiderStyle {
     /// The shipped rider (`model-spec/racebike-rider.toml`, compiled in and
     /// checked by the tests).
@@ -522,12 +535,11 @@ impl Rider {
                 v * v * self.kappa.at(ahead).abs()
             })
             .fold(0.0, f64::max);
-        let use_ahead = a_ahead / (self.bike.g * self.bike.fy_max_front);
-        let floor = self.bike.front_static
-            * self
-                .style
-                .wheelie_share
-                .max(self.style.front_steer_load * use_ahead);
+        let floor = self.style.front_keep(self.bike.fy_max_front).floor(
+            self.bike.front_static,
+            a_ahead,
+            self.bike.g,
+        );
         let f_now = last.tyre_h.fx.max(0.0);
         let f_cap = f_now + (self.front_feel - floor) * self.bike.wheelbase / self.bike.cog_height;
         let cap = d.wheel_torque(omega, gear, 0.0).max(f_cap * r);

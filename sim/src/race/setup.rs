@@ -269,12 +269,7 @@ impl Race {
         // lets it: a plan that drives harder out of corners than the rider
         // will is one the rider cannot follow (laps 4.4-5.0 % over it on
         // Silverstone and Austin, against 1.5-2.8 % with the rule).
-        let envelope = envelope.with_front_keep(lapsim::FrontKeep {
-            window: style.front_steer_window,
-            load_share: style.front_steer_load,
-            wheelie_share: style.wheelie_share,
-            mu_front: bike.tyre_v.fy_max,
-        });
+        let envelope = envelope.with_front_keep(style.front_keep(bike.tyre_v.fy_max));
         let plan: Lap = lapsim::plan(&envelope, &line, 2.0);
         let facts = BikeFacts {
             mass_eff: envelope.mass_eff,
