@@ -17,19 +17,8 @@ impl Graph {
     /// Tangent of each root given the tangent of each seeded variable
     /// (unseeded variables and parameters have tangent 0).
     pub fn tangents(&mut self, roots: &[Id], seeds: &HashMap<u32, Id>) -> Vec<Id> {
-        // Reachable nodes; ids are topologically ordered, so a sorted sweep works.
-        let max = roots.iter().map(|r| r.index()).max().unwrap_or(0);
-        let mut need = vec![false; max + 1];
-        for r in roots {
-            need[r.index()] = true;
-        }
-        for i in (0..=max).rev() {
-            if need[i] {
-                for c in self.node(self.id_at(i)).children() {
-                    need[c.index()] = true;
-                }
-            }
-        }
+        let need = self.reachable(roots);
+        let max = need.len() - 1;
         let zero = self.zero();
         let mut t: FxHashMap<Id, Id> = FxHashMap::default();
         for i in 0..=max {

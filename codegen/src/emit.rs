@@ -1023,6 +1023,11 @@ fn tables(model: &Generated) -> TokenStream {
     let rows = &t.constraint_rows;
     let nc = Literal::usize_unsuffixed(rows.len());
     let nh = Literal::usize_unsuffixed(t.n_holonomic);
+    let nu = Literal::usize_unsuffixed(t.kane_independent.len());
+    let kane = t
+        .kane_independent
+        .iter()
+        .map(|&i| Literal::usize_unsuffixed(i));
     quote! {
         /// Index in y of the root's unit quaternion (e0, e1, e2, e3), if the root floats.
         pub const QUATERNION_AT: Option<usize> = #quaternion;
@@ -1039,6 +1044,9 @@ fn tables(model: &Generated) -> TokenStream {
         /// How many leading rows of `CONSTRAINT_ROWS` are holonomic
         /// (`constraint_residual` has one entry per holonomic row).
         pub const N_HOLONOMIC: usize = #nh;
+        /// Kane's independent speeds, indices into z (`u` of `kane_speeds`
+        /// and `kane_dynamics`); empty for a model without constraints.
+        pub const KANE_INDEPENDENT: [usize; #nu] = [#(#kane),*];
 
         impl Model {
             /// The spec's static pose (each joint at its `static` value, the

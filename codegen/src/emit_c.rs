@@ -227,6 +227,15 @@ pub fn c_files(model: &Generated) -> CFiles {
     writeln!(h, "/** Index in y of the root quaternion (e0, e1, e2, e3), -1 if the root does not float. */\n#define {up}_QUATERNION_AT {q}").unwrap();
     let nc = model.tables.constraint_rows.len();
     writeln!(h, "/** Velocity-constraint rows (0 without constraints) and how many are holonomic. */\n#define {up}_N_CONSTRAINTS {nc}\n#define {up}_N_HOLONOMIC {}\n", model.tables.n_holonomic).unwrap();
+    let kane = &model.tables.kane_independent;
+    if !kane.is_empty() {
+        let list = kane
+            .iter()
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        writeln!(h, "/** Kane's independent speeds (u of kane_speeds and kane_dynamics), indices into z. */\n#define {up}_N_U {}\n#define {up}_KANE_INDEPENDENT {{{list}}}\n", kane.len()).unwrap();
+    }
     writeln!(
         h,
         "/** Names of y, z, the base parameters and the bodies, in order. */"

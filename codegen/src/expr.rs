@@ -475,8 +475,21 @@ impl Graph {
 
     /// Evaluates a node numerically (slow, recursive-free; for tests and folding checks).
     pub fn eval(&self, id: Id, vars: &dyn Fn(u32) -> f64, params: &dyn Fn(u32) -> f64) -> f64 {
-        let mut val = vec![0.0; id.index() + 1];
-        for i in 0..=id.index() {
+        self.eval_many(&[id], vars, params)[0]
+    }
+
+    /// The value of every root, the variables and parameters given by
+    /// `vars` and `params`, in one sweep (for tests, and for choices made at
+    /// generation time from a reference state).
+    pub fn eval_many(
+        &self,
+        roots: &[Id],
+        vars: &dyn Fn(u32) -> f64,
+        params: &dyn Fn(u32) -> f64,
+    ) -> Vec<f64> {
+        let max = roots.iter().map(|r| r.index()).max().unwrap_or(0);
+        let mut val = vec![0.0; max + 1];
+        for i in 0..=max {
             let v = |c: Id| val[c.index()];
             val[i] = match self.nodes[i] {
                 Node::Const(b) => f64::from_bits(b),
@@ -493,7 +506,25 @@ impl Graph {
                 Node::Atan2(a, b) => v(a).atan2(v(b)),
             };
         }
-        val[id.index()]
+        roots.iter().map(|r| val[r.index()]).collect()
+    }
+
+    /// Per node up to the largest root: reachable from a root (ids are
+    /// topologically ordered, so one backward sweep finds them).
+    pub fn reachable(&self, roots: &[Id]) -> Vec<bool> {
+        let max = roots.iter().map(|r| r.index()).max().unwrap_or(0);
+        let mut need = vec![false; max + 1];
+        for r in roots {
+            need[r.index()] = true;
+        }
+        for i in (0..=max).rev() {
+            if need[i] {
+                for c in self.nodes[i].children() {
+                    need[c.index()] = true;
+                }
+            }
+        }
+        need
     }
 }
 

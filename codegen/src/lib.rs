@@ -30,6 +30,7 @@ pub mod kinematics;
 pub mod linalg;
 pub mod model;
 pub mod program;
+pub mod subst;
 
 use std::fmt::Write as _;
 
@@ -110,6 +111,9 @@ pub struct Tables {
     pub constraint_rows: Vec<String>,
     /// How many of them are holonomic.
     pub n_holonomic: usize,
+    /// Kane's independent speeds (indices into z, ascending) that
+    /// `kane_speeds` and `kane_dynamics` take as `u`; empty without them.
+    pub kane_independent: Vec<usize>,
 }
 
 /// A generated model.
@@ -264,7 +268,17 @@ fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
     }
     let m_rest = (0..nz).filter(|i| !m_diagonal.contains(i)).collect();
     let (constraint_rows, n_holonomic) = model::constraint_rows(spec);
+    // An independent speed is its own input in `kane_speeds`' z = N u.
+    let kane_independent = programs
+        .iter()
+        .find(|p| p.def.name == "kane_speeds")
+        .map_or(vec![], |p| {
+            let u = &p.def.inputs[1].vars;
+            let z = &p.def.outputs[0].entries;
+            (0..nz).filter(|&i| u.contains(&z[i])).collect()
+        });
     Tables {
+        kane_independent,
         constraint_rows,
         n_holonomic,
         quaternion_at,

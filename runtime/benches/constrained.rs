@@ -11,6 +11,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use generated::whipple::Model;
 use runtime::constrained::{ConstrainedModel, State};
+use runtime::kane::KaneModel;
 
 fn bench_constrained(c: &mut Criterion) {
     let m = Model::default();
@@ -37,6 +38,27 @@ fn bench_constrained(c: &mut Criterion) {
         b.iter(|| {
             let mut s = black_box(s0);
             black_box(m.step(&mut s, 1e-3, &[0.0; 9]).unwrap());
+            black_box(s)
+        })
+    });
+    let k0 = m.minimal(&s0);
+    g.bench_function("kane_derivatives", |b| {
+        b.iter(|| {
+            let (mut yd, mut ud) = ([0.0; 10], [0.0; 3]);
+            m.kane_dynamics(
+                black_box(&k0.y),
+                black_box(&k0.u),
+                &[0.0; 9],
+                &mut yd,
+                &mut ud,
+            );
+            black_box((yd, ud))
+        })
+    });
+    g.bench_function("kane_rk4_step", |b| {
+        b.iter(|| {
+            let mut s = black_box(k0);
+            m.kane_step(&mut s, 1e-3, &[0.0; 9]).unwrap();
             black_box(s)
         })
     });

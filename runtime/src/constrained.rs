@@ -80,19 +80,19 @@ pub trait ConstrainedModel<const NY: usize, const NZ: usize, const NC: usize, co
         self.dynamics(y, &[0.0; NZ], m, &mut q);
     }
 
-    /// Moves `s` back onto the constraints: the positions onto `phi = 0` (two
-    /// Gauss-Newton steps along `ydot(y, du)`, `du` the least-norm velocity
-    /// correction of the holonomic rows), the quaternion onto |p| = 1, the
-    /// velocities onto `B z = 0` in the metric of M.
-    fn project(&self, s: &mut State<NY, NZ>) -> Result<(), ConstraintError> {
+    /// Moves the positions `y` onto `phi = 0` where a residual exceeds
+    /// `tol`: up to two Gauss-Newton steps along `ydot(y, du)`, `du` the
+    /// least-norm velocity correction of the holonomic rows; the quaternion
+    /// back onto |p| = 1 in any case.
+    fn project_positions(&self, y: &mut [f64; NY], tol: f64) -> Result<(), ConstraintError> {
         let mut b = [[0.0; NZ]; NC];
         for _ in 0..2 {
             let mut phi = [0.0; NH];
-            self.residual(&s.y, &mut phi);
-            if NH == 0 || phi.iter().all(|p| p.abs() < 1e-14) {
+            self.residual(y, &mut phi);
+            if NH == 0 || phi.iter().all(|p| p.abs() < tol) {
                 break;
             }
-            self.jacobian(&s.y, &mut b);
+            self.jacobian(y, &mut b);
             // du = -B_h^T (B_h B_h^T)^-1 phi, B_h the holonomic rows.
             let s_h = Factor::new(gram::<NH, NC, NZ>(&b)).ok_or(ConstraintError::Dependent)?;
             let mut w = phi;
@@ -105,13 +105,22 @@ pub trait ConstrainedModel<const NY: usize, const NZ: usize, const NC: usize, co
                 }
             }
             let mut dy = [0.0; NY];
-            self.ydot(&s.y, &du, &mut dy);
-            for (y, d) in s.y.iter_mut().zip(dy) {
+            self.ydot(y, &du, &mut dy);
+            for (y, d) in y.iter_mut().zip(dy) {
                 *y += d;
             }
-            normalise_quaternion(self.quaternion_at(), &mut s.y);
+            normalise_quaternion(self.quaternion_at(), y);
         }
-        normalise_quaternion(self.quaternion_at(), &mut s.y);
+        normalise_quaternion(self.quaternion_at(), y);
+        Ok(())
+    }
+
+    /// Moves `s` back onto the constraints: the positions onto `phi = 0`
+    /// ([`ConstrainedModel::project_positions`] to 1e-14), the quaternion
+    /// onto |p| = 1, the velocities onto `B z = 0` in the metric of M.
+    fn project(&self, s: &mut State<NY, NZ>) -> Result<(), ConstraintError> {
+        self.project_positions(&mut s.y, 1e-14)?;
+        let mut b = [[0.0; NZ]; NC];
         let mut m = [[0.0; NZ]; NZ];
         self.mass_matrix(&s.y, &mut m);
         self.jacobian(&s.y, &mut b);
@@ -346,7 +355,7 @@ pub struct State<const NY: usize, const NZ: usize> {
     pub z: [f64; NZ],
 }
 
-fn normalise_quaternion<const NY: usize>(at: Option<usize>, y: &mut [f64; NY]) {
+pub(crate) fn normalise_quaternion<const NY: usize>(at: Option<usize>, y: &mut [f64; NY]) {
     if let Some(a) = at {
         let n = y[a..a + 4].iter().map(|e| e * e).sum::<f64>().sqrt();
         y[a..a + 4].iter_mut().for_each(|e| *e /= n);

@@ -28,6 +28,7 @@ pub mod evaluator;
 pub mod forces;
 pub mod geometry;
 pub mod integrate;
+pub mod kane;
 pub mod mass_solve;
 pub mod team;
 pub mod track;

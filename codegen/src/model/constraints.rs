@@ -122,8 +122,12 @@ impl ModelBuilder<'_> {
             .find(|d| d.name == "dynamics")
             .expect("the dynamics are defined before the constraints");
         let mut outputs = dynamics.outputs.clone();
-        outputs.push(matrix("B", "constraint velocities by z, SI", jac));
-        outputs.push(vector("b", "velocity terms, as constraint_bias, SI", bias));
+        outputs.push(matrix("B", "constraint velocities by z, SI", jac.clone()));
+        outputs.push(vector(
+            "b",
+            "velocity terms, as constraint_bias, SI",
+            bias.clone(),
+        ));
         defs.push(self.def(
             "constrained_dynamics".into(),
             format!(
@@ -133,6 +137,7 @@ impl ModelBuilder<'_> {
             vec![y.clone(), z.clone()],
             outputs,
         ));
+        self.kane_definitions(g, defs, &jac, &bias);
     }
 }
 

@@ -25,6 +25,7 @@ mod constraints;
 mod contact;
 pub use constraints::constraint_rows;
 mod dynamics;
+mod kane;
 
 use model_spec::{JointKind, Spec};
 

@@ -114,7 +114,7 @@ proptest! {
 }
 
 /// Kinetic plus potential energy.
-fn energy(m: &Model, s: &State<N_Y, N_Z>) -> f64 {
+pub fn energy(m: &Model, s: &State<N_Y, N_Z>) -> f64 {
     let mut t = [0.0; 1];
     w::kinetic_energy(m, &s.y, &s.z, &mut t);
     let masses = m.body_masses();

@@ -9,6 +9,7 @@ mod driveline;
 mod equations;
 mod free_flight;
 mod internal;
+mod kane;
 mod mass_solve;
 mod static_pose;
 mod track;
