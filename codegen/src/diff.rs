@@ -9,8 +9,6 @@
 
 use std::collections::HashMap;
 
-use rustc_hash::FxHashMap;
-
 use crate::expr::{Graph, Id, Node};
 
 impl Graph {
@@ -20,13 +18,15 @@ impl Graph {
         let need = self.reachable(roots);
         let max = need.len() - 1;
         let zero = self.zero();
-        let mut t: FxHashMap<Id, Id> = FxHashMap::default();
+        // Dense by node index (the nodes up to the largest root; tangent
+        // nodes built on the way come after them and need no entry).
+        let mut t: Vec<Id> = vec![zero; max + 1];
         for i in 0..=max {
             if !need[i] {
                 continue;
             }
             let id = self.id_at(i);
-            let d = |t: &FxHashMap<Id, Id>, c: Id| t.get(&c).copied().unwrap_or(zero);
+            let d = |t: &Vec<Id>, c: Id| t[c.index()];
             let tan = match self.node(id) {
                 Node::Const(_) | Node::Param(_) => zero,
                 Node::Var(v) => seeds.get(&v).copied().unwrap_or(zero),
@@ -85,14 +85,9 @@ impl Graph {
                     self.div(n, den)
                 }
             };
-            if !self.is_zero(tan) {
-                t.insert(id, tan);
-            }
+            t[i] = tan;
         }
-        roots
-            .iter()
-            .map(|r| t.get(r).copied().unwrap_or(zero))
-            .collect()
+        roots.iter().map(|r| t[r.index()]).collect()
     }
 
     /// Partial derivatives of `roots` with respect to the variable node `var`.

@@ -633,8 +633,9 @@ fn function_types() -> TokenStream {
 }
 
 /// The whole generated file.
-pub fn rust_source(model: &Generated) -> String {
-    let g = &model.graph;
+/// The items before the functions: sizes, names, `Params`, `Model` and
+/// the structural tables.
+fn head_items(model: &Generated) -> TokenStream {
     let (ny, nz) = (
         Literal::usize_unsuffixed(model.y_names.len()),
         Literal::usize_unsuffixed(model.z_names.len()),
@@ -647,7 +648,7 @@ pub fn rust_source(model: &Generated) -> String {
     let tables = tables(model);
     let params = params_items(model);
     let model_struct = model_items(model);
-    let file = quote! {
+    quote! {
         /// Number of generalized coordinates (length of y).
         pub const N_Y: usize = #ny;
         /// Number of generalized velocities (length of z).
@@ -667,30 +668,36 @@ pub fn rust_source(model: &Generated) -> String {
         pub const POINT_NAMES: [&str; #npn] = [#(#point_names),*];
 
         #tables
-    };
+    }
+}
+
+pub fn rust_source(model: &Generated) -> String {
+    let g = &model.graph;
     // The functions are formatted in two halves in parallel (proc-macro2
     // tokens are not Send, so each half builds, parses and prints its own
     // share).
     let programs: Vec<&Program> = model.programs.iter().collect();
-    let total: usize = programs
-        .iter()
-        .map(|p| p.counts.total() + p.stores.len())
-        .sum();
-    let mut acc = 0;
+    // A half's cost in operation-equivalents: its bodies' statements, ~300
+    // per function for its signature and docs through syn and prettyplease,
+    // and ~2,000 for the items before the functions, which go with the
+    // first half (measured on the Whipple and racebike files).
+    let weight = |p: &Program| p.counts.total() + p.stores.len() + 300;
+    let total: usize = 2000 + programs.iter().map(|p| weight(p)).sum::<usize>();
+    let mut acc = 2000;
     let split = programs
         .iter()
         .position(|p| {
-            acc += p.counts.total() + p.stores.len();
+            acc += weight(p);
             acc * 2 >= total
         })
         .map_or(programs.len(), |i| i + 1);
     let (first, second) = programs.split_at(split);
     let table_text = function_table(model);
-    let head = fill_bodies(g, &[&model.derive], format_items(vec![file]));
-    let (part1, part2) = rayon::join(
+    let ((head, part1), part2) = rayon::join(
         || {
+            let head = fill_bodies(g, &[&model.derive], format_items(vec![head_items(model)]));
             let f = format_items(first.iter().map(|p| function(p)).collect());
-            fill_bodies(g, first, f)
+            (head, fill_bodies(g, first, f))
         },
         || {
             let f = format_items(

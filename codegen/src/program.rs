@@ -326,7 +326,7 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
             }
         }
     }
-    let mut slot: HashMap<Id, Operand> = HashMap::new();
+    let mut slot: Vec<Option<Operand>> = vec![None; max];
     let mut instrs = Vec::new();
     let mut counts = OpCounts::default();
     for i in 0..max {
@@ -373,19 +373,22 @@ pub fn lower(g: &Graph, def: FnDef, mut hoist: Option<&mut Hoist>) -> Program {
                 let dst = instrs.len();
                 instrs.push(Instr {
                     op,
-                    args: args.iter().map(|a| slot[a]).collect(),
+                    args: args
+                        .iter()
+                        .map(|a| slot[a.index()].expect("children are lowered first"))
+                        .collect(),
                 });
                 Operand::Temp(dst)
             }
         };
-        slot.insert(id, operand);
+        slot[i] = Some(operand);
     }
     let stores = roots
         .iter()
         .map(|&(o, i, e)| Store {
             output: o,
             index: i,
-            src: slot[&e],
+            src: slot[e.index()].expect("roots are lowered"),
         })
         .collect();
     Program {

@@ -162,17 +162,8 @@ impl ModelBuilder<'_> {
                 g.sum(t)
             })
             .collect();
-        // r = q - M zdot_p, then the projections on N.
-        let rhs: Vec<Id> = (0..nz)
-            .map(|i| {
-                let t: Vec<Id> = dependent
-                    .iter()
-                    .map(|&c| g.mul(m(i, c), zdot_p[c]))
-                    .collect();
-                let mz = g.sum(t);
-                g.sub(q[i], mz)
-            })
-            .collect();
+        // M N, then M_r = N^T (M N) and f_r = N^T q - (M N)^T zdot_p (M
+        // symmetric; zdot_p is zero in the independent slots).
         let nu = u.len();
         let mn: Vec<Vec<Id>> = (0..nz)
             .map(|i| {
@@ -194,8 +185,14 @@ impl ModelBuilder<'_> {
         }
         let f_r: Vec<Id> = (0..nu)
             .map(|j| {
-                let t: Vec<Id> = (0..nz).map(|k| g.mul(n[k][j], rhs[k])).collect();
-                g.sum(t)
+                let t: Vec<Id> = (0..nz).map(|k| g.mul(n[k][j], q[k])).collect();
+                let nq = g.sum(t);
+                let t: Vec<Id> = dependent
+                    .iter()
+                    .map(|&c| g.mul(mn[c][j], zdot_p[c]))
+                    .collect();
+                let mz = g.sum(t);
+                g.sub(nq, mz)
             })
             .collect();
         let udot = ldlt_solve(g, &m_r, &f_r);
@@ -241,9 +238,10 @@ impl ModelBuilder<'_> {
         ));
     }
 
-    /// The (row, column) pivots of a complete-pivoting elimination of `B`
-    /// at the static pose (a generic pose where that is rank deficient);
-    /// None when `B` has dependent rows at both.
+    /// The (row, column) pivots of the elimination: the dependent columns
+    /// those of complete pivoting on `B` at the static pose (a generic pose
+    /// where that is rank deficient), eliminated in the order
+    /// [`sparse_order`] gives; None when `B` has dependent rows at both.
     fn choose_pivots(&self, g: &Graph, jac: &[Vec<Id>]) -> Option<Vec<(usize, usize)>> {
         let spec = self.spec;
         let flat: Vec<Id> = jac.concat();
@@ -287,9 +285,94 @@ impl ModelBuilder<'_> {
         [pose, generic].into_iter().find_map(|y| {
             let vals = g.eval_many(&flat, &|v| var_of.get(&v).map_or(0.0, |&k| y[k]), &params);
             let nz = self.kin.z.len();
-            complete_pivots(vals.chunks(nz).map(|r| r.to_vec()).collect())
+            let a: Vec<Vec<f64>> = vals.chunks(nz).map(|r| r.to_vec()).collect();
+            let columns: Vec<usize> = complete_pivots(a.clone())?.iter().map(|p| p.1).collect();
+            let structure = jac
+                .iter()
+                .map(|r| r.iter().map(|&e| Entry::of(g, e)).collect())
+                .collect();
+            Some(sparse_order(a, structure, &columns))
         })
     }
+}
+
+/// What an entry of `B` is structurally.
+#[derive(Clone, Copy, PartialEq)]
+enum Entry {
+    Zero,
+    /// The literal 1 or -1: a pivot without a division.
+    Unit,
+    Other,
+}
+
+impl Entry {
+    fn of(g: &Graph, e: Id) -> Entry {
+        match g.as_const(e) {
+            Some(0.0) => Entry::Zero,
+            Some(v) if v.abs() == 1.0 => Entry::Unit,
+            _ => Entry::Other,
+        }
+    }
+}
+
+/// The order in which to eliminate the dependent `columns` of `a` (values
+/// at the pose the columns were chosen at, `structure` its symbolic
+/// pattern) so that the generated elimination stays short: at each step the
+/// pivot with the fewest fill-ins (Markowitz's count, (row nonzeros - 1) x
+/// (column nonzeros - 1)), a unit pivot before others, among the entries at
+/// least a tenth of their column's largest (threshold pivoting, for
+/// stability).
+fn sparse_order(
+    mut a: Vec<Vec<f64>>,
+    mut structure: Vec<Vec<Entry>>,
+    columns: &[usize],
+) -> Vec<(usize, usize)> {
+    let nc = a.first().map_or(0, |r| r.len());
+    let mut rows: Vec<usize> = (0..a.len()).collect();
+    let mut cols = columns.to_vec();
+    let mut order = Vec::new();
+    while !cols.is_empty() {
+        let count = |s: &Vec<Vec<Entry>>, r: usize, c: usize| {
+            let in_row = (0..nc).filter(|&j| s[r][j] != Entry::Zero).count();
+            let in_col = rows.iter().filter(|&&o| s[o][c] != Entry::Zero).count();
+            (in_row - 1) * (in_col - 1)
+        };
+        let mut best: Option<((usize, bool, f64), usize, usize)> = None;
+        for &c in &cols {
+            let largest = rows.iter().fold(0.0f64, |m, &r| m.max(a[r][c].abs()));
+            for &r in &rows {
+                if structure[r][c] == Entry::Zero || a[r][c].abs() < 0.1 * largest {
+                    continue;
+                }
+                let key = (
+                    count(&structure, r, c),
+                    structure[r][c] != Entry::Unit,
+                    -a[r][c].abs(),
+                );
+                if best.is_none_or(|(k, ..)| key < k) {
+                    best = Some((key, r, c));
+                }
+            }
+        }
+        let (_, r, c) = best.expect("the columns were chosen as independent");
+        rows.retain(|&x| x != r);
+        cols.retain(|&x| x != c);
+        for &o in &rows {
+            if structure[o][c] == Entry::Zero {
+                continue;
+            }
+            let f = a[o][c] / a[r][c];
+            for j in 0..nc {
+                a[o][j] -= f * a[r][j];
+                if structure[r][j] != Entry::Zero {
+                    structure[o][j] = Entry::Other;
+                }
+            }
+            structure[o][c] = Entry::Zero;
+        }
+        order.push((r, c));
+    }
+    order
 }
 
 /// Pivots (row, column) of Gaussian elimination with complete pivoting; the
