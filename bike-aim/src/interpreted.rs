@@ -199,3 +199,36 @@ impl<const NY: usize, const NZ: usize, const NC: usize, const NH: usize>
         out.copy_from_slice(&self.run("constraint_bias", &[y, z])[0]);
     }
 }
+
+/// Any spec with constraints through the interpreter, for `runtime::kane`
+/// (`NU` the model's `kane_independent`; others panic).
+impl<const NY: usize, const NZ: usize, const NU: usize, const NC: usize, const NH: usize>
+    runtime::kane::KaneModel<NY, NZ, NU, NC, NH> for Interpreted
+{
+    fn independent(&self) -> [usize; NU] {
+        self.model
+            .tables
+            .kane_independent
+            .as_slice()
+            .try_into()
+            .expect("NU is the model's number of independent speeds")
+    }
+
+    fn kane_dynamics(
+        &self,
+        y: &[f64; NY],
+        u: &[f64; NU],
+        q_ext: &[f64; NZ],
+        ydot: &mut [f64; NY],
+        udot: &mut [f64; NU],
+    ) -> f64 {
+        let d = self.run("kane_dynamics", &[y, u, q_ext]);
+        ydot.copy_from_slice(&d[0]);
+        udot.copy_from_slice(&d[1]);
+        d[2][0]
+    }
+
+    fn kane_speeds(&self, y: &[f64; NY], u: &[f64; NU], z: &mut [f64; NZ]) {
+        z.copy_from_slice(&self.run("kane_speeds", &[y, u])[0]);
+    }
+}

@@ -632,7 +632,6 @@ fn function_types() -> TokenStream {
     }
 }
 
-/// The whole generated file.
 /// The items before the functions: sizes, names, `Params`, `Model` and
 /// the structural tables.
 fn head_items(model: &Generated) -> TokenStream {
@@ -671,6 +670,7 @@ fn head_items(model: &Generated) -> TokenStream {
     }
 }
 
+/// The whole generated file.
 pub fn rust_source(model: &Generated) -> String {
     let g = &model.graph;
     // The functions are formatted in two halves in parallel (proc-macro2

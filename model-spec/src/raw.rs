@@ -28,6 +28,10 @@ pub struct RawModel {
     #[serde(default)]
     pub description: String,
     pub gravity: Spanned<RawScalar>,
+    /// Kane's independent speeds (names of rates), for a model with
+    /// constraints; chosen automatically when absent.
+    #[serde(default)]
+    pub independent_speeds: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 /// `[[body]]`.

@@ -263,6 +263,9 @@ pub struct Spec {
     pub tyres: Vec<Tyre>,
     /// Constraints, in file order.
     pub constraints: Vec<Constraint>,
+    /// Kane's independent speeds as the spec names them (indices into z,
+    /// ascending); empty for the generator's own choice.
+    pub independent_speeds: Vec<usize>,
     /// Joint indices ordered so that every parent comes before its children.
     pub tree_order: Vec<usize>,
     /// What the spec allows but a user should look at (unused parameters).

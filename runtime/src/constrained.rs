@@ -187,6 +187,14 @@ pub enum ConstraintError {
     /// wheel lying flat.
     #[error("constraints are dependent at this state (B M^-1 B^T singular)")]
     Dependent,
+    /// Kane's dependent speeds stop following from the independent ones
+    /// (the dependent columns of B singular, det B_d through zero): a
+    /// motion the chosen partition cannot describe, e.g. a crank-rocker
+    /// with the rocker's rate independent at the rocker's dead centre.
+    #[error(
+        "the independent speeds stop being independent here (det B_d through zero): name others in the spec's `independent_speeds`"
+    )]
+    IndependentSpeeds,
     /// The state became NaN or infinite.
     #[error("non-finite state")]
     NonFinite,

@@ -43,7 +43,9 @@ pub trait KaneModel<
     /// Indices into z of the independent speeds, ascending.
     fn independent(&self) -> [usize; NU];
 
-    /// ydot and udot at (y, u), `q_ext` added to the active forces.
+    /// ydot and udot at (y, u), `q_ext` added to the active forces; returns
+    /// the product of the elimination's pivots (+-det B_d, whose sign
+    /// changes where the independent speeds stop being independent).
     fn kane_dynamics(
         &self,
         y: &[f64; NY],
@@ -51,7 +53,7 @@ pub trait KaneModel<
         q_ext: &[f64; NZ],
         ydot: &mut [f64; NY],
         udot: &mut [f64; NU],
-    );
+    ) -> f64;
 
     /// z = N(y) u.
     fn kane_speeds(&self, y: &[f64; NY], u: &[f64; NU], z: &mut [f64; NZ]);
@@ -83,7 +85,10 @@ pub trait KaneModel<
 
     /// One classical RK4 step of length `h` in (y, u) with `q_ext` held;
     /// then the quaternion normalised and the positions corrected where a
-    /// holonomic residual exceeds [`POSITION_TOLERANCE`].
+    /// holonomic residual exceeds [`POSITION_TOLERANCE`]. Fails with
+    /// [`ConstraintError::IndependentSpeeds`] where det B_d changes sign (or
+    /// vanishes) within the step: the motion passes a configuration where
+    /// the dependent speeds do not follow from the independent ones.
     fn kane_step(
         &self,
         s: &mut KaneState<NY, NU>,
@@ -92,17 +97,20 @@ pub trait KaneModel<
     ) -> Result<(), ConstraintError> {
         let f = |st: &KaneState<NY, NU>| {
             let (mut yd, mut ud) = ([0.0; NY], [0.0; NU]);
-            self.kane_dynamics(&st.y, &st.u, q_ext, &mut yd, &mut ud);
-            (yd, ud)
+            let det = self.kane_dynamics(&st.y, &st.u, q_ext, &mut yd, &mut ud);
+            ((yd, ud), det)
         };
         let at = |k: &([f64; NY], [f64; NU]), c: f64| KaneState {
             y: std::array::from_fn(|i| s.y[i] + c * k.0[i]),
             u: std::array::from_fn(|i| s.u[i] + c * k.1[i]),
         };
-        let k1 = f(s);
-        let k2 = f(&at(&k1, h / 2.0));
-        let k3 = f(&at(&k2, h / 2.0));
-        let k4 = f(&at(&k3, h));
+        let (k1, d1) = f(s);
+        let (k2, d2) = f(&at(&k1, h / 2.0));
+        let (k3, d3) = f(&at(&k2, h / 2.0));
+        let (k4, d4) = f(&at(&k3, h));
+        if [d2, d3, d4].iter().any(|d| !(d * d1 > 0.0)) {
+            return Err(ConstraintError::IndependentSpeeds);
+        }
         for i in 0..NY {
             s.y[i] += h / 6.0 * (k1.0[i] + 2.0 * k2.0[i] + 2.0 * k3.0[i] + k4.0[i]);
         }
@@ -139,8 +147,10 @@ pub mod whipple {
             q_ext: &[f64; N_Z],
             ydot: &mut [f64; N_Y],
             udot: &mut [f64; N_U],
-        ) {
-            w::kane_dynamics(self, y, u, q_ext, ydot, udot);
+        ) -> f64 {
+            let mut det = [0.0];
+            w::kane_dynamics(self, y, u, q_ext, ydot, udot, &mut det);
+            det[0]
         }
 
         fn kane_speeds(&self, y: &[f64; N_Y], u: &[f64; N_U], z: &mut [f64; N_Z]) {

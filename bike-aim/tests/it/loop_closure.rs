@@ -106,3 +106,91 @@ fn the_linkage_swings_under_gravity_keeping_its_energy_and_its_loop() {
     // The coupler and rocker angles are the closed form's for the crank's.
     close(&s.y, &closed(s.y[0]), 1e-9, "the loop's configuration");
 }
+
+/// The swing's start (a crank push, projected) in full and in Kane's
+/// minimal speeds.
+fn kane_start(ev: &Interpreted) -> (State<3, 3>, runtime::kane::KaneState<3, 1>) {
+    let mut s = State {
+        y: closed(0.3),
+        z: [6.0, 0.0, 0.0],
+    };
+    ConstrainedModel::<3, 3, 2, 2>::project(ev, &mut s).unwrap();
+    let k = runtime::kane::KaneModel::<3, 3, 1, 2, 2>::minimal(ev, &s);
+    (s, k)
+}
+
+#[test]
+fn kanes_form_swings_the_linkage_as_the_projected_one_does() {
+    // Kane's elimination of a loop closure: one independent speed, the
+    // others from the closure's velocity rows; only the positions can drift.
+    use runtime::kane::KaneModel;
+    let ev = Interpreted::new(&four_bar());
+    assert_eq!(ev.model.tables.kane_independent.len(), 1);
+    let (mut s, mut k) = kane_start(&ev);
+    let e0 = energy(&ev, &s);
+    let (mut worst_e, mut worst_d) = (0.0f64, 0.0f64);
+    for _ in 0..2000 {
+        ConstrainedModel::<3, 3, 2, 2>::step(&ev, &mut s, 1e-3, &[0.0; 3]).unwrap();
+        KaneModel::<3, 3, 1, 2, 2>::kane_step(&ev, &mut k, 1e-3, &[0.0; 3]).unwrap();
+        let full = KaneModel::<3, 3, 1, 2, 2>::full(&ev, &k);
+        worst_e = worst_e.max((energy(&ev, &full) - e0).abs() / e0.abs());
+        let d = full
+            .y
+            .iter()
+            .zip(&s.y)
+            .chain(full.z.iter().zip(&s.z))
+            .fold(0.0f64, |w, (a, b)| w.max((a - b).abs()));
+        worst_d = worst_d.max(d);
+    }
+    eprintln!("four-bar kane: energy {worst_e:e}, apart {worst_d:e}");
+    assert_eq!(
+        ev.model.tables.kane_independent,
+        vec![0],
+        "the spec's crank rate"
+    );
+    assert!(worst_e < 1e-8, "energy drift {worst_e:e}");
+    assert!(worst_d < 1e-6, "the two forms {worst_d:e} apart");
+    let phi = &ev.run("constraint_residual", &[&k.y])[0];
+    assert!(
+        phi.iter()
+            .all(|e| e.abs() <= runtime::kane::POSITION_TOLERANCE),
+        "{phi:?}"
+    );
+    close(&k.y, &closed(k.y[0]), 1e-9, "the loop's configuration");
+}
+
+#[test]
+fn a_partition_the_motion_passes_through_is_an_error_not_a_drift() {
+    // The rocker's rate as the independent speed: at the rocker's dead
+    // centres the crank turns on while the rocker stops, det B_d goes
+    // through zero, and the step says so instead of integrating garbage.
+    use runtime::constrained::ConstraintError;
+    use runtime::kane::KaneModel;
+    let text = std::fs::read_to_string(root("tests/models/four_bar.toml")).unwrap();
+    let text = text.replace(
+        r#"independent_speeds = ["omega_1"]"#,
+        r#"independent_speeds = ["omega_3"]"#,
+    );
+    let spec = model_spec::parse(&text, "four_bar.toml").unwrap();
+    let ev = Interpreted::new(&spec);
+    assert_eq!(ev.model.tables.kane_independent, vec![2]);
+    let (s, mut k) = kane_start(&ev);
+    let e0 = energy(&ev, &s);
+    let mut stopped = None;
+    for n in 0..2000 {
+        match KaneModel::<3, 3, 1, 2, 2>::kane_step(&ev, &mut k, 1e-3, &[0.0; 3]) {
+            Ok(()) => {
+                let full = KaneModel::<3, 3, 1, 2, 2>::full(&ev, &k);
+                let e = (energy(&ev, &full) - e0).abs() / e0.abs();
+                assert!(e < 1e-3, "drifting by {e:e} at step {n} without an error");
+            }
+            Err(e) => {
+                stopped = Some((n, e));
+                break;
+            }
+        }
+    }
+    let (n, e) = stopped.expect("the partition is singular on this motion");
+    assert_eq!(e, ConstraintError::IndependentSpeeds);
+    eprintln!("stopped at step {n}: {e}");
+}

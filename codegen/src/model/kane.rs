@@ -76,7 +76,11 @@ impl ModelBuilder<'_> {
         let mut a: Vec<Vec<Id>> = jac.to_vec();
         let mut ops = Vec::new();
         let (zero, one) = (g.zero(), g.one());
+        // The product of the pivots: det B_d up to the sign of the row
+        // order, which is fixed; the runtime watches its sign.
+        let mut det = one;
         for &(r, c) in &pivots {
+            det = g.mul(det, a[r][c]);
             let inv = g.div(one, a[r][c]);
             for j in 0..nz {
                 a[r][j] = if j == c { one } else { g.mul(a[r][j], inv) };
@@ -234,14 +238,21 @@ impl ModelBuilder<'_> {
             vec![
                 vector("ydot", "time derivative of y", ydot),
                 vector("udot", "time derivative of u, SI", udot),
+                vector(
+                    "det",
+                    "product of the elimination's pivots, +-det B_d: through zero the independent speeds stop being independent",
+                    vec![det],
+                ),
             ],
         ));
     }
 
     /// The (row, column) pivots of the elimination: the dependent columns
+    /// those the spec leaves when it names the independent speeds, else
     /// those of complete pivoting on `B` at the static pose (a generic pose
     /// where that is rank deficient), eliminated in the order
-    /// [`sparse_order`] gives; None when `B` has dependent rows at both.
+    /// [`sparse_order`] gives; None when `B` has dependent rows at both, or
+    /// the spec's dependent columns are structurally singular.
     fn choose_pivots(&self, g: &Graph, jac: &[Vec<Id>]) -> Option<Vec<(usize, usize)>> {
         let spec = self.spec;
         let flat: Vec<Id> = jac.concat();
@@ -286,12 +297,18 @@ impl ModelBuilder<'_> {
             let vals = g.eval_many(&flat, &|v| var_of.get(&v).map_or(0.0, |&k| y[k]), &params);
             let nz = self.kin.z.len();
             let a: Vec<Vec<f64>> = vals.chunks(nz).map(|r| r.to_vec()).collect();
-            let columns: Vec<usize> = complete_pivots(a.clone())?.iter().map(|p| p.1).collect();
+            let columns: Vec<usize> = if spec.independent_speeds.is_empty() {
+                complete_pivots(a.clone())?.iter().map(|p| p.1).collect()
+            } else {
+                (0..nz)
+                    .filter(|i| !spec.independent_speeds.contains(i))
+                    .collect()
+            };
             let structure = jac
                 .iter()
                 .map(|r| r.iter().map(|&e| Entry::of(g, e)).collect())
                 .collect();
-            Some(sparse_order(a, structure, &columns))
+            sparse_order(a, structure, &columns)
         })
     }
 }
@@ -316,17 +333,18 @@ impl Entry {
 }
 
 /// The order in which to eliminate the dependent `columns` of `a` (values
-/// at the pose the columns were chosen at, `structure` its symbolic
-/// pattern) so that the generated elimination stays short: at each step the
-/// pivot with the fewest fill-ins (Markowitz's count, (row nonzeros - 1) x
-/// (column nonzeros - 1)), a unit pivot before others, among the entries at
-/// least a tenth of their column's largest (threshold pivoting, for
-/// stability).
+/// at a pose, `structure` its symbolic pattern) so that the generated
+/// elimination stays short: at each step the pivot with the fewest fill-ins
+/// (Markowitz's count, (row nonzeros - 1) x (column nonzeros - 1)), a unit
+/// pivot before others, among the entries at least a tenth of their
+/// column's largest (threshold pivoting, for stability; any structural
+/// nonzero where the column vanishes at this pose). None when no
+/// structurally nonzero pivot is left: the columns cannot be solved for.
 fn sparse_order(
     mut a: Vec<Vec<f64>>,
     mut structure: Vec<Vec<Entry>>,
     columns: &[usize],
-) -> Vec<(usize, usize)> {
+) -> Option<Vec<(usize, usize)>> {
     let nc = a.first().map_or(0, |r| r.len());
     let mut rows: Vec<usize> = (0..a.len()).collect();
     let mut cols = columns.to_vec();
@@ -354,14 +372,18 @@ fn sparse_order(
                 }
             }
         }
-        let (_, r, c) = best.expect("the columns were chosen as independent");
+        let (_, r, c) = best?;
         rows.retain(|&x| x != r);
         cols.retain(|&x| x != c);
         for &o in &rows {
             if structure[o][c] == Entry::Zero {
                 continue;
             }
-            let f = a[o][c] / a[r][c];
+            let f = if a[r][c] == 0.0 {
+                0.0
+            } else {
+                a[o][c] / a[r][c]
+            };
             for j in 0..nc {
                 a[o][j] -= f * a[r][j];
                 if structure[r][j] != Entry::Zero {
@@ -372,7 +394,7 @@ fn sparse_order(
         }
         order.push((r, c));
     }
-    order
+    Some(order)
 }
 
 /// Pivots (row, column) of Gaussian elimination with complete pivoting; the

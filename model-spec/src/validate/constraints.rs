@@ -4,7 +4,7 @@
 
 use crate::error::Problem;
 use crate::raw::RawSpec;
-use crate::spec::{Constraint, ConstraintKind, Point, Tyre};
+use crate::spec::{Constraint, ConstraintKind, Joint, JointKind, Point, Tyre};
 
 use super::ctx::{Ctx, check_names, closest, is_ident, sp};
 
@@ -160,4 +160,78 @@ fn coincident(
         b: ix[1],
         axes,
     })
+}
+
+/// `[model] independent_speeds`: names of rates, each once, as many as the
+/// speeds the constraints leave free (rates minus constraint rows);
+/// ascending indices into z, empty when absent.
+pub(super) fn independent_speeds(
+    ctx: &mut Ctx,
+    raw: &RawSpec,
+    joints: &[Joint],
+    constraints: &[Constraint],
+) -> Vec<usize> {
+    let Some(list) = &raw.model.independent_speeds else {
+        return vec![];
+    };
+    let rates: Vec<&str> = joints
+        .iter()
+        .flat_map(|j| match &j.kind {
+            JointKind::Floating { rates, .. } => rates.iter().map(|r| r.as_str()).collect(),
+            JointKind::Fixed => vec![],
+            _ => vec![j.rate.as_str()],
+        })
+        .collect();
+    let rows: usize = constraints
+        .iter()
+        .map(|c| match &c.kind {
+            ConstraintKind::Contact { .. } => 1,
+            ConstraintKind::Rolling { .. } => 3,
+            ConstraintKind::Coincident { axes, .. } => axes.len(),
+        })
+        .sum();
+    let span = list.span();
+    if constraints.is_empty() {
+        ctx.invalid(
+            "`independent_speeds` without constraints: every speed is independent",
+            &span,
+            "remove it, or declare [[constraint]]s",
+        );
+        return vec![];
+    }
+    let mut out = Vec::new();
+    for entry in list.get_ref() {
+        let name = entry.get_ref();
+        match rates.iter().position(|r| r == name) {
+            Some(i) if out.contains(&i) => {
+                ctx.invalid(
+                    format!("independent speed `{name}` named twice"),
+                    &entry.span(),
+                    "each rate once",
+                );
+            }
+            Some(i) => out.push(i),
+            None => ctx.problems.push(Problem::Unknown {
+                kind: "rate",
+                name: name.clone(),
+                at: sp(&entry.span()),
+                help: closest(name, rates.iter().copied(), "rate"),
+            }),
+        }
+    }
+    let free = rates.len().saturating_sub(rows);
+    if list.get_ref().len() != free {
+        ctx.invalid(
+            format!(
+                "{} independent speeds named, but the {} rates less the constraints' {} rows leave {free}",
+                list.get_ref().len(),
+                rates.len(),
+                rows
+            ),
+            &span,
+            format!("name {free}"),
+        );
+    }
+    out.sort_unstable();
+    out
 }

@@ -41,6 +41,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
     let tree_order = tree::check(&mut ctx, raw, &bodies, &joints, &unresolved);
     let tyres = points::tyres(&mut ctx, raw, &body_ix, &joints);
     let constraints = constraints::read(&mut ctx, raw, &points, &tyres);
+    let independent_speeds = constraints::independent_speeds(&mut ctx, raw, &joints, &constraints);
 
     let warnings = unused_params(&ctx);
     if !ctx.problems.is_empty() {
@@ -59,6 +60,7 @@ pub fn validate(raw: &RawSpec) -> Result<Spec, Vec<Problem>> {
         points,
         tyres,
         constraints,
+        independent_speeds,
         tree_order,
         warnings,
     })

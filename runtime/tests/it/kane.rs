@@ -49,6 +49,14 @@ fn riding() -> impl Strategy<Value = ([f64; N_Y], [f64; N_U], [f64; N_Z])> {
         })
 }
 
+#[test]
+fn the_generator_chooses_the_benchmarks_independent_speeds() {
+    // Complete pivoting on B at the static pose picks the classical choice:
+    // roll rate, rear wheel rate, steer rate.
+    let names: Vec<&str> = KANE_INDEPENDENT.iter().map(|&i| w::Z_NAMES[i]).collect();
+    assert_eq!(names, ["omega_x", "thetadot_R", "deltadot"]);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
     #[test]
