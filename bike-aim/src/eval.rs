@@ -190,10 +190,21 @@ pub fn other_inputs(ev: &Interpreted) -> Vec<(String, usize)> {
 /// Every generated function of `ev` at `state`: `{name: {output: value}}`
 /// (matrices as rows), and the functions left out for a missing input.
 pub fn functions(ev: &Interpreted, state: &State) -> (Value, Value) {
+    // The ground's normal, no crown offset, Kane's independent speeds
+    // those of z, no extra forces.
     let default = |name: &str| -> Option<Vec<f64>> {
         match name {
             "n" => Some(vec![0.0, 0.0, 1.0]),
             "s" => Some(vec![0.0]),
+            "u" => Some(
+                ev.model
+                    .tables
+                    .kane_independent
+                    .iter()
+                    .map(|&i| state.z[i])
+                    .collect(),
+            ),
+            "q_ext" => Some(vec![0.0; state.z.len()]),
             _ => None,
         }
     };

@@ -651,6 +651,13 @@ fn eval_functions_runs_every_generated_function_on_its_inputs() {
             .len(),
         6
     );
+    // Kane's functions, u taken from z (roll, rear wheel and steer rates):
+    // upright and straight, z = N u gives the forward speed of the rear
+    // wheel centre as rR times its spin rate (0.3 x 16.6).
+    let f = &v[0]["functions"];
+    let z = f["kane_speeds"]["z"].as_array().unwrap();
+    assert!((z[0].as_f64().unwrap() - 0.3 * 16.6).abs() < 1e-12, "{z:?}");
+    assert_eq!(f["kane_dynamics"]["udot"].as_array().unwrap().len(), 3);
     // An input no function takes, and one of the wrong length, are refused.
     let (ok, _, err) = bike_aim(
         &["eval", "--functions"],
