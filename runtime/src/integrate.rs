@@ -162,13 +162,114 @@ pub fn rk4_step_gravity(
     gravity: Gravity,
     q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
 ) -> Result<(State, State), StepError> {
+    etd_rk4_step_gravity::<0>(m, s, h, t, gravity, &[], q)
+}
+
+/// A velocity whose own rate of decay the step treats exactly: entry
+/// `index` of z, whose acceleration falls by `rate` (1/s) per unit of it
+/// (`d zdot_i / d z_i ~ -rate`; a wheel's spin damped by its slip force).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stiff {
+    /// Entry of z.
+    pub index: usize,
+    /// Decay rate, 1/s (>= 0).
+    pub rate: f64,
+}
+
+/// The weights of ETDRK4 for one stiff entry at step `h` and decay rate
+/// `rate`: `e^x`, `e^(x/2)`, the half step's `(e^(x/2) - 1) / c` and the
+/// final weights `h (phi1 - 3 phi2 + 4 phi3)`, `h (2 phi2 - 4 phi3)`,
+/// `h (4 phi3 - phi2)` (x = c h, c = -rate; Cox and Matthews 2002).
+struct EtdWeights {
+    e: f64,
+    e2: f64,
+    q: f64,
+    f1: f64,
+    f2: f64,
+    f3: f64,
+}
+
+impl EtdWeights {
+    fn new(rate: f64, h: f64) -> Self {
+        let x = -rate * h;
+        let (p1, p2, p3) = phi123(x);
+        let (p1_half, _, _) = phi123(x / 2.0);
+        EtdWeights {
+            e: x.exp(),
+            e2: (x / 2.0).exp(),
+            q: h / 2.0 * p1_half,
+            f1: h * (p1 - 3.0 * p2 + 4.0 * p3),
+            f2: h * (2.0 * p2 - 4.0 * p3),
+            f3: h * (4.0 * p3 - p2),
+        }
+    }
+}
+
+/// phi_1, phi_2, phi_3 at x (phi_k(x) = sum_n x^n / (n + k)!): by their
+/// series where the closed forms cancel (|x| < 1), else closed.
+fn phi123(x: f64) -> (f64, f64, f64) {
+    if x.abs() < 1.0 {
+        // 20 terms: x^20 / 20! < 1e-18.
+        let (mut p1, mut p2, mut p3) = (0.0, 0.0, 0.0);
+        // term = x^n / n!; x^n / (n + k)! = term n! / (n + k)!.
+        let mut term = 1.0;
+        for n in 0..20 {
+            let nf = n as f64;
+            p1 += term / (nf + 1.0);
+            p2 += term / ((nf + 1.0) * (nf + 2.0));
+            p3 += term / ((nf + 1.0) * (nf + 2.0) * (nf + 3.0));
+            term *= x / (nf + 1.0);
+        }
+        (p1, p2, p3)
+    } else {
+        let e = x.exp();
+        let p1 = (e - 1.0) / x;
+        let p2 = (e - 1.0 - x) / (x * x);
+        let p3 = (e - 1.0 - x - 0.5 * x * x) / (x * x * x);
+        (p1, p2, p3)
+    }
+}
+
+/// One step of RK4 in which the velocities `stiff` follow ETDRK4 instead
+/// (Cox and Matthews 2002, exponential time differencing): their linear
+/// decay `-rate z_i` is integrated exactly and the rest of their
+/// acceleration by the same four stages, so a decay rate far beyond RK4's
+/// stability limit (|rate h| < 2.78) is stable and a quasi-steady balance
+/// (zdot_i = 0) is kept exactly. Every other entry is classical RK4 to the
+/// bit, and so is the whole step when `stiff` is empty. Returns the new
+/// state and the first stage (the derivative at `s`).
+pub fn etd_rk4_step_gravity<const S: usize>(
+    m: &Model,
+    s: &State,
+    h: f64,
+    t: f64,
+    gravity: Gravity,
+    stiff: &[Stiff; S],
+    q: &mut dyn FnMut(f64, &State) -> [f64; N_Z],
+) -> Result<(State, State), StepError> {
+    let w = stiff.map(|st| EtdWeights::new(st.rate, h));
+    // N_i = zdot_i + rate z_i, the part of a stiff entry's acceleration
+    // beyond its linear decay.
+    let nonlinear = |k: &State, x: &State, st: &Stiff| k.z[st.index] + st.rate * x.z[st.index];
     let s2 = |h2: f64, k: &State| axpy(s, h2, k);
     let k1 = derivative(m, s, &q(t, s), gravity, t)?;
-    let x2 = s2(h / 2.0, &k1);
+    let mut x2 = s2(h / 2.0, &k1);
+    let n1 = stiff.map(|st| nonlinear(&k1, s, &st));
+    for ((st, w), n1) in stiff.iter().zip(&w).zip(&n1) {
+        x2.z[st.index] = w.e2 * s.z[st.index] + w.q * n1;
+    }
     let k2 = derivative(m, &x2, &q(t + h / 2.0, &x2), gravity, t + h / 2.0)?;
-    let x3 = s2(h / 2.0, &k2);
+    let mut x3 = s2(h / 2.0, &k2);
+    let n2 = stiff.map(|st| nonlinear(&k2, &x2, &st));
+    for ((st, w), n2) in stiff.iter().zip(&w).zip(&n2) {
+        x3.z[st.index] = w.e2 * s.z[st.index] + w.q * n2;
+    }
     let k3 = derivative(m, &x3, &q(t + h / 2.0, &x3), gravity, t + h / 2.0)?;
-    let x4 = s2(h, &k3);
+    let mut x4 = s2(h, &k3);
+    let n3 = stiff.map(|st| nonlinear(&k3, &x3, &st));
+    for (k, (st, w)) in stiff.iter().zip(&w).enumerate() {
+        x4.z[st.index] = w.e2 * x2.z[st.index] + w.q * (2.0 * n3[k] - n1[k]);
+    }
     let k4 = derivative(m, &x4, &q(t + h, &x4), gravity, t + h)?;
     let mut o = *s;
     for i in 0..N_Y {
@@ -176,6 +277,10 @@ pub fn rk4_step_gravity(
     }
     for i in 0..N_Z {
         o.z[i] += h / 6.0 * (k1.z[i] + 2.0 * k2.z[i] + 2.0 * k3.z[i] + k4.z[i]);
+    }
+    for (k, (st, w)) in stiff.iter().zip(&w).enumerate() {
+        let n4 = nonlinear(&k4, &x4, st);
+        o.z[st.index] = w.e * s.z[st.index] + w.f1 * n1[k] + w.f2 * (n2[k] + n3[k]) + w.f3 * n4;
     }
     let n = o.y[QUATERNION].iter().map(|e| e * e).sum::<f64>().sqrt();
     for e in &mut o.y[QUATERNION] {

@@ -31,11 +31,11 @@ fn bench_simulation(c: &mut Criterion) {
 }
 
 /// A whole flying lap of Sepang with the racing rider at the race's
-/// default step (10 ms split where the wheel spins ask, rider at 100 Hz;
-/// the 1,500x-real-time target: a 148.6 s lap in 99 ms), against
-/// the previous default (5 ms, rider at 200 Hz on regulators designed for
-/// that period) as the baseline, and the same lap at the 1 ms of the
-/// accuracy reference.
+/// default step (10 ms, the wheel spins exponential where they ask, rider
+/// at 100 Hz; the 1,500x-real-time target: a 147 s lap in 98 ms),
+/// against the same step split into classical substeps instead (the
+/// integrator before the exponential one), the 5 ms step with the rider at
+/// 200 Hz, and the same lap at the 1 ms of the accuracy reference.
 fn bench_race(c: &mut Criterion) {
     use sim::race::Settings;
     use sim::race::setup::Race;
@@ -48,6 +48,14 @@ fn bench_race(c: &mut Criterion) {
     g.sample_size(10);
     for (name, race, settings) in [
         ("sepang_lap_default", &race, Settings::default()),
+        (
+            "sepang_lap_split_substeps",
+            &race,
+            Settings {
+                spin_exponential_limit: None,
+                ..Settings::default()
+            },
+        ),
         ("sepang_lap_h5ms_rider_200hz", &fast_rider, five),
         (
             "sepang_lap_h1ms",

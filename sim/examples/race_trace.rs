@@ -6,7 +6,7 @@
 //!
 //! Run: `cargo run --release -p sim --example race_trace -- [TRACK] [LAPS]`
 //! (env: `SEED` the rider's seed, `STEP` integration step in s, `CONTROL`
-//! steps per rider command, `SPIN` the wheel-spin mode's |lambda h| per substep, `PERIOD`
+//! steps per rider command, `SPIN` the wheel-spin mode's |lambda h| per classical step, `EXP` per exponential step (0: none), `PERIOD`
 //! the control period the regulators are redesigned for (s), `EVERY` print spacing in m, `DRAWN=1` the
 //! seed's drawn true bike, `QUIET=1` only the result, `PLAN=1` the lap plan alone: curvature, speed, lean, a_x).
 
@@ -51,6 +51,11 @@ fn main() {
         step: env("STEP", Settings::default().step),
         control_every: env("CONTROL", Settings::default().control_every as f64) as usize,
         spin_limit: env("SPIN", Settings::default().spin_limit),
+        // EXP=0: the wheel spins never exponential (substeps at SPIN).
+        spin_exponential_limit: match env("EXP", sim::race::SPIN_EXPONENTIAL_LIMIT) {
+            x if x > 0.0 => Some(x),
+            _ => None,
+        },
         ..Settings::default()
     };
     let every = env("EVERY", 100.0);

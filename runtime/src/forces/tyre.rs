@@ -255,6 +255,17 @@ pub fn spin_rate(p: &TyreParams, c: &Contact, f: &TyreForces, inertia: f64) -> f
     p.dfx * f.fz * c.r_e * c.r_e / (den * inertia)
 }
 
+/// [`spin_rate`] at the tyre's current slip instead of TMsimple's initial
+/// slope: `dF_x/ds (s) r_e^2 / (den I)`, the local decay rate of the spin
+/// (lower than [`spin_rate`] as the force saturates; negative beyond the
+/// peak, where the spin runs away). What an exponential step of the spin
+/// takes as its linear part.
+pub fn spin_rate_local(p: &TyreParams, c: &Contact, f: &TyreForces, inertia: f64) -> f64 {
+    let (b, a) = tmsimple_shape(p);
+    let e = (-f.slip_x.abs() / a).exp();
+    spin_rate(p, c, f, inertia) * (b * (1.0 - e)).cos() * e
+}
+
 /// Rolling-resistance moment about the axle at load `fz` (Table 3.2's
 /// M_y): the load acts ahead of the contact, against the spin, smooth
 /// through standstill.

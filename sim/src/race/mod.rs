@@ -23,7 +23,7 @@ pub use rider::{Command, Rider, RiderStyle};
 use runtime::bike::{Bike, FlatRoad, Loads, Road, lean_angle};
 use runtime::forces::tyre;
 use runtime::integrate::{
-    Gravity, State, StepError, kinetic_energy, potential_energy, rk4_step_gravity,
+    Gravity, State, StepError, Stiff, etd_rk4_step_gravity, kinetic_energy, potential_energy,
 };
 use runtime::track::Track;
 
@@ -40,12 +40,18 @@ use runtime::track::Track;
 /// 10 m/s, 100 at 40 m/s upright, twice that on a front tyre under full
 /// braking; `tyre::spin_rate`): where it would pass `spin_limit / step`
 /// (at 10 ms: the braking zones and slow corners; at 5 ms below ~12 m/s,
-/// and below ~20 m/s on a front under full braking) the step is split into
-/// equal substeps that keep it below, the command held and nothing logged
-/// in between. Accuracy against 1 ms with the same control period
-/// (`sim/tests/it/race.rs`): a lap of Shanghai to 0.02 s, the energy
-/// balance closed to 1.4e-6 of the gross work (5 ms with the rider at
-/// 200 Hz: 0.015 s, 1.3e-7).
+/// and below ~20 m/s on a front under full braking) the two wheel spins
+/// are integrated exponentially (ETDRK4 with their local slip-damping
+/// rates, `integrate::etd_rk4_step_gravity`), which is stable for any
+/// such rate, and only beyond `spin_exponential_limit` is the step split
+/// into substeps (the command held, nothing logged in between). Before
+/// the exponential step the race split every such step into classical
+/// substeps within `spin_limit` (35 % more stages at Sepang; 1.28x the
+/// run time). Accuracy against 1 ms with the same control period
+/// (`sim/tests/it/race.rs`): a lap of Shanghai to 0.01 s, the energy
+/// balance closed to 2.2e-5 of the gross work (the power's quadrature,
+/// not the motion; the split step's 8.7e-7), 5 ms with the rider at 200
+/// Hz: 0.01 s, 1.4e-7.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
     /// RK4 step, s (split into substeps where the wheel-spin mode asks).
@@ -54,8 +60,14 @@ pub struct Settings {
     pub control_every: usize,
     /// Snapshots per second.
     pub log_rate: f64,
-    /// Largest estimated |lambda h| of the wheel-spin mode per RK4 substep.
+    /// Largest estimated |lambda h| of the wheel-spin mode per classical
+    /// RK4 step; beyond it the wheel spins are integrated exponentially.
     pub spin_limit: f64,
+    /// Largest estimated |lambda h| of the wheel-spin mode per step when it
+    /// is integrated exponentially (ETDRK4); beyond it the step is split
+    /// into substeps. `None`: no exponential integration, the step split
+    /// at `spin_limit` (the integrator before 2026-12-24).
+    pub spin_exponential_limit: Option<f64>,
     /// Lean beyond which the bike has capsized, rad.
     pub capsize_lean: f64,
     /// Pitch (either way) beyond which a wheelie or stoppie ends the race, rad.
@@ -71,6 +83,7 @@ impl Default for Settings {
             control_every: 1,
             log_rate: 100.0,
             spin_limit: 2.0,
+            spin_exponential_limit: Some(SPIN_EXPONENTIAL_LIMIT),
             capsize_lean: 70f64.to_radians(),
             pitch_limit: 30f64.to_radians(),
             off_track_margin: 1.0,
@@ -204,24 +217,65 @@ pub fn rolling_start(rider: &Rider) -> State {
     )
 }
 
-/// RK4 substeps for the step `h` from a state whose loads are `l`: enough
-/// that the faster wheel's slip-damped spin mode ([`tyre::spin_rate`], 10 %
-/// added for its coupling through the chassis) stays within `limit` of
-/// `|lambda h|` per substep.
-fn substeps(bike: &Bike, l: &Loads, h: f64, limit: f64) -> usize {
-    ((1.1 * wheel_spin_rate(bike, l) * h / limit).ceil() as usize).clamp(1, 64)
+/// The default `Settings::spin_exponential_limit`.
+pub const SPIN_EXPONENTIAL_LIMIT: f64 = 30.0;
+
+/// How a step `h` from a state whose loads are `l` integrates the wheel
+/// spins: the number of substeps and whether they are exponential. With
+/// the faster wheel's slip-damped spin mode ([`tyre::spin_rate`], 10 %
+/// added for its coupling through the chassis) within `spin_limit` of
+/// |lambda h|, one classical RK4 step; beyond it, both wheel spins by
+/// ETDRK4, in as many substeps as keep |lambda h| within the exponential
+/// limit (or, without one, classical substeps within `spin_limit`).
+fn spin_plan(bike: &Bike, l: &Loads, h: f64, settings: &Settings) -> (usize, Option<[Stiff; 2]>) {
+    let rates = wheel_spin_rates(bike, l);
+    let lambda_h = 1.1 * rates[0].max(rates[1]) * h;
+    let split = |limit: f64| ((lambda_h / limit).ceil() as usize).clamp(1, 64);
+    match settings.spin_exponential_limit {
+        _ if lambda_h <= settings.spin_limit => (1, None),
+        None => (split(settings.spin_limit), None),
+        Some(limit) => {
+            // The exponential takes the spins' local decay rates (at the
+            // slips they run at), so that its linear part is the mode's.
+            let p = bike.model.params();
+            let stiff = [
+                Stiff {
+                    index: OMEGA_V,
+                    rate: tyre::spin_rate_local(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
+                },
+                Stiff {
+                    index: OMEGA_H,
+                    rate: tyre::spin_rate_local(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
+                },
+            ];
+            (split(limit), Some(stiff))
+        }
+    }
+}
+
+/// Entries of z of the front (V) and rear (H) wheel spins.
+const OMEGA_V: usize = 9;
+const OMEGA_H: usize = 10;
+const _: () = assert!(
+    matches!(racebike::Z_NAMES[OMEGA_V].as_bytes(), b"omega_V")
+        && matches!(racebike::Z_NAMES[OMEGA_H].as_bytes(), b"omega_H")
+);
+
+/// The two wheels' slip-damped spin rates ([`tyre::spin_rate`]), front
+/// and rear, 1/s.
+pub fn wheel_spin_rates(bike: &Bike, l: &Loads) -> [f64; 2] {
+    let p = bike.model.params();
+    [
+        tyre::spin_rate(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
+        tyre::spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
+    ]
 }
 
 /// The faster wheel's slip-damped spin rate ([`tyre::spin_rate`]) under
 /// the loads `l`, 1/s.
 pub fn wheel_spin_rate(bike: &Bike, l: &Loads) -> f64 {
-    let p = bike.model.params();
-    tyre::spin_rate(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy).max(tyre::spin_rate(
-        &bike.tyre_v,
-        &l.contact_v,
-        &l.tyre_v,
-        p.Theta_Vyy,
-    ))
+    let [v, h] = wheel_spin_rates(bike, l);
+    h.max(v)
 }
 
 /// Rides `laps` laps from the rolling start. `snap` receives every logged
@@ -315,7 +369,7 @@ pub fn run(
         // One step of RK4 in `n` substeps; the stage powers integrate the
         // work with the same weights, and the first stage is the instant's
         // loads and acceleration.
-        let n = substeps(bike, &felt, h, settings.spin_limit);
+        let (n, stiff) = spin_plan(bike, &felt, h, settings);
         let hs = h / n as f64;
         let inputs = cmd.inputs;
         // The instant's work and distance, logged with its state below.
@@ -329,7 +383,7 @@ pub fn run(
             let t_k = t + k as f64 * hs;
             // The stage forces exclude gravity (the fused dynamics adds it),
             // so their power is that of the non-gravitational forces directly.
-            let (after, k1) = rk4_step_gravity(m, &next, hs, t_k, Gravity::Added, &mut |_, st| {
+            let mut force = |_: f64, st: &State| {
                 let l = bike.applied_loads(st, &inputs, road);
                 powers[stage] = (0..N_Z).map(|i| st.z[i] * l.q[i]).sum();
                 stage += 1;
@@ -338,7 +392,11 @@ pub fn run(
                     first = Some(l);
                 }
                 q
-            })
+            };
+            let (after, k1) = match &stiff {
+                None => etd_rk4_step_gravity(m, &next, hs, t_k, Gravity::Added, &[], &mut force),
+                Some(w) => etd_rk4_step_gravity(m, &next, hs, t_k, Gravity::Added, w, &mut force),
+            }
             .map_err(|e| stop(Cause::Integration(e)))?;
             if k == 0 {
                 k1_z = k1.z;

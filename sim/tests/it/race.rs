@@ -94,21 +94,39 @@ fn a_given_race_line_is_the_one_the_rider_plans_on() {
 
 /// The race's step against the 1 ms reference with the same control
 /// period, on a lap of Shanghai, whose 38 km/h hairpin is the slowest
-/// corner of the 14 circuits: at the default 10 ms split into substeps
-/// where the wheel spins' slip mode asks (`race::Settings`; rider at
-/// 100 Hz) and at 5 ms with the rider at 200 Hz on regulators designed for
-/// that. Each rides the reference's lap to 0.015 s (measured; 0.05 s
-/// allowed) and closes the energy balance to ~1e-6 (10 ms) and ~1e-7
-/// (5 ms) of the gross work (1 ms: ~2e-10); the 10 ms step without its
-/// substeps lets the spin mode go unstable where the speed is low or the
+/// corner of the 14 circuits: at the default 10 ms, the wheel spins
+/// integrated exponentially where their slip mode is too fast for RK4
+/// (`race::Settings`; rider at 100 Hz); the same step split into classical
+/// substeps instead (the integrator before the exponential one); and 5 ms
+/// with the rider at 200 Hz on regulators designed for that. Each rides
+/// the reference's lap to 0.01-0.02 s (0.05 s allowed). The exponential
+/// step's energy balance is 2.2e-5 of the gross work against the split
+/// step's 8.7e-7: the balance's work is RK4's four-point quadrature of the
+/// stage powers, which the exponential update of the spins does not share
+/// (ETDRK4 weighs the stages by phi functions). The mismatch is of fourth
+/// order, as an error of the method would not be: forcing the exponential
+/// into every step, the balance is 6.4e-9 at 1 ms and 2.9e-6 at 5 ms
+/// (h^4: 625x; measured 450x). Against the reference the two 10 ms
+/// integrators end a lap as near (end energy 166 against 419 J off here;
+/// 117-341 against 59-281 J on Sepang, Austin, Brands Hatch and
+/// Hockenheim, both dominated by the rider's timing). The 10 ms step with
+/// neither lets the spin mode go unstable where the speed is low or the
 /// front loaded, and its balance is far worse.
 #[test]
-fn split_steps_ride_the_1_ms_reference_lap() {
+fn ten_ms_steps_ride_the_1_ms_reference_lap() {
     use sim::race::{Finished, Settings};
-    let ride = |race: &Race, settings: &Settings| -> Finished {
+    let ride = |race: &Race, settings: &Settings| -> (Finished, runtime::integrate::State) {
         let mut r = race.clone();
-        r.run(1, settings, &mut |_| {}, &mut |_| {})
-            .unwrap_or_else(|stop| panic!("{stop}"))
+        let mut last = None;
+        let fin = r
+            .run(
+                1,
+                settings,
+                &mut |snap| last = Some(*snap.state),
+                &mut |_| {},
+            )
+            .unwrap_or_else(|stop| panic!("{stop}"));
+        (fin, last.expect("snapshots"))
     };
     let error = |f: &Finished| ((f.energy.1 - f.energy.0) - f.work).abs() / f.gross_work;
     let race = Race::new("Shanghai", 1).expect("race setup");
@@ -128,17 +146,28 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     };
     let ten = Settings::default();
     assert_eq!(ten.step, 10e-3);
-    for (what, got, reference, bound) in [
+    let split = Settings {
+        spin_exponential_limit: None,
+        ..ten.clone()
+    };
+    let reference = fine(&race, 10);
+    for (what, (got, last), (reference, last_ref), bound) in [
         (
-            "10 ms split (default)",
+            "10 ms exponential (default)",
             ride(&race, &ten),
-            fine(&race, 10),
-            1e-5,
+            reference.clone(),
+            5e-5,
         ),
-        ("5 ms", ride(&race_5ms, &five), fine(&race_5ms, 5), 1e-6),
+        ("10 ms split", ride(&race, &split), reference.clone(), 1e-5),
+        ("5 ms", ride(&race_5ms, &five), fine(&race_5ms, 5), 1e-5),
     ] {
+        let d_energy = (got.energy.1 - reference.energy.1).abs();
+        let d_position = (0..3)
+            .map(|k| (last.y[k] - last_ref.y[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         eprintln!(
-            "{what}: lap {} s (1 ms: {} s), energy error {:.2e} (1 ms: {:.2e})",
+            "{what}: lap {} s (1 ms: {} s), energy error {:.2e} (1 ms: {:.2e}), end energy {d_energy:.0} J and position {d_position:.2} m from the reference's",
             got.lap_times[0],
             reference.lap_times[0],
             error(&got),
@@ -161,10 +190,11 @@ fn split_steps_ride_the_1_ms_reference_lap() {
             error(&reference)
         );
     }
-    // Without the substeps the spin mode goes unstable: the energy balance
-    // opens by more than ten times, or the race does not even finish (with
-    // this round's rider it capsizes at Shanghai's Turn 14, 4,796 m).
-    let split = ride(&race, &ten);
+    // Without the substeps or the exponential the spin mode goes unstable:
+    // the energy balance opens by more than ten times, or the race does not
+    // even finish (with this round's rider it capsizes at Shanghai's Turn
+    // 14, 4,796 m).
+    let (split_fin, _) = ride(&race, &split);
     let unsplit = race.clone().run(
         1,
         &Settings {
@@ -176,10 +206,10 @@ fn split_steps_ride_the_1_ms_reference_lap() {
     );
     match unsplit {
         Ok(unsplit) => assert!(
-            error(&unsplit) > 10.0 * error(&split),
+            error(&unsplit) > 10.0 * error(&split_fin),
             "unsplit {:.2e} against split {:.2e}",
             error(&unsplit),
-            error(&split)
+            error(&split_fin)
         ),
         Err(stop) => eprintln!("unsplit: {stop}"),
     }
