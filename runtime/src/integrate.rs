@@ -330,3 +330,35 @@ pub fn linear_momentum(m: &Model, s: &State) -> [f64; 3] {
     }
     p
 }
+
+#[cfg(test)]
+mod tests {
+    use super::phi123;
+
+    #[test]
+    fn phi_functions_join_their_series_and_closed_forms() {
+        assert_eq!(phi123(0.0), (1.0, 0.5, 1.0 / 6.0));
+        // Either side of the switch at |x| = 1 the two forms agree.
+        for x in [-1.0f64, 1.0] {
+            let e = x.exp();
+            let closed = (
+                (e - 1.0) / x,
+                (e - 1.0 - x) / (x * x),
+                (e - 1.0 - x - 0.5 * x * x) / (x * x * x),
+            );
+            let series = phi123(x * (1.0 - 1e-15));
+            for (a, b) in [
+                (series.0, closed.0),
+                (series.1, closed.1),
+                (series.2, closed.2),
+            ] {
+                assert!((a - b).abs() < 1e-13 * b.abs(), "x {x}: {a} against {b}");
+            }
+        }
+        // Far out on the stiff side: phi_k(x) -> -1/x, 1/x^2 ... as e^x vanishes.
+        let (p1, p2, p3) = phi123(-40.0);
+        assert!((p1 - 1.0 / 40.0).abs() < 1e-15);
+        assert!((p2 - (1.0 / 40.0 - 1.0 / 1600.0)).abs() < 1e-15);
+        assert!(p3 > 0.0 && p3 < p2);
+    }
+}

@@ -79,3 +79,73 @@ fn the_spin_rate_estimate_follows_the_wheel_spin_eigenvalues() {
         );
     }
 }
+
+/// One 10 ms step of a spin transient at 10 m/s, where the rear spin's
+/// slip-damped rate is ~400 1/s (|lambda h| ~ 4, beyond RK4's 2.78):
+/// classical RK4 amplifies a 0.5 rad/s spin disturbance, the exponential
+/// step (`integrate::etd_rk4_step_gravity` with the spins' local rates, as
+/// the race takes it) lets it decay as the 100 steps of 0.1 ms of the
+/// reference do, and keeps every other velocity with them.
+#[test]
+fn the_exponential_step_follows_a_spin_transient_that_rk4_amplifies() {
+    use runtime::forces::tyre;
+    use runtime::integrate::{Gravity, Stiff, etd_rk4_step_gravity, rk4_step_gravity};
+    let bike = Bike::default_racebike();
+    let mut s = straight_running(&bike, &FlatRoad, 10.0).expect("the bike settles");
+    let (omega_v, omega_h) = (9, 10);
+    let settled = s.z[omega_h];
+    s.z[omega_h] += 0.5;
+    let m = &bike.model;
+    let u = Default::default();
+    let mut force =
+        |_: f64, st: &runtime::integrate::State| bike.applied_loads(st, &u, &FlatRoad).q;
+    let l = bike.applied_loads(&s, &u, &FlatRoad);
+    let p = m.params();
+    let stiff = [
+        Stiff {
+            index: omega_v,
+            rate: tyre::spin_rate_local(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
+        },
+        Stiff {
+            index: omega_h,
+            rate: tyre::spin_rate_local(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
+        },
+    ];
+    let h = 10e-3;
+    assert!(stiff[1].rate * h > 3.0, "stiff: {}", stiff[1].rate * h);
+    let mut reference = s;
+    for k in 0..100 {
+        reference = rk4_step_gravity(
+            m,
+            &reference,
+            h / 100.0,
+            k as f64 * h / 100.0,
+            Gravity::Added,
+            &mut force,
+        )
+        .unwrap()
+        .0;
+    }
+    let (etd, _) = etd_rk4_step_gravity(m, &s, h, 0.0, Gravity::Added, &stiff, &mut force).unwrap();
+    let (rk4, _) = rk4_step_gravity(m, &s, h, 0.0, Gravity::Added, &mut force).unwrap();
+    let off = |x: &runtime::integrate::State| x.z[omega_h] - reference.z[omega_h];
+    eprintln!(
+        "disturbance 0.5 rad/s; after 10 ms: reference {:.4}, exponential {:.4}, RK4 {:.4} rad/s",
+        reference.z[omega_h] - settled,
+        etd.z[omega_h] - settled,
+        rk4.z[omega_h] - settled
+    );
+    // The disturbance decays in the reference (to a few per cent of it).
+    assert!((reference.z[omega_h] - settled).abs() < 0.05);
+    assert!(off(&etd).abs() < 0.0125, "exponential {} off", off(&etd));
+    assert!(off(&rk4).abs() > 0.5, "RK4 {} off", off(&rk4));
+    // The other velocities as the reference's.
+    for i in (0..11).filter(|&i| i != omega_h) {
+        assert!(
+            (etd.z[i] - reference.z[i]).abs() < 2e-3 * (1.0 + reference.z[i].abs()),
+            "z[{i}]: {} against {}",
+            etd.z[i],
+            reference.z[i]
+        );
+    }
+}
