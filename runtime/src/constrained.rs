@@ -363,7 +363,7 @@ pub struct State<const NY: usize, const NZ: usize> {
     pub z: [f64; NZ],
 }
 
-pub(crate) fn normalise_quaternion<const NY: usize>(at: Option<usize>, y: &mut [f64; NY]) {
+fn normalise_quaternion<const NY: usize>(at: Option<usize>, y: &mut [f64; NY]) {
     if let Some(a) = at {
         let n = y[a..a + 4].iter().map(|e| e * e).sum::<f64>().sqrt();
         y[a..a + 4].iter_mut().for_each(|e| *e /= n);

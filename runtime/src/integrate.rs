@@ -1,7 +1,10 @@
 //! Forward integration of the equations of motion `M(y) zdot = q(y, z)`,
 //! `ydot = f(y, z)` with classical fixed-step RK4, the mass matrix solved by
 //! the blocked square-root-free L D L^T of [`crate::mass_solve`] and the
-//! quaternion renormalised after each step.
+//! quaternion renormalised after each step; and the same step with chosen
+//! velocities (the wheel spins, damped by their slip forces faster than RK4
+//! can follow at the race's step) integrated by ETDRK4 instead
+//! ([`etd_rk4_step_gravity`]).
 
 use generated::racebike::{self, Model, N_Y, N_Z};
 
@@ -172,7 +175,8 @@ pub fn rk4_step_gravity(
 pub struct Stiff {
     /// Entry of z.
     pub index: usize,
-    /// Decay rate, 1/s (>= 0).
+    /// Decay rate, 1/s (negative where the velocity runs away, as a spin
+    /// beyond its tyre's force peak; the exponential grows then, exactly).
     pub rate: f64,
 }
 

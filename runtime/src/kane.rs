@@ -26,8 +26,9 @@ pub struct KaneState<const NY: usize, const NU: usize> {
 }
 
 /// Holonomic residual above which a step's positions are corrected, m
-/// (RK4's drift at the Whipple benchmark's steps of 1 ms is ~1e-13 m per
-/// step; see `runtime/tests/it/kane.rs`).
+/// (on the Whipple weave at 1 ms steps RK4's drift keeps the residuals
+/// below 2.7e-14 m over 3 s, so the correction never runs there;
+/// `runtime/tests/it/kane.rs`).
 pub const POSITION_TOLERANCE: f64 = 1e-10;
 
 /// A constrained model whose generated code has Kane's elimination:

@@ -22,10 +22,14 @@
 //! construction; only the holonomic residuals `phi(y)` drift with the
 //! integration error, for the runtime to correct.
 //!
-//! The dependent speeds are chosen by complete pivoting on `B` at the spec's
-//! static pose (or, where `B` is rank deficient there, at a generic pose):
-//! the best conditioned choice at the pose a model is written about. The
-//! choice is listed in the generated docs and in `KANE_INDEPENDENT`.
+//! The independent speeds are those the spec names (`[model]
+//! independent_speeds`), else chosen by complete pivoting on `B` at the
+//! spec's static pose (or, where `B` is rank deficient there, at a generic
+//! pose): the best conditioned choice at the pose a model is written
+//! about. The choice is listed in the generated docs and in
+//! `KANE_INDEPENDENT`. A fixed choice is singular where det B_d passes
+//! zero; `kane_dynamics` returns the pivots' product for the runtime to
+//! watch.
 
 use rustc_hash::FxHashMap;
 

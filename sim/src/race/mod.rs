@@ -1,6 +1,6 @@
 //! The race: the racing rider rides the full model round a circuit for a
-//! number of laps with RK4 at a fixed step (split into substeps where the
-//! wheel spins ask), and the loop watches for what ends a race early
+//! number of laps with RK4 at a fixed step (the wheel spins by ETDRK4
+//! where their slip mode is too fast for it), and the loop watches for what ends a race early
 //! (capsize, wheelie or stoppie beyond a limit, leaving the
 //! track, a non-finite state), reporting time, track position and cause.
 //!
@@ -9,7 +9,9 @@
 //! caller, who writes telemetry and truth from it; nothing is kept in memory
 //! per sample. The work of all non-gravitational forces is integrated with
 //! the same RK4 stages as the state, so `T + V - W` is a first integral of
-//! the augmented system and its drift measures the integration error.
+//! the augmented system and its drift measures the integration error (in
+//! the exponential steps, also the gap between the power's RK4 quadrature
+//! and the spins' exponential update, [`Settings`]).
 
 pub mod output;
 pub mod rider;
