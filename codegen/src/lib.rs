@@ -232,6 +232,29 @@ pub fn generate(spec: &Spec, source: &str) -> Generated {
     }
 }
 
+/// The spec's static pose per entry of y (each joint at its `static` value,
+/// a floating root at the origin with the identity attitude) and the index
+/// of the root's quaternion, if it floats.
+pub(crate) fn static_pose(spec: &Spec) -> (Vec<Value>, Option<usize>) {
+    let mut quaternion_at = None;
+    let mut pose = Vec::new();
+    for j in &spec.joints {
+        match j.kind {
+            model_spec::JointKind::Floating { .. } => {
+                quaternion_at = Some(pose.len() + 3);
+                let identity = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+                pose.extend(identity.map(Value::Const));
+            }
+            model_spec::JointKind::Fixed => {}
+            _ => pose.push(match j.static_value {
+                model_spec::Scalar::Zero => Value::Const(0.0),
+                model_spec::Scalar::Param(i) => Value::Param(spec.params[i].name.clone()),
+            }),
+        }
+    }
+    (pose, quaternion_at)
+}
+
 /// The structural tables of `spec`, M's blocks read off the lowered
 /// `mass_matrix` (structural zeros are the graph's zero node).
 fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
@@ -239,19 +262,7 @@ fn tables(spec: &Spec, graph: &Graph, programs: &[Program]) -> Tables {
         model_spec::Scalar::Zero => Value::Const(0.0),
         model_spec::Scalar::Param(i) => Value::Param(spec.params[i].name.clone()),
     };
-    let mut quaternion_at = None;
-    let mut static_pose = Vec::new();
-    for j in &spec.joints {
-        match j.kind {
-            model_spec::JointKind::Floating { .. } => {
-                quaternion_at = Some(static_pose.len() + 3);
-                let identity = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
-                static_pose.extend(identity.map(Value::Const));
-            }
-            model_spec::JointKind::Fixed => {}
-            _ => static_pose.push(scalar(j.static_value)),
-        }
-    }
+    let (static_pose, quaternion_at) = static_pose(spec);
     let nz = spec.rate_names().len();
     let m = &programs
         .iter()

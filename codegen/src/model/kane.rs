@@ -33,8 +33,6 @@
 
 use rustc_hash::FxHashMap;
 
-use model_spec::JointKind;
-
 use super::{ModelBuilder, vector};
 use crate::expr::{Graph, Id};
 use crate::program::{FnDef, Input};
@@ -261,21 +259,16 @@ impl ModelBuilder<'_> {
         let spec = self.spec;
         let flat: Vec<Id> = jac.concat();
         let params = |k: u32| spec.params[k as usize].value;
-        let mut pose = Vec::new();
-        let mut quaternion_at = None;
-        for j in &spec.joints {
-            match j.kind {
-                JointKind::Floating { .. } => {
-                    quaternion_at = Some(pose.len() + 3);
-                    pose.extend([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+        let (pose, quaternion_at) = crate::static_pose(spec);
+        let pose: Vec<f64> = pose
+            .iter()
+            .map(|v| match v {
+                crate::Value::Const(c) => *c,
+                crate::Value::Param(n) => {
+                    spec.params[spec.param_index(n).expect("a spec parameter")].value
                 }
-                JointKind::Fixed => {}
-                _ => pose.push(match j.static_value {
-                    model_spec::Scalar::Zero => 0.0,
-                    model_spec::Scalar::Param(i) => spec.params[i].value,
-                }),
-            }
-        }
+            })
+            .collect();
         // A generic pose: every coordinate moved by a different small
         // amount (the quaternion kept unit).
         let mut generic = pose.clone();

@@ -237,22 +237,27 @@ fn spin_plan(bike: &Bike, l: &Loads, h: f64, settings: &Settings) -> (usize, Opt
         _ if lambda_h <= settings.spin_limit => (1, None),
         None => (split(settings.spin_limit), None),
         Some(limit) => {
-            // The exponential takes the spins' local decay rates (at the
-            // slips they run at), so that its linear part is the mode's.
-            let p = bike.model.params();
-            let stiff = [
-                Stiff {
-                    index: OMEGA_V,
-                    rate: tyre::spin_rate_local(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
-                },
-                Stiff {
-                    index: OMEGA_H,
-                    rate: tyre::spin_rate_local(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
-                },
-            ];
+            let stiff = spin_stiff(bike, l);
             (split(limit), Some(stiff))
         }
     }
+}
+
+/// The two wheel spins as the exponential step takes them: their local
+/// decay rates ([`tyre::spin_rate_local`], at the slips they run at), so
+/// that its linear part is the mode's.
+pub fn spin_stiff(bike: &Bike, l: &Loads) -> [Stiff; 2] {
+    let p = bike.model.params();
+    [
+        Stiff {
+            index: OMEGA_V,
+            rate: tyre::spin_rate_local(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
+        },
+        Stiff {
+            index: OMEGA_H,
+            rate: tyre::spin_rate_local(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
+        },
+    ]
 }
 
 /// Entries of z of the front (V) and rear (H) wheel spins.

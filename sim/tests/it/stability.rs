@@ -83,13 +83,12 @@ fn the_spin_rate_estimate_follows_the_wheel_spin_eigenvalues() {
 /// One 10 ms step of a spin transient at 10 m/s, where the rear spin's
 /// slip-damped rate is ~400 1/s (|lambda h| ~ 4, beyond RK4's 2.78):
 /// classical RK4 amplifies a 0.5 rad/s spin disturbance, the exponential
-/// step (`integrate::etd_rk4_step_gravity` with the spins' local rates, as
-/// the race takes it) lets it decay as the 100 steps of 0.1 ms of the
+/// step (`integrate::etd_rk4_step_gravity` with `race::spin_stiff`, the
+/// spins' local rates, as the race takes them) lets it decay as the 100 steps of 0.1 ms of the
 /// reference do, and keeps every other velocity with them.
 #[test]
 fn the_exponential_step_follows_a_spin_transient_that_rk4_amplifies() {
-    use runtime::forces::tyre;
-    use runtime::integrate::{Gravity, Stiff, etd_rk4_step_gravity, rk4_step_gravity};
+    use runtime::integrate::{Gravity, etd_rk4_step_gravity, rk4_step_gravity};
     let bike = Bike::default_racebike();
     let mut s = straight_running(&bike, &FlatRoad, 10.0).expect("the bike settles");
     let (omega_v, omega_h) = (9, 10);
@@ -100,17 +99,7 @@ fn the_exponential_step_follows_a_spin_transient_that_rk4_amplifies() {
     let mut force =
         |_: f64, st: &runtime::integrate::State| bike.applied_loads(st, &u, &FlatRoad).q;
     let l = bike.applied_loads(&s, &u, &FlatRoad);
-    let p = m.params();
-    let stiff = [
-        Stiff {
-            index: omega_v,
-            rate: tyre::spin_rate_local(&bike.tyre_v, &l.contact_v, &l.tyre_v, p.Theta_Vyy),
-        },
-        Stiff {
-            index: omega_h,
-            rate: tyre::spin_rate_local(&bike.tyre_h, &l.contact_h, &l.tyre_h, p.Theta_Hyy),
-        },
-    ];
+    let stiff = sim::race::spin_stiff(&bike, &l);
     let h = 10e-3;
     assert!(stiff[1].rate * h > 3.0, "stiff: {}", stiff[1].rate * h);
     let mut reference = s;
