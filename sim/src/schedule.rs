@@ -309,6 +309,50 @@ pub enum ScheduleError {
     },
 }
 
+/// The schedule's points at the C1 path curvatures `ks` (outwards on the
+/// probes' side; the first `n_steady` steady turns, the rest coasting
+/// ones), each continued from the last trim of the limit probe inside it
+/// (`steady_probe` and `coasting`, at the curvatures `probe` and, for the
+/// coasting list, straight coasting first), or from straight running
+/// where the probe has none inside it. Ends at the first point without a
+/// trim.
+fn from_probes(
+    bike: &Bike,
+    straight: &Trim,
+    probe: &[f64],
+    steady_probe: &[Trim],
+    coasting: &[Trim],
+    ks: &[f64],
+    n_steady: usize,
+) -> Vec<Trim> {
+    let mut out = Vec::new();
+    for (i, &k) in ks.iter().enumerate() {
+        let is_steady = i < n_steady;
+        // Probe points at or inside k, and the trims found at them.
+        let inside = probe.iter().take_while(|&&p| p <= k).count();
+        let found = if is_steady {
+            steady_probe.len()
+        } else {
+            coasting.len().saturating_sub(1)
+        };
+        let j = inside.min(found);
+        let (from, k0) = match (j, is_steady) {
+            (0, true) => (straight, 0.0),
+            (0, false) => match coasting.first() {
+                Some(c) => (c, 0.0),
+                None => return out,
+            },
+            (j, true) => (&steady_probe[j - 1], probe[j - 1]),
+            (j, false) => (&coasting[j], probe[j - 1]),
+        };
+        match trim::turns_near(bike, from, k0, &[k], !is_steady).pop() {
+            Some(t) => out.push(t),
+            None => return out,
+        }
+    }
+    out
+}
+
 impl Schedule {
     /// Trims the bike at every grid speed and designs the regulators for
     /// control period `period`. Each speed's limits are found by
@@ -336,7 +380,8 @@ impl Schedule {
             straight = trim::straight_from(bike, &straight, v)
                 .ok_or(ScheduleError::NoStraight { speed: v })?;
             let probe: Vec<f64> = (1..=80).map(|j| j as f64 * 0.25 / (v * v)).collect();
-            let a_st = trim::turns_from(bike, &straight, &probe).len() as f64 * 0.25;
+            let steady_probe = trim::turns_from(bike, &straight, &probe);
+            let a_st = steady_probe.len() as f64 * 0.25;
             if a_st == 0.0 {
                 return Err(ScheduleError::NoTurn { speed: v });
             }
@@ -358,8 +403,23 @@ impl Schedule {
             let n_steady = side_a.iter().filter(|&&a| a <= reach * a_st).count();
             let side = |sign: f64| -> Result<Vec<Trim>, ScheduleError> {
                 let ks: Vec<f64> = side_a.iter().map(|a| sign * a / (v * v)).collect();
-                let mut t = trim::turns_from(bike, &straight, &ks[..n_steady]);
-                if t.len() == n_steady {
+                let mut t = if sign > 0.0 {
+                    // The probes ran this way: each point from the probe's
+                    // last trim inside it (the bike is not symmetric, so the
+                    // other side is continued afresh).
+                    from_probes(
+                        bike,
+                        &straight,
+                        &probe,
+                        &steady_probe,
+                        &coasting,
+                        &ks,
+                        n_steady,
+                    )
+                } else {
+                    trim::turns_from(bike, &straight, &ks[..n_steady])
+                };
+                if sign < 0.0 && t.len() == n_steady {
                     t.extend(trim::coasting_turns_from(bike, &straight, &ks[n_steady..]));
                 }
                 if t.len() < n_side {

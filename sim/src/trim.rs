@@ -130,16 +130,42 @@ fn solve(bike: &Bike, u: Vec<f64>, v: f64, curvature: f64, mode: Mode) -> Option
     newton(bike, u, v, curvature, mode, &mut None, false)
 }
 
-/// The factorised Jacobian of the residual, kept between the solves of a
-/// continuation.
-type Factored = nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
+/// The Jacobian of the residual kept between the solves of a
+/// continuation, with its factorisation.
+struct Factored {
+    jacobian: DMatrix<f64>,
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl Factored {
+    fn new(jacobian: DMatrix<f64>) -> Factored {
+        let lu = jacobian.clone().lu();
+        Factored { jacobian, lu }
+    }
+
+    /// Broyden's (1965) rank-one update after the step `s` changed the
+    /// residual by `y`: the secant condition `J s = y` then holds, so the
+    /// kept Jacobian follows the continuation instead of going stale.
+    fn update(&mut self, s: &DVector<f64>, y: &DVector<f64>) {
+        let ss = s.dot(s);
+        if ss > 0.0 {
+            let err = y - &self.jacobian * s;
+            self.jacobian += err * (s.transpose() / ss);
+            self.lu = self.jacobian.clone().lu();
+        }
+    }
+}
 
 /// [`solve`] that starts from the factorised Jacobian `jac` when it holds
-/// one (a neighbouring trim's) and leaves the last one it used there. A
-/// kept Jacobian is replaced by a fresh one as soon as a step with it fails
-/// or contracts the residual by less than half; where the solve still does
-/// not converge the continuation falls back to [`solve`]. A continuation
-/// costs a few residuals per point instead of 23 per Newton iteration.
+/// one (a neighbouring trim's), updates it by Broyden's rule after every
+/// step and leaves it there. The kept route is cheap and gives up early:
+/// its fresh Jacobians are forward differences (the residual at the
+/// iterate is known already), a kept one is replaced as soon as a step
+/// with it needs damping or leaves more than half the residual,
+/// and after 15 iterations, or a fresh Jacobian that makes no progress,
+/// the continuation falls back to [`solve`] (Newton afresh with central
+/// differences, which alone decides where the trims end). A continuation
+/// step costs about ten residuals instead of 23 per Newton iteration.
 fn solve_reusing(
     bike: &Bike,
     u: Vec<f64>,
@@ -151,9 +177,9 @@ fn solve_reusing(
     newton(bike, u, v, curvature, mode, jac, true)
 }
 
-/// Damped Newton from `u`; with `keep`, the Jacobian in `jac` is used
-/// until it stops contracting the residual by half (see
-/// [`solve_reusing`]), without, a fresh one is made at every step.
+/// Damped Newton from `u`; with `keep`, the kept route of
+/// [`solve_reusing`], without, a fresh central-difference Jacobian at
+/// every step.
 fn newton(
     bike: &Bike,
     mut u: Vec<f64>,
@@ -164,7 +190,8 @@ fn newton(
     keep: bool,
 ) -> Option<(Vec<f64>, f64)> {
     let mut r = residual(bike, &u, v, curvature, mode)?;
-    for _ in 0..40 {
+    let iterations = if keep { 15 } else { 40 };
+    for _ in 0..iterations {
         if r.amax() < 1e-9 {
             break;
         }
@@ -174,9 +201,14 @@ fn newton(
         // Whether the Jacobian in `jac` was made at this iterate.
         let fresh = jac.is_none();
         if fresh {
-            *jac = Some(jacobian(bike, &u, v, curvature, mode)?.lu());
+            let j = if keep {
+                forward_jacobian(bike, &u, &r, v, curvature, mode)?
+            } else {
+                jacobian(bike, &u, v, curvature, mode)?
+            };
+            *jac = Some(Factored::new(j));
         }
-        let Some(step) = jac.as_ref().and_then(|lu| lu.solve(&(-&r))) else {
+        let Some(step) = jac.as_ref().and_then(|f| f.lu.solve(&(-&r))) else {
             if fresh {
                 return None;
             }
@@ -189,23 +221,28 @@ fn newton(
             if let Some(rt) =
                 residual(bike, &trial, v, curvature, mode).filter(|rt| rt.norm() < r.norm())
             {
-                if !fresh && rt.norm() > 0.5 * r.norm() {
-                    // A kept Jacobian that barely helps: a fresh one next.
-                    *jac = None;
+                if keep {
+                    if !fresh && (t < 1.0 || rt.norm() > 0.5 * r.norm()) {
+                        // A kept Jacobian gone stale: a fresh one next.
+                        *jac = None;
+                    } else if let Some(f) = jac.as_mut() {
+                        f.update(&(t * &step), &(&rt - &r));
+                    }
                 }
                 u = trial;
                 r = rt;
                 break;
             }
             t *= 0.5;
-            if t < 1e-6 {
-                if !fresh {
-                    // The kept Jacobian is too far off here: start again
-                    // from this iterate with a fresh one.
-                    *jac = None;
-                    break;
-                }
-                // No further progress: converged to the differencing noise, or stuck.
+            if keep && !fresh && t < 0.25 {
+                // The kept Jacobian is too far off here: start again from
+                // this iterate with a fresh one.
+                *jac = None;
+                break;
+            }
+            if t < 1e-6 || (keep && t < 1e-2) {
+                // No further progress: converged to the differencing noise,
+                // or stuck (the kept route leaves that to Newton afresh).
                 return (r.amax() < 1e-7).then(|| (u.clone(), r.amax()));
             }
         }
@@ -213,21 +250,46 @@ fn newton(
     Some((u, r.amax()))
 }
 
+/// The residual's Jacobian in the unknowns by forward differences from
+/// the residual `r` at `u` (the kept route's: it steers the iteration,
+/// the converged trim is the residual's zero either way).
+fn forward_jacobian(
+    bike: &Bike,
+    u: &[f64],
+    r: &DVector<f64>,
+    v: f64,
+    curvature: f64,
+    mode: Mode,
+) -> Option<DMatrix<f64>> {
+    let mut j = DMatrix::zeros(N_Z, N_Z);
+    for k in 0..N_Z {
+        let mut up = u.to_vec();
+        up[k] += SCALE[k];
+        j.set_column(
+            k,
+            &((residual(bike, &up, v, curvature, mode)? - r) / SCALE[k]),
+        );
+    }
+    Some(j)
+}
+
+/// Difference steps of the unknowns.
+const SCALE: [f64; N_Z] = [
+    1e-4, 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-4, 1e-3, 1e-3, 1e-3, 1e-2,
+];
+
 /// The residual's Jacobian in the unknowns by central differences.
 fn jacobian(bike: &Bike, u: &[f64], v: f64, curvature: f64, mode: Mode) -> Option<DMatrix<f64>> {
-    let scale = [
-        1e-4, 1e-4, 1e-5, 1e-4, 1e-5, 1e-5, 1e-4, 1e-3, 1e-3, 1e-3, 1e-2,
-    ];
     let mut j = DMatrix::zeros(N_Z, N_Z);
     for k in 0..N_Z {
         let (mut up, mut um) = (u.to_vec(), u.to_vec());
-        up[k] += scale[k];
-        um[k] -= scale[k];
+        up[k] += SCALE[k];
+        um[k] -= SCALE[k];
         j.set_column(
             k,
             &((residual(bike, &up, v, curvature, mode)?
                 - residual(bike, &um, v, curvature, mode)?)
-                / (2.0 * scale[k])),
+                / (2.0 * SCALE[k])),
         );
     }
     Some(j)
@@ -321,7 +383,8 @@ pub fn straight_from(bike: &Bike, from: &Trim, v: f64) -> Option<Trim> {
 /// the C1 path curvatures `curvatures` (1/m, positive: left), which must
 /// run outwards from 0 in one direction. Each is continued from the
 /// previous one in steps of at most 0.25 m/s^2 of lateral acceleration,
-/// from a secant predictor with the last Jacobian kept (Newton afresh from
+/// from a secant predictor with the last Jacobian kept and updated by
+/// Broyden's rule ([`solve_reusing`]; Newton afresh from
 /// the previous trim where that fails); the list ends early at the first
 /// curvature without a trim: the fold of the steady turns, the grip limit.
 pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
@@ -330,9 +393,10 @@ pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim>
 
 /// [`turns_from`] with every step by Newton afresh from the previous trim,
 /// the route the trims were found by before the kept Jacobian (3x the
-/// time): the independent path the continuation is tested against. Both
-/// end at the same grid step at every speed of the gain schedule, on the
-/// shipped bike and four drawn ones (seeds 1, 3, 4, 5; seed 2's cannot be
+/// time then): the independent path the continuation is tested against.
+/// Both end at the same grid step at every speed of the gain schedule,
+/// both ways, on the shipped bike and five drawn ones (seeds 1, 3, 4, 5
+/// and 18, checked again with Broyden's updates; seed 2's cannot be
 /// scheduled either way).
 pub fn newton_turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
     steady_turns(bike, straight, curvatures, Solver::Afresh)
@@ -391,6 +455,32 @@ pub fn braking_from(bike: &Bike, t: &Trim, curvature: f64, brake_front: f64) -> 
     Some(trim_of(&u, v, curvature, res, Mode::Braking(brake_front)))
 }
 
+/// Turns continued from the turn `from` at C1 path curvature
+/// `from_curvature` (a coasting one if `coasting`, else steady) to the
+/// curvatures, which must run on outwards from it, as [`turns_from`] and
+/// [`coasting_turns_from`] continue from straight running. The schedule
+/// takes its points on the side its limit probes ran from the probes'
+/// trims this way, instead of continuing from straight running again.
+pub fn turns_near(
+    bike: &Bike,
+    from: &Trim,
+    from_curvature: f64,
+    curvatures: &[f64],
+    coasting: bool,
+) -> Vec<Trim> {
+    let mode = if coasting {
+        Mode::Coasting
+    } else {
+        Mode::Steady
+    };
+    let mut u = unknowns_of(from);
+    if coasting {
+        u[10] = from.a_x;
+    }
+    let v = from.state.z[0];
+    continued_from(bike, u, from_curvature, v, curvatures, mode, Solver::Kept)
+}
+
 /// How a continuation solves each step.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Solver {
@@ -405,18 +495,30 @@ enum Solver {
 /// fails.
 fn continued(
     bike: &Bike,
+    u: Vec<f64>,
+    v: f64,
+    curvatures: &[f64],
+    mode: Mode,
+    solver: Solver,
+) -> Vec<Trim> {
+    continued_from(bike, u, 0.0, v, curvatures, mode, solver)
+}
+
+/// [`continued`] from the trim `u` at curvature `kappa` instead of 0.
+fn continued_from(
+    bike: &Bike,
     mut u: Vec<f64>,
+    mut kappa: f64,
     v: f64,
     curvatures: &[f64],
     mode: Mode,
     solver: Solver,
 ) -> Vec<Trim> {
     let mut out = Vec::new();
-    let mut kappa = 0.0;
     let mut jac = None;
     // The previous solution and its curvature, for a secant predictor.
     let mut before: Option<(Vec<f64>, f64)> = None;
-    let mut at = 0.0;
+    let mut at = kappa;
     for &target in curvatures {
         let steps = ((target - kappa).abs() * v * v / 0.25).ceil().max(1.0) as usize;
         let mut res = 0.0;

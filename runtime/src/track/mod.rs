@@ -266,8 +266,8 @@ impl Track {
                 .unwrap_or(&knots[0]),
         };
         // Newton on g(s) = (r(s) - p) . r'(s) = 0. The offset comes from the
-        // last evaluation: a converged step moves s by < 1e-10 m along the
-        // tangent, which changes n only at second order (~1e-20 m), so the
+        // last evaluation: a converged step moves s by < 1e-7 m along the
+        // tangent, which changes n only at second order (~1e-14 m), so the
         // spine need not be evaluated again at the final s.
         let (mut px, mut dx, mut py, mut dy) = (0.0, 1.0, 0.0, 0.0);
         let mut converged = false;
@@ -281,7 +281,10 @@ impl Track {
             let step = if dg > 1e-9 { g / dg } else { g };
             let step = step.clamp(-5.0, 5.0);
             s -= step;
-            if step.abs() < 1e-10 {
+            // Newton converges quadratically here: after a step below 1e-7
+            // m the station is off by ~1e-14 m (the curvature times the
+            // step's square), so no confirming step is taken.
+            if step.abs() < 1e-7 {
                 converged = true;
                 break;
             }

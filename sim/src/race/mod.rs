@@ -338,7 +338,9 @@ pub fn run(
         // Track position for the off-track check and the log, at the log rate.
         if log {
             (ts, tn) = track.project(s.y[0], s.y[1], track_hint);
-            track_hint = Some(ts);
+            // The next projection's start: this station moved on by the
+            // distance to be ridden until it (see `Rider::command`).
+            track_hint = Some(ts + s.z[0].hypot(s.z[1]) * h * log_every as f64);
             (w_right, w_left) = track.half_widths(ts);
         }
         let stop = |cause| Stop {

@@ -421,7 +421,12 @@ impl Rider {
         // the raw load the guard chattered with the hop under hard braking,
         // 3-10 bar from one sample to the next, and the bike arrived fast).
         self.rear_feel = felt(self.rear_feel, last.tyre_h.fz, dt, self.style.rear_feel);
-        let (s_line, n) = self.line.project(s.y[0], s.y[1], self.hint);
+        // From the last station moved on by the distance ridden since
+        // (within millimetres of the new one: two Newton steps, not three).
+        let ridden = s.z[0].hypot(s.z[1]) * dt;
+        let (s_line, n) = self
+            .line
+            .project(s.y[0], s.y[1], self.hint.map(|h| h + ridden));
         self.hint = Some(s_line);
         let (position, heading, normal) = self.line.pose(s_line);
         let origin = position + normal * self.offset;

@@ -99,3 +99,38 @@ fn the_schedule_interpolates_along_and_between_its_rows() {
     let edge = s.at(v, 1e3);
     assert_eq!(edge.x0, s.points[r * nf + nf - 1].x0);
 }
+
+/// The points on the side the limit probes ran (left) are continued from
+/// the probes' trims (`trim::turns_near`); they are the same trims as
+/// continuation from straight running all the way out (`trim::turns_from`,
+/// `trim::coasting_turns_from`, the route the other side still takes and
+/// every point took before): steering and drive torques to 1e-7 N m at
+/// every speed of the grid on the shipped bike.
+#[test]
+fn the_points_continued_from_the_probes_are_the_trims_from_straight_running() {
+    use sim::trim;
+    let bike = Bike::default_racebike();
+    let s = shipped_schedule();
+    let nf = s.lateral.len() / s.speeds.len();
+    let mut straight = trim::straight(&bike, s.speeds[0]).expect("straight running");
+    for (r, &v) in s.speeds.iter().enumerate() {
+        straight = trim::straight_from(&bike, &straight, v).expect("straight running");
+        let row = &s.lateral[r * nf..(r + 1) * nf];
+        let left: Vec<f64> = row.iter().copied().filter(|&a| a > 0.0).collect();
+        let n_steady = left
+            .iter()
+            .filter(|&&a| a <= s.reach * s.steady_limit[r])
+            .count();
+        let ks: Vec<f64> = left.iter().map(|a| a / (v * v)).collect();
+        let mut from_straight = trim::turns_from(&bike, &straight, &ks[..n_steady]);
+        from_straight.extend(trim::coasting_turns_from(&bike, &straight, &ks[n_steady..]));
+        assert_eq!(from_straight.len(), left.len(), "{v} m/s");
+        let points = &s.points[r * nf + nf / 2 + 1..(r + 1) * nf];
+        for ((p, t), a) in points.iter().zip(&from_straight).zip(&left) {
+            let d = (p.steer - t.inputs.steer_torque)
+                .abs()
+                .max((p.drive - t.inputs.drive_torque).abs());
+            assert!(d < 1e-7, "{v} m/s, {a} m/s^2: {d:e} N m");
+        }
+    }
+}
