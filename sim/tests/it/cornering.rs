@@ -229,7 +229,8 @@ fn the_kept_jacobian_continuation_finds_newtons_trims() {
 /// 6 m/s^2 with 400 N m on the front brake is an equilibrium of the
 /// equations (residual below 1e-8) that slows by the brake's force on the
 /// effective mass more than the coasting turn (Newton: the brake torque
-/// over the front radius on the mass with the wheels' inertia, -5..+15 %);
+/// over its lever from the front axle to the contact point on the leaned
+/// toroidal tyre, on the mass with the wheels' inertia, within 2 %);
 /// ridden
 /// open loop from it for 0.2 s at 1 ms steps with its own steering torque
 /// the lean holds (within 0.5 deg), and with the coasting turn's torque
@@ -255,12 +256,22 @@ fn a_braking_turn_needs_its_own_steering_torque() {
     let (rh, rv) = (p.r_H(), p.r_V());
     let mass_eff = mass + p.Theta_Hyy / (rh * rh) + p.Theta_Vyy / (rv * rv);
     let extra = coasting.a_x - braking.a_x;
-    let newton = brake / (rv * mass_eff);
-    // (9 % more on the shipped bike: the braking trim's front force is
-    // 1,453 N against the torque's 1,362 N at its rolling radius; not
-    // traced further.)
+    // The brake torque acts on the road through the lever from the front
+    // axle to the contact point: on the toroidal tyre at 36 deg of lean
+    // the contact lies inboard on the crown, 0.273 m from the axle against
+    // the 0.294 m rolling radius (so the front force, 1,453 N, is 7 % more
+    // than the torque over the rolling radius).
+    let l = bike.loads(&braking.state, &braking.inputs, &FlatRoad);
+    let c = &l.contact_v;
+    let mut centre = [0.0; 3];
+    generated::racebike::f_rV1I(&bike.model, &braking.state.y, &mut centre);
+    let axle = c.axes[1] * c.lean.cos() + c.axes[2] * c.lean.sin();
+    let d = c.point - nalgebra::Vector3::from(centre);
+    let lever = (d - axle * d.dot(&axle)).norm();
+    assert!(lever < 0.95 * rv, "lever {lever} m, rolling radius {rv} m");
+    let newton = brake / (lever * mass_eff);
     assert!(
-        extra > 0.95 * newton && extra < 1.15 * newton,
+        (extra / newton - 1.0).abs() < 0.02,
         "the brake slows the turn by {extra} m/s^2, Newton says {newton}"
     );
     let lean_after = |steer: f64| {
