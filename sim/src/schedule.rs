@@ -359,7 +359,9 @@ impl Schedule {
     /// continuation in steps of 0.25 m/s^2: the steady turns' and the
     /// coasting turns'. The row has `n_side` points each way, evenly out to
     /// `reach` of the coasting limit: a steady turn where one exists within
-    /// `reach` of the steady limit, a coasting turn beyond. (A grid denser
+    /// `reach` of the steady limit, a coasting turn beyond; on the side the
+    /// probes ran (left), each continued one step from the probe's trim
+    /// inside it, on the other from straight running. (A grid denser
     /// in the steady branch, with coasting points added beyond it, rode
     /// worse: 21 of 28 three-lap races against 28; interpolating between
     /// a trim near the steady fold, whose rear spends its grip on the
