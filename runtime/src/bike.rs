@@ -202,6 +202,26 @@ impl Bike {
         l.q = q;
         l
     }
+
+    /// The moment of the front tyre's longitudinal force about the steering
+    /// axis (positive about the axis as the steering torque is, N m), at the
+    /// state `s` the loads `l` were made at: the pull a rider feels at the
+    /// bars on the brakes in a corner. Upright the contact lies on the
+    /// axis's plane and the moment vanishes; leaned, the toroidal crown
+    /// puts the contact beside the axis (42 mm at 36 deg), and 1,453 N of
+    /// braking turns the steering by 60 N m.
+    pub fn front_fx_steer_moment(&self, s: &State, l: &Loads) -> f64 {
+        let m = &self.model;
+        let mut head = [0.0; 3];
+        racebike::f_rC2I(m, &s.y, &mut head);
+        let mut a = [[0.0; 3]; 3];
+        racebike::f_AIG(m, &s.y, &mut a);
+        // The steering axis is G's z axis through the steering head C2.
+        let axis = Vector3::new(a[0][2], a[1][2], a[2][2]);
+        let c = &l.contact_v;
+        let arm = c.point - Vector3::from(head);
+        l.tyre_v.fx * arm.cross(&c.axes[0]).dot(&axis)
+    }
 }
 
 /// Lean angle of the chassis relative to a road normal: the rotation about

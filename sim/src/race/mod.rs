@@ -304,7 +304,10 @@ pub fn run(
     // The loads the rider feels: those of the last step's first stage (one
     // step of latency, no extra evaluation).
     let mut felt = bike.loads(&s, &Default::default(), road);
-    let mut cmd = rider.command(0.0, &s, &felt);
+    // The front brake's pull at the bars in the loads felt (at the state
+    // they were made at).
+    let mut bar_pull = bike.front_fx_steer_moment(&s, &felt);
+    let mut cmd = rider.command(0.0, &s, &felt, bar_pull);
     let log_every = (1.0 / (settings.log_rate * h)).round().max(1.0) as usize;
     let (mut t, mut lap, mut lap_start) = (0.0, 1u32, 0.0);
     let mut lap_times = Vec::new();
@@ -319,7 +322,7 @@ pub fn run(
         let control = step % settings.control_every == 0;
         let log = step % log_every == 0;
         if control {
-            cmd = rider.command(t, &s, &felt);
+            cmd = rider.command(t, &s, &felt, bar_pull);
             // A new lap when the line station wraps round.
             if cmd.s_line < prev_s_line - 0.5 * line_length {
                 // To the microsecond: the difference of two step-count times
@@ -413,6 +416,7 @@ pub fn run(
             next = after;
         }
         felt = first.expect("RK4 evaluates its first stage");
+        bar_pull = bike.front_fx_steer_moment(&s, &felt);
         if log {
             // On the logger's clock ticks (k / log_rate, as a logger's file
             // and a `.ld`'s implicit time base have them); the lap timer

@@ -89,6 +89,8 @@ pub struct RiderStyle {
     pub lean_guard: f64,
     /// Steering torque per radian of roll beyond the guard, N m/rad.
     pub lean_guard_gain: f64,
+    /// Share of the front brake's pull at the bars the rider holds against.
+    pub bar_hold: f64,
     /// Distance outside the line, in a corner, beyond which the rider rolls
     /// off the throttle, m.
     pub wide_roll_off: f64,
@@ -167,6 +169,7 @@ impl RiderStyle {
             preview_spread: one("rider_preview_spread")?,
             lean_guard: f.get("rider_lean_guard", "rad")?,
             lean_guard_gain: f.get("rider_lean_guard_gain", "N m/rad")?,
+            bar_hold: one("rider_bar_hold")?,
             wide_roll_off: f.get("rider_wide_roll_off", "m")?,
             wide_band: f.get("rider_wide_band", "m")?,
             line_integral_time: f.get("rider_line_integral_time", "s")?,
@@ -408,8 +411,10 @@ impl Rider {
     }
 
     /// The rider's command at time `t` for state `s`; `last` are the loads
-    /// of the previous instant (slip and wheel loads the rider feels).
-    pub fn command(&mut self, t: f64, s: &State, last: &Loads) -> Command {
+    /// of the previous instant (slip and wheel loads the rider feels) and
+    /// `bar_pull` the moment of their front longitudinal force about the
+    /// steering axis (`Bike::front_fx_steer_moment`, N m).
+    pub fn command(&mut self, t: f64, s: &State, last: &Loads, bar_pull: f64) -> Command {
         let dt = (t - self.last_t).clamp(0.0, 1.0);
         self.last_t = t;
         // The front load as the rider feels it, through the bars and the
@@ -450,7 +455,13 @@ impl Rider {
         // positive steering torque leans the bike right (countersteering).
         let guard = self.style.lean_guard;
         let beyond = (x[2] - guard).max(0.0) - (-x[2] - guard).max(0.0);
+        // On the brakes in a corner the front's braking force, at a contact
+        // beside the steering axis, pulls at the bars (60 N m at 36 deg with
+        // 1,453 N); the schedule's trims coast, so the rider holds against
+        // the pull on top of them, as the braking turn's torque does
+        // (`sim::trim::braking_from`).
         let steer = (point.steer_torque(&x)
+            - self.style.bar_hold * bar_pull
             - self.style.lean_guard_gain * beyond
             - point.gain[0] * self.n_integral / self.style.line_integral_time)
             .clamp(-self.style.steer_limit, self.style.steer_limit);

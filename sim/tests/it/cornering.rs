@@ -231,11 +231,15 @@ fn the_kept_jacobian_continuation_finds_newtons_trims() {
 /// effective mass more than the coasting turn (Newton: the brake torque
 /// over its lever from the front axle to the contact point on the leaned
 /// toroidal tyre, on the mass with the wheels' inertia, within 2 %);
-/// ridden
-/// open loop from it for 0.2 s at 1 ms steps with its own steering torque
-/// the lean holds (within 0.5 deg), and with the coasting turn's torque
-/// instead (what the rider's schedule holds under braking) the bike
-/// stands up by several times that.
+/// ridden open loop from it for 0.2 s at 1 ms steps with its own steering
+/// torque the lean holds (within 0.5 deg), and with the coasting turn's
+/// torque instead (what the rider's schedule holds under braking) the
+/// bike stands up by several times that. The difference is the front
+/// brake's pull at the bars (`Bike::front_fx_steer_moment`, within 12 %,
+/// an independent path: the moment of one force about the steering axis
+/// against the equilibrium of the whole model), and the coasting torque
+/// held against that pull, as the rider does, keeps the lean within a
+/// tenth of the drift without.
 #[test]
 fn a_braking_turn_needs_its_own_steering_torque() {
     use runtime::bike::{FlatRoad, chassis_lean};
@@ -305,5 +309,34 @@ fn a_braking_turn_needs_its_own_steering_torque() {
         "{} against {}",
         coasting_torque.to_degrees(),
         own.to_degrees()
+    );
+    // What the braking turn asks beyond the coasting one is the front
+    // brake's pull at the bars: the moment of the front longitudinal force
+    // about the steering axis (+60.5 N m against the -56.0 N m the torque
+    // changes by; nothing at the coasting turn, whose front rolls free).
+    let pull = bike.front_fx_steer_moment(&braking.state, &l);
+    let coasting_loads = bike.loads(&coasting.state, &coasting.inputs, &FlatRoad);
+    let coasting_pull = bike.front_fx_steer_moment(&coasting.state, &coasting_loads);
+    let asked = braking.inputs.steer_torque - coasting.inputs.steer_torque;
+    println!(
+        "bar pull {pull:.1} N m braking, {coasting_pull:.2} coasting; the torque asked {asked:.1}"
+    );
+    assert!(coasting_pull.abs() < 1.0, "{coasting_pull}");
+    assert!(
+        (pull / -asked - 1.0).abs() < 0.12,
+        "pull {pull} N m against {asked}"
+    );
+    // Held against (the rider's `rider_bar_hold`), the coasting torque
+    // keeps the braking turn's lean within a tenth of the drift without.
+    let held = lean_after(coasting.inputs.steer_torque - pull) - lean0;
+    println!(
+        "held against the pull, the lean moved {:.3} deg",
+        held.to_degrees()
+    );
+    assert!(
+        held.abs() < 0.1 * coasting_torque.abs(),
+        "{} against {}",
+        held.to_degrees(),
+        coasting_torque.to_degrees()
     );
 }

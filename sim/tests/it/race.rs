@@ -258,7 +258,8 @@ fn running_wide_in_a_corner_rolls_off_the_throttle() {
         let s = on_line(&race, s0, v, v * v * kappa, offset);
         let loads = race.bike.loads(&s, &Default::default(), &FlatRoad);
         let mut r = rider.clone();
-        r.command(1.0, &s, &loads).throttle
+        let pull = race.bike.front_fx_steer_moment(&s, &loads);
+        r.command(1.0, &s, &loads, pull).throttle
     };
     let (outside, inside) = (throttle(&race.rider, -1.8), throttle(&race.rider, 1.8));
     println!("throttle outside {outside:.3}, inside {inside:.3}");
@@ -312,7 +313,8 @@ fn the_front_brake_comes_back_gradually_after_the_rear_lifts() {
         let mut t = 0.0;
         let mut command = |r: &mut sim::race::Rider, l: &runtime::bike::Loads| {
             t += 0.01;
-            r.command(t, &s, l).inputs.brake_front
+            let pull = race.bike.front_fx_steer_moment(&s, l);
+            r.command(t, &s, l, pull).inputs.brake_front
         };
         let mut before = 0.0;
         for _ in 0..100 {
