@@ -384,7 +384,7 @@ pub fn straight_from(bike: &Bike, from: &Trim, v: f64) -> Option<Trim> {
 /// run outwards from 0 in one direction. Each is continued from the
 /// previous one in steps of at most 0.25 m/s^2 of lateral acceleration,
 /// from a secant predictor with the last Jacobian kept and updated by
-/// Broyden's rule ([`solve_reusing`]; Newton afresh from
+/// Broyden's rule (`solve_reusing`; Newton afresh from
 /// the previous trim where that fails); the list ends early at the first
 /// curvature without a trim: the fold of the steady turns, the grip limit.
 pub fn turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> Vec<Trim> {
