@@ -408,6 +408,7 @@ fn steady_turns(bike: &Bike, straight: &Trim, curvatures: &[f64], solver: Solver
     continued(
         bike,
         unknowns_of(straight),
+        0.0,
         v,
         curvatures,
         Mode::Steady,
@@ -430,7 +431,7 @@ pub fn coasting_turns_from(bike: &Bike, straight: &Trim, curvatures: &[f64]) -> 
     let Some((u, _)) = solve(bike, u, v, 0.0, Mode::Coasting) else {
         return Vec::new();
     };
-    continued(bike, u, v, curvatures, Mode::Coasting, Solver::Kept)
+    continued(bike, u, 0.0, v, curvatures, Mode::Coasting, Solver::Kept)
 }
 
 /// The turn of trim `t` (at its C1 path curvature `curvature`) with the
@@ -478,7 +479,7 @@ pub fn turns_near(
         u[10] = from.a_x;
     }
     let v = from.state.z[0];
-    continued_from(bike, u, from_curvature, v, curvatures, mode, Solver::Kept)
+    continued(bike, u, from_curvature, v, curvatures, mode, Solver::Kept)
 }
 
 /// How a continuation solves each step.
@@ -490,22 +491,10 @@ enum Solver {
     Afresh,
 }
 
-/// Trims at the curvatures, each continued from the previous one in steps
-/// of at most 0.25 m/s^2 of lateral acceleration, until the first that
-/// fails.
+/// Trims at the curvatures, each continued from the previous one (the
+/// first from the trim `u` at curvature `kappa`) in steps of at most 0.25
+/// m/s^2 of lateral acceleration, until the first that fails.
 fn continued(
-    bike: &Bike,
-    u: Vec<f64>,
-    v: f64,
-    curvatures: &[f64],
-    mode: Mode,
-    solver: Solver,
-) -> Vec<Trim> {
-    continued_from(bike, u, 0.0, v, curvatures, mode, solver)
-}
-
-/// [`continued`] from the trim `u` at curvature `kappa` instead of 0.
-fn continued_from(
     bike: &Bike,
     mut u: Vec<f64>,
     mut kappa: f64,

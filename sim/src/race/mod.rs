@@ -416,7 +416,10 @@ pub fn run(
             next = after;
         }
         felt = first.expect("RK4 evaluates its first stage");
-        bar_pull = bike.front_fx_steer_moment(&s, &felt);
+        if (step + 1) % settings.control_every == 0 {
+            // Only the next command reads it.
+            bar_pull = bike.front_fx_steer_moment(&s, &felt);
+        }
         if log {
             // On the logger's clock ticks (k / log_rate, as a logger's file
             // and a `.ld`'s implicit time base have them); the lap timer
