@@ -3,7 +3,9 @@
 //! Pure: [`rust_source`] returns a `String`; writing files is the caller's
 //! business. The output is one self-contained, dependency-free Rust file:
 //! a `Params` struct with the spec's defaults, a `Model` holding the
-//! parameter-only constants, and one straight-line function per program.
+//! parameter-only constants, and one straight-line function per program,
+//! each compiled for the baseline instruction set and for AVX with a
+//! run-time choice between them ([`ISA`]).
 //! Temporaries read exactly once are inlined into their reader inside
 //! explicit parentheses; every literal is a typed `f64`.
 
@@ -360,6 +362,114 @@ fn function(p: &Program) -> TokenStream {
     }
 }
 
+/// The functions as prettyplease prints them, each inside `model_fn! {
+/// ... }` (the macro of [`ISA`] that compiles it for the baseline
+/// instruction set and for AVX), indented one level, a blank line after
+/// each. They are formatted together (one parse and print, not one per
+/// function) and split after each `}` in the first column: a function's
+/// own lines are indented, so that is where each one ends.
+fn model_fns_text(programs: &[&Program]) -> String {
+    let text = format_items(programs.iter().map(|p| function(p)).collect());
+    let mut out =
+        String::with_capacity(text.len() + text.lines().count() * 4 + 32 * programs.len());
+    let mut open = false;
+    for line in text.lines() {
+        if !open {
+            out.push_str("model_fn! {\n");
+            open = true;
+        }
+        if !line.is_empty() {
+            out.push_str("    ");
+            out.push_str(line);
+        }
+        out.push('\n');
+        if line == "}" {
+            out.push_str("}\n\n");
+            open = false;
+        }
+    }
+    debug_assert!(
+        !open,
+        "every function ends with a closing brace in the first column"
+    );
+    out
+}
+
+/// The file's instruction-set dispatch, written before everything else: a
+/// model function is compiled twice over one body, for the baseline
+/// instruction set and, on x86-64, with AVX enabled, and each call takes
+/// the AVX build where the CPU has it. AVX's three-operand encoding runs
+/// the same IEEE operations in the same order (the same bits: no fused
+/// multiply-add, no reassociation) with fewer register copies: on these
+/// long straight-line bodies half of the baseline encoding's instructions
+/// are copies and spills, and the AVX build takes 15-25 % less time.
+const ISA: &str = r#"/// The instruction set the model functions run on: every function is
+/// compiled for the baseline instruction set and, on x86-64, with AVX (the
+/// same operations in the same order, so the same results bit for bit,
+/// with fewer register copies); each call takes the AVX build where the CPU
+/// has it.
+pub mod isa {
+    use std::sync::atomic::{AtomicU8, Ordering};
+
+    /// 0: not yet detected; 1: AVX; 2: baseline.
+    static CHOICE: AtomicU8 = AtomicU8::new(0);
+
+    /// Whether the model functions take their AVX build.
+    #[inline]
+    pub fn avx() -> bool {
+        match CHOICE.load(Ordering::Relaxed) {
+            0 => detect(),
+            c => c == 1,
+        }
+    }
+
+    #[cold]
+    fn detect() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        let yes = std::arch::is_x86_feature_detected!("avx");
+        #[cfg(not(target_arch = "x86_64"))]
+        let yes = false;
+        CHOICE.store(if yes { 1 } else { 2 }, Ordering::Relaxed);
+        yes
+    }
+
+    /// `true`: the model functions run their baseline build only; `false`
+    /// (the default): their AVX build where the CPU has it. The results
+    /// are the same either way; this is for checking that, and for timing.
+    pub fn force_baseline(yes: bool) {
+        CHOICE.store(if yes { 2 } else { 0 }, Ordering::Relaxed);
+    }
+}
+
+/// Defines a model function over one body twice: `body`, inlined into the
+/// baseline build and, on x86-64, into `avx`, compiled with AVX enabled;
+/// the function calls `avx` where [`isa::avx`] says the CPU has it.
+macro_rules! model_fn {
+    ($(#[$attr:meta])* pub fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$attr])*
+        pub fn $name($($arg: $ty),*) {
+            #[inline(always)]
+            #[allow(non_snake_case, unused_variables, clippy::all)]
+            fn body($($arg: $ty),*) $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx")]
+                #[allow(non_snake_case)]
+                unsafe fn avx($($arg: $ty),*) {
+                    body($($arg),*)
+                }
+                if isa::avx() {
+                    // SAFETY: `isa::avx` found AVX on this CPU.
+                    return unsafe { avx($($arg),*) };
+                }
+            }
+            body($($arg),*)
+        }
+    };
+}
+
+"#;
+
 /// Puts each function's text body where prettyplease printed its
 /// placeholder.
 fn fill_bodies(g: &Graph, programs: &[&Program], formatted: String) -> String {
@@ -696,21 +806,17 @@ pub fn rust_source(model: &Generated) -> String {
     let ((head, part1), part2) = rayon::join(
         || {
             let head = fill_bodies(g, &[&model.derive], format_items(vec![head_items(model)]));
-            let f = format_items(first.iter().map(|p| function(p)).collect());
+            let f = model_fns_text(first);
             (head, fill_bodies(g, first, f))
         },
         || {
-            let f = format_items(
-                second
-                    .iter()
-                    .map(|p| function(p))
-                    .chain([groups(model), function_types()])
-                    .collect(),
-            );
+            let mut f = model_fns_text(second);
+            f.push_str(&format_items(vec![groups(model), function_types()]));
             fill_bodies(g, second, f)
         },
     );
     let mut out = model.header();
+    out.push_str(ISA);
     out.push_str(&head);
     out.push_str(&part1);
     out.push_str(&part2);

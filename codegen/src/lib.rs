@@ -334,7 +334,11 @@ impl Generated {
         )
         .unwrap();
         writeln!(s, "// structural zeros emit nothing; parameter-only terms live in `Model` (computed once).").unwrap();
-        writeln!(s, "// Depends on nothing but `std` (f64::sin, cos, sqrt).").unwrap();
+        writeln!(
+            s,
+            "// Depends on nothing but `std` (f64::sin, cos, sqrt; the CPU feature check of `isa`)."
+        )
+        .unwrap();
         s.push('\n');
         s
     }

@@ -2,7 +2,9 @@
 //! RK4 step of the Whipple bicycle under 1 us): the generated Whipple
 //! functions, the Schur-complement solve of the constrained accelerations
 //! four times, and the projection onto the constraints; against the same
-//! step without the projection and one right-hand side alone.
+//! step without the projection and one right-hand side alone; Kane's step
+//! in minimal speeds, also with the generated functions on their baseline
+//! (non-AVX) build.
 //!
 //! Run: `cargo bench -p runtime --bench constrained`.
 
@@ -55,13 +57,22 @@ fn bench_constrained(c: &mut Criterion) {
             black_box((yd, ud))
         })
     });
-    g.bench_function("kane_rk4_step", |b| {
-        b.iter(|| {
-            let mut s = black_box(k0);
-            m.kane_step(&mut s, 1e-3, &[0.0; 9]).unwrap();
-            black_box(s)
-        })
-    });
+    // The step also with the generated functions on their baseline build
+    // (no AVX), in the same run.
+    for (name, baseline) in [
+        ("kane_rk4_step", false),
+        ("kane_rk4_step_baseline_isa", true),
+    ] {
+        generated::whipple::isa::force_baseline(baseline);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut s = black_box(k0);
+                m.kane_step(&mut s, 1e-3, &[0.0; 9]).unwrap();
+                black_box(s)
+            })
+        });
+    }
+    generated::whipple::isa::force_baseline(false);
     g.finish();
 }
 

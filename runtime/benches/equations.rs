@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the generated racebike equations against the plain
 //! numeric nalgebra route (the test-only `reference` crate) on the same
-//! seeded states.
+//! seeded states; the generated functions also on their baseline (non-AVX)
+//! build (`racebike::isa::force_baseline`).
 //!
 //! Run: `cargo bench -p runtime --bench equations`.
 
@@ -14,15 +15,19 @@ fn bench_equations(c: &mut Criterion) {
     let spec = model_spec::parse(generated::RACEBIKE_SPEC, "model-spec/racebike.toml").unwrap();
     let xs = reference::testing::seeded_states(64);
     let mut g = c.benchmark_group("mass_matrix");
-    g.bench_function("generated", |b| {
-        let mut i = 0;
-        let mut out = [[0.0; 11]; 11];
-        b.iter(|| {
-            i = (i + 1) & 63;
-            racebike::mass_matrix(&m, black_box(&xs[i].0), &mut out);
-            black_box(&out);
-        })
-    });
+    for (name, baseline) in [("generated", false), ("generated_baseline_isa", true)] {
+        racebike::isa::force_baseline(baseline);
+        g.bench_function(name, |b| {
+            let mut i = 0;
+            let mut out = [[0.0; 11]; 11];
+            b.iter(|| {
+                i = (i + 1) & 63;
+                racebike::mass_matrix(&m, black_box(&xs[i].0), &mut out);
+                black_box(&out);
+            })
+        });
+    }
+    racebike::isa::force_baseline(false);
     g.bench_function("nalgebra_reference", |b| {
         let mut i = 0;
         b.iter(|| {
@@ -41,9 +46,14 @@ fn bench_equations(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("dynamics");
     type Out = ([[f64; 11]; 11], [f64; 11], [f64; 11], [f64; 11]);
-    let variants: [(&str, fn(&Model, &[f64; 12], &[f64; 11], &mut Out)); 2] = [
+    let variants: [(&str, fn(&Model, &[f64; 12], &[f64; 11], &mut Out)); 3] = [
         ("generated", |m, y, z, o| {
             racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3)
+        }),
+        ("generated_baseline_isa", |m, y, z, o| {
+            racebike::isa::force_baseline(true);
+            racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3);
+            racebike::isa::force_baseline(false);
         }),
         ("generated_separate_calls", |m, y, z, o| {
             racebike::mass_matrix(m, y, &mut o.0);

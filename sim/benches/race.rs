@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the forward simulation: all force elements, one
 //! RK4 step with them, and a whole flying lap of Sepang with the racing
-//! rider at the default step against the 1 ms accuracy reference.
+//! rider at the default step against the 1 ms accuracy reference, and the
+//! same lap with the generated functions on their baseline (non-AVX) build.
 //!
 //! Run: `cargo bench -p sim --bench race`.
 
@@ -75,6 +76,18 @@ fn bench_race(c: &mut Criterion) {
             })
         });
     }
+    // The default lap with the generated functions held to their baseline
+    // build (no AVX): what the instruction-set dispatch is worth, in the
+    // same run.
+    generated::racebike::isa::force_baseline(true);
+    g.bench_function("sepang_lap_default_baseline_isa", |b| {
+        b.iter(|| {
+            let mut r = race.clone();
+            r.run(1, &Settings::default(), &mut |_| {}, &mut |_| {})
+                .expect("the lap completes")
+        })
+    });
+    generated::racebike::isa::force_baseline(false);
     g.finish();
 }
 
