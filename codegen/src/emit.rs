@@ -1,4 +1,7 @@
-//! Rust emission: programs -> `quote!` tokens -> prettyplease text.
+//! Rust emission. The items around the functions (parameters, model,
+//! tables) go `quote!` tokens -> prettyplease text; the functions
+//! themselves, most of the file, are written as text directly, laid out as
+//! prettyplease lays them out.
 //!
 //! Pure: [`rust_source`] returns a `String`; writing files is the caller's
 //! business. The output is one self-contained, dependency-free Rust file:
@@ -304,19 +307,34 @@ pub(crate) fn uses(p: &Program, f: impl Fn(&Operand) -> bool) -> bool {
         .any(f)
 }
 
-fn function(p: &Program) -> TokenStream {
-    let name = format_ident!("{}", p.def.name);
-    let mut doc = vec![
-        format!(" {}", p.def.summary),
-        String::new(),
-        format!(" Thesis: {}.", p.def.equation),
-        String::new(),
-    ];
-    doc.push(" Inputs:".into());
-    for i in &p.def.inputs {
-        doc.push(format!(" - `{}` [{}]: {}", i.name, i.vars.len(), i.doc));
+/// `[f64; n]` or `[[f64; c]; r]`, as text.
+fn array_type_text(shape: Shape) -> String {
+    match shape {
+        Shape::Vector(n) => format!("[f64; {n}]"),
+        Shape::Matrix(r, c) => format!("[[f64; {c}]; {r}]"),
     }
-    doc.push(" Outputs:".into());
+}
+
+/// A function's doc comment: summary, thesis reference, inputs, outputs and
+/// cost, one `///` line each.
+fn function_doc(p: &Program, indent: &str, out: &mut String) {
+    let mut line = |text: &str| {
+        for l in text.split('\n') {
+            out.push_str(indent);
+            out.push_str("///");
+            out.push_str(l);
+            out.push('\n');
+        }
+    };
+    line(&format!(" {}", p.def.summary));
+    line("");
+    line(&format!(" Thesis: {}.", p.def.equation));
+    line("");
+    line(" Inputs:");
+    for i in &p.def.inputs {
+        line(&format!(" - `{}` [{}]: {}", i.name, i.vars.len(), i.doc));
+    }
+    line(" Outputs:");
     for o in &p.def.outputs {
         let dims = match o.shape {
             Shape::Vector(n) => format!("{n}"),
@@ -327,71 +345,67 @@ fn function(p: &Program) -> TokenStream {
         } else {
             ""
         };
-        doc.push(format!(" - `{}` [{dims}]: {}{sym}", o.name, o.doc));
+        line(&format!(" - `{}` [{dims}]: {}{sym}", o.name, o.doc));
     }
-    doc.push(String::new());
-    doc.push(format!(" Cost: {}.", p.counts));
-    let args = p.def.inputs.iter().map(|i| {
-        let n = format_ident!("{}", i.name);
-        let len = Literal::usize_unsuffixed(i.vars.len());
-        quote!(#n: &[f64; #len])
-    });
-    let outs = p.def.outputs.iter().map(|o| {
-        let n = format_ident!("{}", o.name);
-        let t = array_type(o.shape);
-        quote!(#n: &mut #t)
-    });
-    let mut pre = Vec::new();
-    if uses(p, |o| matches!(o, Operand::Param(_))) {
-        pre.push(quote!(let p = &m.params;));
-    }
-    if uses(p, |o| matches!(o, Operand::Hoisted(_))) {
-        pre.push(quote!(let k = &m.k;));
-    }
-    if pre.is_empty() {
-        pre.push(quote!(let _ = m;));
-    }
-    let hole = format_ident!("__body_of_{}__", p.def.name);
-    quote! {
-        #(#[doc = #doc])*
-        #[allow(non_snake_case, unused_variables, clippy::all)]
-        pub fn #name(m: &Model, #(#args,)* #(#outs,)*) {
-            #(#pre)*
-            #hole!();
-        }
-    }
+    line("");
+    line(&format!(" Cost: {}.", p.counts));
 }
 
-/// The functions as prettyplease prints them, each inside `model_fn! {
-/// ... }` (the macro of [`ISA`] that compiles it for the baseline
-/// instruction set and for AVX), indented one level, a blank line after
-/// each. They are formatted together (one parse and print, not one per
-/// function) and split after each `}` in the first column: a function's
-/// own lines are indented, so that is where each one ends.
-fn model_fns_text(programs: &[&Program]) -> String {
-    let text = format_items(programs.iter().map(|p| function(p)).collect());
-    let mut out =
-        String::with_capacity(text.len() + text.lines().count() * 4 + 32 * programs.len());
-    let mut open = false;
-    for line in text.lines() {
-        if !open {
-            out.push_str("model_fn! {\n");
-            open = true;
+/// A whole function as text inside `model_fn! { ... }` (the macro of
+/// [`ISA`] that compiles it for the baseline instruction set and for AVX),
+/// laid out as prettyplease lays out a function one level in: the doc
+/// comment, the signature on one line where it fits prettyplease's margin
+/// and one parameter a line where it does not, the body's statements
+/// ([`body_text`]). Written directly: through tokens, syn and prettyplease
+/// the signatures and docs took about a third of the Whipple file's time.
+fn function_text(g: &Graph, p: &Program) -> String {
+    const IN: &str = "    ";
+    let mut out = String::from("model_fn! {\n");
+    function_doc(p, IN, &mut out);
+    out.push_str(IN);
+    out.push_str("#[allow(non_snake_case, unused_variables, clippy::all)]\n");
+    let params: Vec<String> = std::iter::once("m: &Model".to_string())
+        .chain(
+            p.def
+                .inputs
+                .iter()
+                .map(|i| format!("{}: &[f64; {}]", i.name, i.vars.len())),
+        )
+        .chain(
+            p.def
+                .outputs
+                .iter()
+                .map(|o| format!("{}: &mut {}", o.name, array_type_text(o.shape))),
+        )
+        .collect();
+    let name = &p.def.name;
+    let one_line = format!("pub fn {name}({}) {{", params.join(", "));
+    // prettyplease's test is made on the function at the top level.
+    if one_line.len() <= MARGIN {
+        let _ = writeln!(out, "{IN}{one_line}");
+    } else {
+        let _ = writeln!(out, "{IN}pub fn {name}(");
+        for a in &params {
+            let _ = writeln!(out, "{IN}    {a},");
         }
-        if !line.is_empty() {
-            out.push_str("    ");
-            out.push_str(line);
-        }
-        out.push('\n');
-        if line == "}" {
-            out.push_str("}\n\n");
-            open = false;
-        }
+        let _ = writeln!(out, "{IN}) {{");
     }
-    debug_assert!(
-        !open,
-        "every function ends with a closing brace in the first column"
+    let body_in = "        ";
+    let (params_used, hoisted_used) = (
+        uses(p, |o| matches!(o, Operand::Param(_))),
+        uses(p, |o| matches!(o, Operand::Hoisted(_))),
     );
+    if params_used {
+        let _ = writeln!(out, "{body_in}let p = &m.params;");
+    }
+    if hoisted_used {
+        let _ = writeln!(out, "{body_in}let k = &m.k;");
+    }
+    if !params_used && !hoisted_used {
+        let _ = writeln!(out, "{body_in}let _ = m;");
+    }
+    out.push_str(&body_text(g, p, body_in));
+    let _ = writeln!(out, "{IN}}}\n}}\n");
     out
 }
 
@@ -787,13 +801,16 @@ pub fn rust_source(model: &Generated) -> String {
     // tokens are not Send, so each half builds, parses and prints its own
     // share).
     let programs: Vec<&Program> = model.programs.iter().collect();
-    // A half's cost in operation-equivalents: its bodies' statements, ~300
-    // per function for its signature and docs through syn and prettyplease,
-    // and ~2,000 for the items before the functions, which go with the
-    // first half (measured on the Whipple and racebike files).
-    let weight = |p: &Program| p.counts.total() + p.stores.len() + 300;
-    let total: usize = 2000 + programs.iter().map(|p| weight(p)).sum::<usize>();
-    let mut acc = 2000;
+    // A half's cost in operation-equivalents: its bodies' statements, ~20
+    // per function for its docs and signature, ~HEAD for the items before
+    // the functions (through syn and prettyplease), which go with the first
+    // half, and ~TAIL for the function tables after them, which go with the
+    // second (measured on the Whipple and racebike files).
+    const HEAD: usize = 6000;
+    const TAIL: usize = 1500;
+    let weight = |p: &Program| p.counts.total() + p.stores.len() + 20;
+    let total: usize = HEAD + TAIL + programs.iter().map(|p| weight(p)).sum::<usize>();
+    let mut acc = HEAD;
     let split = programs
         .iter()
         .position(|p| {
@@ -806,13 +823,13 @@ pub fn rust_source(model: &Generated) -> String {
     let ((head, part1), part2) = rayon::join(
         || {
             let head = fill_bodies(g, &[&model.derive], format_items(vec![head_items(model)]));
-            let f = model_fns_text(first);
-            (head, fill_bodies(g, first, f))
+            let f: String = first.iter().map(|p| function_text(g, p)).collect();
+            (head, f)
         },
         || {
-            let mut f = model_fns_text(second);
+            let mut f: String = second.iter().map(|p| function_text(g, p)).collect();
             f.push_str(&format_items(vec![groups(model), function_types()]));
-            fill_bodies(g, second, f)
+            f
         },
     );
     let mut out = model.header();
