@@ -46,15 +46,11 @@ fn bench_equations(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("dynamics");
     type Out = ([[f64; 11]; 11], [f64; 11], [f64; 11], [f64; 11]);
+    let fused: fn(&Model, &[f64; 12], &[f64; 11], &mut Out) =
+        |m, y, z, o| racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3);
     let variants: [(&str, fn(&Model, &[f64; 12], &[f64; 11], &mut Out)); 3] = [
-        ("generated", |m, y, z, o| {
-            racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3)
-        }),
-        ("generated_baseline_isa", |m, y, z, o| {
-            racebike::isa::force_baseline(true);
-            racebike::dynamics(m, y, z, &mut o.0, &mut o.1, &mut o.2, &mut o.3);
-            racebike::isa::force_baseline(false);
-        }),
+        ("generated", fused),
+        ("generated_baseline_isa", fused),
         ("generated_separate_calls", |m, y, z, o| {
             racebike::mass_matrix(m, y, &mut o.0);
             racebike::q_app(m, y, z, &mut o.1);
@@ -63,6 +59,7 @@ fn bench_equations(c: &mut Criterion) {
         }),
     ];
     for (name, f) in variants {
+        racebike::isa::force_baseline(name.ends_with("_baseline_isa"));
         g.bench_function(name, |b| {
             let mut i = 0;
             let mut out: Out = ([[0.0; 11]; 11], [0.0; 11], [0.0; 11], [0.0; 11]);

@@ -24,8 +24,10 @@ proptest! {
 /// the generated functions (AVX where the CPU has it, and the baseline one:
 /// `isa::force_baseline`): the adaptors pass each argument in its place and
 /// read matrices row-major, and the two instruction sets give the same bits.
-/// The inputs come from a seeded stream, the quaternion and the road normal
-/// made unit (the racebike's y and z from its seeded riding states).
+/// y and z are the caller's states (the racebike's seeded riding states,
+/// the Whipple's drawn with a unit quaternion); the other inputs (road
+/// normal, deflection, zdot, u, q_ext, AIM forces, patch axes) a fixed
+/// normal and deflection and a seeded stream.
 macro_rules! table_against_interpreter {
     ($module:ident, $spec:expr, $count:expr, $states:expr) => {{
         use generated::$module::{FUNCTIONS, Model, isa};
@@ -59,9 +61,14 @@ macro_rules! table_against_interpreter {
                         outs.iter_mut().map(|v| v.as_mut_slice()).collect();
                     f.call(&m, &refs, &mut out_refs).unwrap();
                     let want = interp.run(f.name, &refs);
-                    let same_bits = outs.iter().flatten().zip(want.iter().flatten()).all(|(a, b)| a.to_bits() == b.to_bits());
+                    let same_bits = outs
+                        .iter()
+                        .flatten()
+                        .zip(want.iter().flatten())
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    let same_shape = outs.iter().map(Vec::len).eq(want.iter().map(Vec::len));
                     assert!(
-                        same_bits && outs.iter().map(Vec::len).eq(want.iter().map(Vec::len)),
+                        same_bits && same_shape,
                         "{} at state {k}, baseline build only: {baseline}: {outs:?} against {want:?}",
                         f.name
                     );
