@@ -345,3 +345,45 @@ fn the_front_brake_comes_back_gradually_after_the_rear_lifts() {
         "{late} against {late_at_once}"
     );
 }
+
+/// A lap of Sepang with the generated functions on their AVX build and on
+/// their baseline build (`racebike::isa::force_baseline`) is the same lap
+/// bit for bit: every snapshot's state and the lap time. The two builds run
+/// the same IEEE operations in the same order; a compiler flag that fused
+/// or reassociated them (fast-math, FMA contraction) would change the
+/// state's last digits within the first steps, and a race is chaotic
+/// enough to carry them to the lap time.
+#[test]
+fn the_avx_and_baseline_builds_ride_the_same_lap() {
+    use generated::racebike::isa;
+    use sim::race::Settings;
+    let race = Race::new("Sepang", 1).expect("race setup");
+    let ride = |baseline: bool| {
+        isa::force_baseline(baseline);
+        let mut r = race.clone();
+        let mut states = Vec::new();
+        let fin = r
+            .run(
+                1,
+                &Settings::default(),
+                &mut |snap| states.push(*snap.state),
+                &mut |_| {},
+            )
+            .unwrap_or_else(|stop| panic!("{stop}"));
+        isa::force_baseline(false);
+        (fin.lap_times, states)
+    };
+    let (laps_avx, avx) = ride(false);
+    let (laps_base, base) = ride(true);
+    assert!(avx.len() > 1000, "{} snapshots", avx.len());
+    assert_eq!(avx.len(), base.len());
+    for (k, (a, b)) in avx.iter().zip(&base).enumerate() {
+        let same =
+            a.y.iter()
+                .chain(&a.z)
+                .zip(b.y.iter().chain(&b.z))
+                .all(|(p, q)| p.to_bits() == q.to_bits());
+        assert!(same, "snapshot {k}: {a:?} against {b:?}");
+    }
+    assert_eq!(laps_avx[0].to_bits(), laps_base[0].to_bits());
+}
