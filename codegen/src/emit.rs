@@ -797,9 +797,10 @@ fn head_items(model: &Generated) -> TokenStream {
 /// The whole generated file.
 pub fn rust_source(model: &Generated) -> String {
     let g = &model.graph;
-    // The functions are formatted in two halves in parallel (proc-macro2
-    // tokens are not Send, so each half builds, parses and prints its own
-    // share).
+    // The file is written in two halves in parallel: the head's items (through
+    // tokens and prettyplease) and the first functions, the other functions
+    // and the tables (proc-macro2 tokens are not Send, so each half builds,
+    // parses and prints its own items).
     let programs: Vec<&Program> = model.programs.iter().collect();
     // A half's cost in operation-equivalents: its bodies' statements, ~20
     // per function for its docs and signature, ~HEAD for the items before
