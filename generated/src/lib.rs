@@ -22,6 +22,9 @@
 //! ```
 
 /// The six-body racebike (thesis Sec. 4.1-4.6).
+// The functions' docs give array lengths and units in brackets (`y` [12],
+// x_C [m]), which rustdoc would take for links.
+#[allow(rustdoc::broken_intra_doc_links)]
 pub mod racebike {
     include!(concat!(env!("OUT_DIR"), "/racebike.rs"));
 }
@@ -29,6 +32,7 @@ pub mod racebike {
 /// The Whipple bicycle of the Meijaard et al. (2007) benchmark, with the
 /// rolling constraints of its knife-edge wheels (`constraint_residual`,
 /// `constraint_jacobian`, `constraint_bias`).
+#[allow(rustdoc::broken_intra_doc_links)]
 pub mod whipple {
     include!(concat!(env!("OUT_DIR"), "/whipple.rs"));
 }
