@@ -56,17 +56,11 @@ pub(crate) fn inline_plan(p: &Program) -> Vec<bool> {
     inline
 }
 
+/// [`array_type_text`] as tokens, for the items that go through prettyplease.
 fn array_type(shape: Shape) -> TokenStream {
-    match shape {
-        Shape::Vector(n) => {
-            let n = Literal::usize_unsuffixed(n);
-            quote!([f64; #n])
-        }
-        Shape::Matrix(r, c) => {
-            let (r, c) = (Literal::usize_unsuffixed(r), Literal::usize_unsuffixed(c));
-            quote!([[f64; #c]; #r])
-        }
-    }
+    array_type_text(shape)
+        .parse()
+        .expect("an array type is valid Rust")
 }
 
 /// The language a [`TextFn`] writes expressions in: the emitted operations
