@@ -63,6 +63,22 @@ fn main() {
         }
         e
     });
+    // The front-load rule with the drive's yaw moment: the drive force at
+    // the rear contact, outside the CoG in a leaned bike, takes side force
+    // off the front (`FrontKeep::yaw_lever`), so the same rule leaves more
+    // drive out of a corner. The rider's rule does not count it (README,
+    // "The drive's yaw moment").
+    row(
+        "shipped, front-load rule with the drive's yaw moment",
+        &|r| {
+            let mut e = r.envelope.clone();
+            let lever = e.drive_yaw_lever;
+            if let Some(k) = e.front_keep.as_mut() {
+                k.yaw_lever = lever;
+            }
+            e
+        },
+    );
     // The braking the plan allows (rider_decel_max, 9.0 m/s^2 of total
     // deceleration, drag included): Moto2's braking peaks are 8-12 m/s^2
     // (Fig. 1.1, Sec. 5.3).

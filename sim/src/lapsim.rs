@@ -88,6 +88,9 @@ pub struct Envelope {
     pub rear_share: f64,
     /// CoG height over wheelbase (load transfer per unit longitudinal force).
     pub transfer: f64,
+    /// The rear contact's lateral lever about the CoG per unit sine of the
+    /// lean, over the wheelbase, `(h - rho_H) / l` ([`FrontKeep::yaw_lever`]).
+    pub drive_yaw_lever: f64,
 }
 
 impl Envelope {
@@ -127,6 +130,7 @@ impl Envelope {
             tyre_rear: bike.tyre_h.clone(),
             rear_share: 1.0 - front_share,
             transfer: cog_height / wheelbase,
+            drive_yaw_lever: (cog_height - p.rho_H) / wheelbase,
         }
     }
 
@@ -405,6 +409,18 @@ pub struct FrontKeep {
     pub wheelie_share: f64,
     /// Lateral friction limit of the front tyre, F_y,max / F_z.
     pub mu_front: f64,
+    /// The drive's yaw moment in the rule, as the rear contact's lateral
+    /// lever about the CoG per unit sine of the lean over the wheelbase
+    /// (`(h - rho_H) / l`, [`Envelope::drive_yaw_lever`]); zero in the
+    /// rider's rule, the static split of the side force. In a leaned bike
+    /// the rear contact lies outside the CoG by `(h - rho_H) sin(lean)`,
+    /// so the drive force there turns the bike into the corner and, by the
+    /// moments about the CoG, takes `F_x (h - rho_H) sin(lean) / l` of
+    /// side force off the front (the full model's races follow it:
+    /// `sim/tests/it/drive_yaw.rs`). Only the plan honours it (an analysis,
+    /// `plan_shares`: the rider does not follow such a plan within 4 %,
+    /// README "The drive's yaw moment").
+    pub yaw_lever: f64,
 }
 
 impl FrontKeep {
@@ -442,7 +458,18 @@ impl Envelope {
             .fold(0.0, f64::max);
         let front_static = (1.0 - self.rear_share) * (self.mass * self.g);
         let floor = keep.floor(front_static, v * v * k_max, self.g);
-        let f_cap = (front_static - floor).max(0.0) / self.transfer;
+        let mut f_cap = (front_static - floor).max(0.0) / self.transfer;
+        if keep.yaw_lever > 0.0 {
+            // The side force's floor less the drive's yaw moment at the
+            // point's steady lean (the point mass's, less than the bike's by
+            // the tyres' width): F_s - F_x h / l >= load_share (F_s a_y / g
+            // - F_x lever sin(lean)) / mu, solved for F_x.
+            let need = keep.load_share * front_static * v * v * k_max / (self.g * keep.mu_front);
+            let relief = keep.load_share * keep.yaw_lever * self.lean(a_y).sin() / keep.mu_front;
+            let wheelie = front_static * (1.0 - keep.wheelie_share) / self.transfer;
+            let side = (front_static - need) / (self.transfer - relief).max(1e-9);
+            f_cap = side.min(wheelie).max(0.0);
+        }
         a.min((f_cap - self.resistance(v, a_y)) / self.mass_eff)
     }
 }

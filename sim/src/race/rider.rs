@@ -209,6 +209,7 @@ impl RiderStyle {
             load_share: self.front_steer_load,
             wheelie_share: self.wheelie_share,
             mu_front,
+            yaw_lever: 0.0,
         }
     }
 }

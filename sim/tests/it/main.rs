@@ -4,6 +4,7 @@
 mod circuits;
 mod coastdown;
 mod cornering;
+mod drive_yaw;
 mod lapsim;
 mod logger;
 mod params;
