@@ -4,8 +4,8 @@
 //! the CoG by `(h - rho_H) sin(lean)` (the toroidal tyre's contact moves in
 //! by its crown radius), so a drive force `F_x` there turns the bike into
 //! the corner, and the front's share of the side force falls by
-//! `F_x (h - rho_H) sin(lean) / (l F_y)`. A knife-edge contact (lever `h`)
-//! would give a slope of `h / (h - rho_H)`, 1.25 against this lever.
+//! `F_x (h - rho_H) sin(lean) / (l F_y)`: slope -1 against that term. A
+//! knife-edge contact (lever `h`) would give `-h / (h - rho_H)`, -1.25.
 
 use runtime::bike::chassis_lean;
 use sim::race::Settings;
