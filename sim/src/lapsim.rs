@@ -432,6 +432,31 @@ impl FrontKeep {
         let use_ahead = a_y_ahead / (g * self.mu_front);
         front_static * self.wheelie_share.max(self.load_share * use_ahead)
     }
+
+    /// The most drive force (N) the rule leaves a bike at its static loads
+    /// (the plan's view): the front, `front_static` N, unloaded by
+    /// `transfer` (h / l) per unit drive down to [`FrontKeep::floor`] for
+    /// `a_y_ahead` (m/s^2); with a [`FrontKeep::yaw_lever`], the side
+    /// force's part of the floor less the drive's yaw moment at `lean`
+    /// (rad): `F_s - F_x h / l >= load_share (F_s a_y / g - F_x lever
+    /// sin(lean)) / mu`, solved for F_x.
+    pub fn drive_cap(
+        &self,
+        front_static: f64,
+        a_y_ahead: f64,
+        lean: f64,
+        g: f64,
+        transfer: f64,
+    ) -> f64 {
+        if self.yaw_lever <= 0.0 {
+            return (front_static - self.floor(front_static, a_y_ahead, g)).max(0.0) / transfer;
+        }
+        let need = self.load_share * front_static * a_y_ahead / (g * self.mu_front);
+        let relief = self.load_share * self.yaw_lever * lean.sin().abs() / self.mu_front;
+        let wheelie = front_static * (1.0 - self.wheelie_share) / transfer;
+        let side = (front_static - need) / (transfer - relief).max(1e-9);
+        side.min(wheelie).max(0.0)
+    }
 }
 
 impl Envelope {
@@ -457,19 +482,15 @@ impl Envelope {
             .map(|q| curvature[(i + q) % n].abs())
             .fold(0.0, f64::max);
         let front_static = (1.0 - self.rear_share) * (self.mass * self.g);
-        let floor = keep.floor(front_static, v * v * k_max, self.g);
-        let mut f_cap = (front_static - floor).max(0.0) / self.transfer;
-        if keep.yaw_lever > 0.0 {
-            // The side force's floor less the drive's yaw moment at the
-            // point's steady lean (the point mass's, less than the bike's by
-            // the tyres' width): F_s - F_x h / l >= load_share (F_s a_y / g
-            // - F_x lever sin(lean)) / mu, solved for F_x.
-            let need = keep.load_share * front_static * v * v * k_max / (self.g * keep.mu_front);
-            let relief = keep.load_share * keep.yaw_lever * self.lean(a_y).sin() / keep.mu_front;
-            let wheelie = front_static * (1.0 - keep.wheelie_share) / self.transfer;
-            let side = (front_static - need) / (self.transfer - relief).max(1e-9);
-            f_cap = side.min(wheelie).max(0.0);
-        }
+        // The point's steady lean: the point mass's, less than the bike's by
+        // the tyres' width, so the yaw moment's relief is the smaller.
+        let f_cap = keep.drive_cap(
+            front_static,
+            v * v * k_max,
+            self.lean(a_y),
+            self.g,
+            self.transfer,
+        );
         a.min((f_cap - self.resistance(v, a_y)) / self.mass_eff)
     }
 }
